@@ -1,0 +1,280 @@
+//! Parameters of the method, their presets and range checks.
+//!
+//! Two presets:
+//! * [`Params::calibrated`] (the default): r normalised by a local length, a floor
+//!   on |c|, and precision-aware verification. Silent under similarity transforms
+//!   and float32 storage.
+//! * [`Params::paper`]: exactly the parameters of Wang et al. 2008 (M = 32,
+//!   D_theta = 60 deg, D_r = 0.004, alpha_theta = 0.80, alpha_r = 0.99,
+//!   r = |c| / |e|, strict verification). Documented as NOT float32-safe.
+
+use crate::error::{Error, Result};
+
+/// Storage precision of positions.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Precision {
+    /// IEEE binary32 (what OpenMesh and MeshLab store).
+    F32 = 0,
+    /// IEEE binary64.
+    F64 = 1,
+}
+
+impl Precision {
+    /// Unit round-off: the largest relative error of one rounding.
+    pub fn unit_roundoff(self) -> f64 {
+        match self {
+            Precision::F32 => f64::powi(2.0, -24),
+            Precision::F64 => f64::powi(2.0, -53),
+        }
+    }
+
+    /// Round a coordinate to this precision.
+    #[inline]
+    pub fn round(self, x: f64) -> f64 {
+        match self {
+            Precision::F32 => x as f32 as f64,
+            Precision::F64 => x,
+        }
+    }
+}
+
+/// The length r = |c| / L is normalised by.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Normalization {
+    /// L = |e_i| (the paper).
+    EdgeLength = 0,
+    /// L = mean length of the distinct coarse edges of e_i's incident coarse
+    /// triangles (five inside, three on a boundary). Never far below |e_i| and
+    /// robust on slivers.
+    LocalMean = 1,
+}
+
+/// How many invariant primitives carry the symbol.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Primitives {
+    /// theta and r (the paper): a random change escapes with about 1/M.
+    Two = 2,
+    /// theta, r and the azimuth phi: about 1/M^2.
+    Three = 3,
+}
+
+/// All parameters of sealing and verification. The verifier must use the same
+/// values as the sealer (they are part of the secret's context, not of the mesh).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    /// M, the number of symbols (2..=256).
+    pub symbols: u32,
+    /// D_theta in degrees: distance between two code words of one symbol (0, 90].
+    pub step_theta_deg: f64,
+    /// D_r: distance between two code words of one symbol, in units of L (0, 1].
+    pub step_r: f64,
+    /// D_phi in degrees (three-primitive mode) (0, 180].
+    pub step_phi_deg: f64,
+    /// alpha_theta, compensation factor in [0.5, 1].
+    pub alpha_theta: f64,
+    /// alpha_r, compensation factor in [0.5, 1].
+    pub alpha_r: f64,
+    /// alpha_phi, compensation factor in [0.5, 1]. Like alpha_r it must exceed
+    /// 1 - 1/M: phi is constrained to s_i, so its residual must stay in the cell.
+    pub alpha_phi: f64,
+    /// Number of bins of the dither look-up tables indexed by gr (1..=65536).
+    pub bins: u32,
+    /// Range of gr covered by the bins; values outside clamp to the end bins.
+    pub gr_min: f64,
+    pub gr_max: f64,
+    /// What r is normalised by.
+    pub normalization: Normalization,
+    /// Smallest r the seal produces (|c| >= r_floor * L), so theta stays defined.
+    pub r_floor: f64,
+    /// Step ladder: 1 = the steps above, always. n > 1 = the seal picks a level
+    /// k in 0..n from the mesh's precision budget and uses every step (and
+    /// r_floor) times 2^-k; the verifier recovers k blindly (the level under
+    /// which the most edges are valid). Small, coarse meshes get small steps.
+    pub step_levels: u32,
+    /// Two primitives (paper) or three.
+    pub primitives: Primitives,
+    /// Precision the sealed positions are rounded to (and re-verified at).
+    pub target_precision: Precision,
+    /// Precision-aware verification: accept every code-word cell reachable by
+    /// rounding the verified mesh's coordinates at its storage precision.
+    pub precision_aware: bool,
+    /// Safety factor on the rounding bound (how many roundings of a coordinate
+    /// the verifier tolerates, e.g. a transform computed in float32).
+    pub tolerance_factor: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params::calibrated()
+    }
+}
+
+impl Params {
+    /// The float32-safe defaults (see the module docs and README's table).
+    pub fn calibrated() -> Params {
+        Params {
+            symbols: 32,
+            step_theta_deg: 60.0,
+            step_r: 0.024,
+            step_phi_deg: 60.0,
+            alpha_theta: 0.80,
+            alpha_r: 0.99,
+            alpha_phi: 0.99,
+            bins: 256,
+            gr_min: 0.0,
+            gr_max: 1.5,
+            normalization: Normalization::LocalMean,
+            r_floor: 0.008,
+            step_levels: 8,
+            primitives: Primitives::Three,
+            target_precision: Precision::F32,
+            precision_aware: true,
+            tolerance_factor: 8.0,
+        }
+    }
+
+    /// Exactly the paper's parameters (not float32-safe; see the docs).
+    pub fn paper() -> Params {
+        Params {
+            symbols: 32,
+            step_theta_deg: 60.0,
+            step_r: 0.004,
+            step_phi_deg: 60.0,
+            alpha_theta: 0.80,
+            alpha_r: 0.99,
+            alpha_phi: 0.99,
+            bins: 256,
+            gr_min: 0.0,
+            gr_max: 1.5,
+            normalization: Normalization::EdgeLength,
+            r_floor: 0.0,
+            step_levels: 1,
+            primitives: Primitives::Two,
+            target_precision: Precision::F64,
+            precision_aware: false,
+            tolerance_factor: 8.0,
+        }
+    }
+
+    /// Check every range; the error names the parameter.
+    pub fn validate(&self) -> Result<()> {
+        fn bad(name: &'static str, reason: String) -> Result<()> {
+            Err(Error::InvalidParameter { name, reason })
+        }
+        fn in_range(name: &'static str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<()> {
+            let ok = v.is_finite() && if lo_open { v > lo } else { v >= lo } && v <= hi;
+            if ok {
+                Ok(())
+            } else {
+                let l = if lo_open { "(" } else { "[" };
+                bad(name, format!("{v} is outside {l}{lo}, {hi}]"))
+            }
+        }
+        if !(2..=256).contains(&self.symbols) {
+            return bad("symbols", format!("{} is outside [2, 256]", self.symbols));
+        }
+        in_range("step_theta_deg", self.step_theta_deg, 0.0, 90.0, true)?;
+        in_range("step_r", self.step_r, 0.0, 1.0, true)?;
+        in_range("step_phi_deg", self.step_phi_deg, 0.0, 180.0, true)?;
+        in_range("alpha_theta", self.alpha_theta, 0.5, 1.0, false)?;
+        in_range("alpha_r", self.alpha_r, 0.5, 1.0, false)?;
+        in_range("alpha_phi", self.alpha_phi, 0.5, 1.0, false)?;
+        if !(1..=65536).contains(&self.bins) {
+            return bad("bins", format!("{} is outside [1, 65536]", self.bins));
+        }
+        in_range("gr_min", self.gr_min, 0.0, 1e6, false)?;
+        if !(self.gr_max.is_finite() && self.gr_max > self.gr_min) {
+            return bad(
+                "gr_max",
+                format!(
+                    "{} must be finite and above gr_min = {}",
+                    self.gr_max, self.gr_min
+                ),
+            );
+        }
+        in_range("r_floor", self.r_floor, 0.0, 0.5, false)?;
+        if !(1..=16).contains(&self.step_levels) {
+            return bad(
+                "step_levels",
+                format!("{} is outside [1, 16]", self.step_levels),
+            );
+        }
+        in_range("tolerance_factor", self.tolerance_factor, 1.0, 1e6, false)?;
+        Ok(())
+    }
+
+    /// The fixed-step parameters of ladder level k (steps and floor times 2^-k).
+    pub fn level(&self, k: u32) -> Params {
+        let f = f64::powi(2.0, -(k as i32));
+        Params {
+            step_theta_deg: self.step_theta_deg * f,
+            step_r: self.step_r * f,
+            step_phi_deg: self.step_phi_deg * f,
+            r_floor: self.r_floor * f,
+            step_levels: 1,
+            ..self.clone()
+        }
+    }
+
+    /// D_theta in radians.
+    pub fn step_theta(&self) -> f64 {
+        self.step_theta_deg.to_radians()
+    }
+
+    /// D_phi in radians.
+    pub fn step_phi(&self) -> f64 {
+        self.step_phi_deg.to_radians()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid() {
+        Params::calibrated().validate().unwrap();
+        Params::paper().validate().unwrap();
+    }
+
+    #[test]
+    fn paper_preset_is_the_papers() {
+        let p = Params::paper();
+        assert_eq!(p.symbols, 32);
+        assert_eq!(p.step_theta_deg, 60.0);
+        assert_eq!(p.step_r, 0.004);
+        assert_eq!(p.alpha_theta, 0.80);
+        assert_eq!(p.alpha_r, 0.99);
+        assert_eq!(p.normalization, Normalization::EdgeLength);
+    }
+
+    #[test]
+    fn ranges_are_checked() {
+        let cases: Vec<(&str, Box<dyn Fn(&mut Params)>)> = vec![
+            ("symbols", Box::new(|p| p.symbols = 1)),
+            ("symbols", Box::new(|p| p.symbols = 257)),
+            ("step_theta_deg", Box::new(|p| p.step_theta_deg = 0.0)),
+            ("step_theta_deg", Box::new(|p| p.step_theta_deg = f64::NAN)),
+            ("step_r", Box::new(|p| p.step_r = -1.0)),
+            ("alpha_theta", Box::new(|p| p.alpha_theta = 0.2)),
+            ("alpha_r", Box::new(|p| p.alpha_r = 1.5)),
+            ("bins", Box::new(|p| p.bins = 0)),
+            ("gr_max", Box::new(|p| p.gr_max = p.gr_min)),
+            ("r_floor", Box::new(|p| p.r_floor = 0.9)),
+            ("tolerance_factor", Box::new(|p| p.tolerance_factor = 0.5)),
+            ("step_levels", Box::new(|p| p.step_levels = 0)),
+            ("step_levels", Box::new(|p| p.step_levels = 17)),
+        ];
+        for (name, f) in cases {
+            let mut p = Params::calibrated();
+            f(&mut p);
+            match p.validate() {
+                Err(Error::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+                other => panic!("{name}: expected InvalidParameter, got {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,353 @@
+//! Embedding: theta first (its nearest code word fixes the symbol s_i), then r
+//! (and phi) constrained to s_i. The coefficient c_i is rotated about the
+//! midpoint of e_i in the plane of (c_i, e_i) and rescaled; only odd vertices
+//! move. Each new position is rounded to the target precision and decoded again
+//! exactly as [`crate::verify`] would; an edge that fails gets another placement
+//! (exact code word, a neighbouring code word, a neighbouring grid point).
+
+use crate::error::{Error, Result};
+use crate::keys::{DerivedKeys, KeySet};
+use crate::mesh::Mesh;
+use crate::params::{Params, Precision, Primitives};
+use crate::primitives::{acute_angle, bin_of, frame, measure, EdgeFrame};
+use crate::quantizer::{compensate, Lattice};
+use crate::report::{SealStats, Steps};
+use crate::subdivision::decompose_parts;
+use crate::topology::Topology;
+use crate::wavelet::v3;
+use glam::DVec3;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// A decoded value must sit at least this fraction of half a cell inside its cell.
+const SEAL_MARGIN: f64 = 0.02;
+
+/// Seal `mesh` in place. On error the mesh is left exactly as it was.
+///
+/// Positions are rounded to `params.target_precision` (even vertices included,
+/// by at most half a unit in the last place) so that the result is exactly what
+/// a float32 (or float64) store keeps, and the seal verifies from that store.
+pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats> {
+    params.validate()?;
+    let target = params.target_precision;
+    let input = mesh.positions();
+    let pos: Vec<[f64; 3]> = input.iter().map(|p| round3(*p, target)).collect();
+    let tris = mesh.triangles();
+    let topo = Topology::build(pos.len(), tris)?;
+    let dec = decompose_parts(&pos, tris, &topo)?;
+    let derived = keys.derive(params);
+    let want_phi = params.primitives == Primitives::Three;
+    let step_level = if params.step_levels > 1 {
+        choose_level(&pos, &dec, params)
+    } else {
+        0
+    };
+    let params = &params.level(step_level);
+
+    let mut out = pos.clone();
+    let mut resealed = 0;
+    let mut with_phi = 0;
+    for edge in &dec.edges {
+        let f = frame(&pos, edge, params, want_phi, &|_| 0.0);
+        let c = v3(pos[edge.odd as usize]) - f.mid;
+        let placed = place_edge(c, &f, &derived, params).ok_or_else(|| {
+            Error::SealFailed(format!(
+                "no placement of odd vertex {} (coarse edge {}-{}) decodes after rounding to {:?}: \
+                 the coordinates are too large for the edge length at this precision",
+                edge.odd, edge.a, edge.b, target
+            ))
+        })?;
+        out[edge.odd as usize] = placed.position;
+        resealed += placed.retried as usize;
+        with_phi += placed.phi as usize;
+    }
+
+    let diagonal = mesh.diagonal();
+    let (mut max, mut sum, mut sum2) = (0.0f64, 0.0, 0.0);
+    for (p, q) in input.iter().zip(&out) {
+        let d = (v3(*p) - v3(*q)).length();
+        max = max.max(d);
+        sum += d;
+        sum2 += d * d;
+    }
+    let n = out.len() as f64;
+    let scale = if diagonal > 0.0 { 1.0 / diagonal } else { 0.0 };
+    let stats = SealStats {
+        edges_sealed: dec.edges.len(),
+        edges_resealed: resealed,
+        edges_with_phi: with_phi,
+        max_displacement: max * scale,
+        rms_displacement: (sum2 / n).sqrt() * scale,
+        mean_displacement: sum / n * scale,
+        diagonal,
+        precision: target,
+        primitives: params.primitives,
+        step_level,
+        steps: Steps::of(params),
+        tie_broken_components: dec.tie_broken_components,
+    };
+    mesh.set_positions(out, target)?;
+    Ok(stats)
+}
+
+/// Cells of r must be at least this many times the r tolerance (at the
+/// sealed placement) on [`BUDGET_QUANTILE`] of the edges.
+const BUDGET_RATIO: f64 = 4.0;
+const BUDGET_QUANTILE: f64 = 0.9;
+
+/// The finest ladder level whose r cells stay well above what rounding at the
+/// target precision (with the verifier's safety factor) can move r.
+fn choose_level(pos: &[[f64; 3]], dec: &crate::Decomposition, params: &Params) -> u32 {
+    let factor = params.tolerance_factor * params.target_precision.unit_roundoff();
+    let delta = |v: u32| factor * v3(pos[v as usize]).length();
+    let mut tol: Vec<f64> = dec
+        .edges
+        .iter()
+        .map(|e| {
+            let f = frame(pos, e, params, false, &delta);
+            let ms = measure(v3(pos[e.odd as usize]) - f.mid, delta(e.odd), &f, params);
+            0.5 * (ms.r_hi - ms.r_lo)
+        })
+        .collect();
+    if tol.is_empty() {
+        return 0;
+    }
+    let i = ((tol.len() - 1) as f64 * BUDGET_QUANTILE) as usize;
+    let (_, q, _) = tol.select_nth_unstable_by(i, f64::total_cmp);
+    let q = *q;
+    let mut k = 0;
+    while k + 1 < params.step_levels {
+        let cell = params.step_r * f64::powi(2.0, -(k as i32 + 1)) / params.symbols as f64;
+        if cell < BUDGET_RATIO * q {
+            break;
+        }
+        k += 1;
+    }
+    k
+}
+
+#[inline]
+pub(crate) fn round3(p: [f64; 3], prec: Precision) -> [f64; 3] {
+    [prec.round(p[0]), prec.round(p[1]), prec.round(p[2])]
+}
+
+/// The next representable value after x toward +inf (dir 1) or -inf (dir -1).
+fn grid_step(x: f64, dir: i32, prec: Precision) -> f64 {
+    match prec {
+        Precision::F32 => {
+            let y = x as f32;
+            let up = dir > 0;
+            let bits = y.to_bits();
+            let next = if y == 0.0 {
+                if up {
+                    f32::from_bits(1)
+                } else {
+                    -f32::from_bits(1)
+                }
+            } else if (y > 0.0) == up {
+                f32::from_bits(bits + 1)
+            } else {
+                f32::from_bits(bits - 1)
+            };
+            next as f64
+        }
+        Precision::F64 => {
+            let up = dir > 0;
+            let bits = x.to_bits();
+            if x == 0.0 {
+                if up {
+                    f64::from_bits(1)
+                } else {
+                    -f64::from_bits(1)
+                }
+            } else if (x > 0.0) == up {
+                f64::from_bits(bits + 1)
+            } else {
+                f64::from_bits(bits - 1)
+            }
+        }
+    }
+}
+
+struct Placed {
+    position: [f64; 3],
+    retried: bool,
+    phi: bool,
+}
+
+/// Lattices of the three primitives for one edge's bin.
+pub(crate) struct EdgeLattices {
+    pub theta: Lattice,
+    pub r: Lattice,
+    pub phi: Lattice,
+}
+
+pub(crate) fn lattices(bin: usize, keys: &DerivedKeys, params: &Params) -> EdgeLattices {
+    let m = params.symbols;
+    EdgeLattices {
+        theta: Lattice::new(
+            params.step_theta(),
+            m,
+            keys.theta.dither_of_bin(bin),
+            0.0,
+            FRAC_PI_2,
+        ),
+        r: Lattice::new(
+            params.step_r,
+            m,
+            keys.r.dither_of_bin(bin),
+            0.0,
+            f64::INFINITY,
+        ),
+        phi: Lattice::new(params.step_phi(), m, keys.phi.dither_of_bin(bin), 0.0, PI),
+    }
+}
+
+/// A unit vector orthogonal to unit `ehat`, for coefficients with no plane of their own.
+fn fallback_perp(ehat: DVec3, f: &EdgeFrame) -> DVec3 {
+    let n = f.n_perp.length();
+    if n > 1e-9 {
+        return f.n_perp / n;
+    }
+    let a = ehat.abs();
+    let axis = if a.x <= a.y && a.x <= a.z {
+        DVec3::X
+    } else if a.y <= a.z {
+        DVec3::Y
+    } else {
+        DVec3::Z
+    };
+    ehat.cross(axis).normalize()
+}
+
+fn place_edge(c: DVec3, f: &EdgeFrame, keys: &DerivedKeys, params: &Params) -> Option<Placed> {
+    let prec = params.target_precision;
+    let lat = lattices(bin_of(f.gr, params), keys, params);
+    let ehat = f.e / f.len_e;
+    let along = c.dot(ehat);
+    let es = if along >= 0.0 { ehat } else { -ehat };
+    let c_perp = c - ehat * along;
+    let cp = c_perp.length();
+    let w = if cp > 1e-12 * f.l {
+        c_perp / cp
+    } else {
+        fallback_perp(ehat, f)
+    };
+    let theta = acute_angle(c, f.e);
+    let r = c.length() / f.l;
+    let use_phi = f.normals_ok;
+    let (nhat, bhat, side, phi0) = if use_phi {
+        let nhat = f.n_perp / f.n_perp.length();
+        let bhat = ehat.cross(nhat);
+        let side = if w.dot(bhat) >= 0.0 { 1.0 } else { -1.0 };
+        (nhat, bhat, side, w.dot(nhat).clamp(-1.0, 1.0).acos())
+    } else {
+        (DVec3::ZERO, DVec3::ZERO, 1.0, 0.0)
+    };
+
+    let m = params.symbols as i64;
+    let j0 = lat.theta.nearest(theta);
+    // (theta code word, r code word shift in periods, exact code words?)
+    let attempts: [(i64, i64, bool); 7] = [
+        (j0, 0, false),
+        (j0, 0, true),
+        (j0, 1, true),
+        (j0, -1, true),
+        (j0 + 1, 0, true),
+        (j0 - 1, 0, true),
+        (j0, 2, true),
+    ];
+    for (n, &(jt, shift, exact)) in attempts.iter().enumerate() {
+        if jt < lat.theta.j_lo || jt > lat.theta.j_hi {
+            continue;
+        }
+        let alpha = |a: f64| if exact { 1.0 } else { a };
+        let s = keys.theta.symbol_of_class[lat.theta.class(jt) as usize];
+        let t_new = compensate(theta, lat.theta.value(jt), alpha(params.alpha_theta));
+        let jr = lat
+            .r
+            .nearest_of_class(r, keys.r.class_of_symbol[s as usize], params.r_floor)
+            + shift * m;
+        if lat.r.value(jr) < params.r_floor.max(0.0) {
+            continue;
+        }
+        let r_new = compensate(r, lat.r.value(jr), alpha(params.alpha_r))
+            .max(lat.r.value(jr).min(r.max(0.0)));
+        let (dir, jp) = if use_phi {
+            let jp = lat
+                .phi
+                .nearest_of_class(phi0, keys.phi.class_of_symbol[s as usize], 0.0);
+            let p_new = compensate(phi0, lat.phi.value(jp), alpha(params.alpha_phi));
+            (nhat * p_new.cos() + bhat * (side * p_new.sin()), jp)
+        } else {
+            (w, 0)
+        };
+        let c_new = (es * t_new.cos() + dir * t_new.sin()) * (r_new * f.l);
+        let p = round3((f.mid + c_new).to_array(), prec);
+        let ok = |q: [f64; 3]| decodes(v3(q) - f.mid, f, &lat, jt, jr, jp, use_phi, params);
+        if ok(p) {
+            return Some(Placed {
+                position: p,
+                retried: n > 0,
+                phi: use_phi,
+            });
+        }
+        // Neighbouring grid points.
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if dx == 0 && dy == 0 && dz == 0 {
+                        continue;
+                    }
+                    let mut q = p;
+                    for (k, d) in [dx, dy, dz].into_iter().enumerate() {
+                        if d != 0 {
+                            q[k] = grid_step(q[k], d, prec);
+                        }
+                    }
+                    if ok(q) {
+                        return Some(Placed {
+                            position: q,
+                            retried: true,
+                            phi: use_phi,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Does coefficient `c` decode (strictly, with a margin) to the intended code words?
+#[allow(clippy::too_many_arguments)]
+fn decodes(
+    c: DVec3,
+    f: &EdgeFrame,
+    lat: &EdgeLattices,
+    jt: i64,
+    jr: i64,
+    jp: i64,
+    phi: bool,
+    params: &Params,
+) -> bool {
+    let ms = measure(c, 0.0, f, params);
+    let kt = lat.theta.nearest(ms.theta);
+    let kr = lat.r.nearest(ms.r);
+    if kt != jt
+        || kr != jr
+        || lat.theta.margin(ms.theta, kt) < SEAL_MARGIN
+        || lat.r.margin(ms.r, kr) < SEAL_MARGIN
+    {
+        return false;
+    }
+    if phi && ms.phi_strict {
+        let Some((v, _, _)) = ms.phi else {
+            return false;
+        };
+        let kp = lat.phi.nearest(v);
+        if kp != jp || lat.phi.margin(v, kp) < SEAL_MARGIN {
+            return false;
+        }
+    }
+    true
+}

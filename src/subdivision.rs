@@ -1,0 +1,551 @@
+//! Recovery of one level of 1-to-4 subdivision connectivity from the faces alone.
+//!
+//! In a 1-to-4 split of a coarse triangle (A, B, C) with edge midpoints ab, bc,
+//! ca, the four fine faces are three *corner* faces (A, ab, ca), (ab, B, bc),
+//! (ca, bc, C), each with one even vertex, and one *central* face (ab, bc, ca).
+//! Knowing the role of one face fixes the role of every face of its component:
+//! a central face's three neighbours are corners whose even vertex is the one
+//! off the shared edge; a corner's neighbour across its odd-odd edge is central,
+//! and its neighbours across the two edges at its even vertex are corners with
+//! the same even vertex. So a component has at most four labelings (the seed face
+//! is central, or a corner with its even vertex at one of its three corners); we
+//! propagate each and keep those that are consistent. The set of valid labelings
+//! does not depend on the seed, the vertex order, the face order or the rotation
+//! of face indices, and neither does the result.
+//!
+//! # Tie rule
+//! Where more than one labeling is valid (e.g. every vertex of valence 6, as on a
+//! regular torus: four labelings, and no geometric signal reliably separates
+//! them), the keyless [`decompose`] takes the labeling with the smallest wavelet
+//! energy `sum |c_i|^2 / sum |e_i|^2`, summed in a canonical order (so the choice
+//! is invariant to vertex and face order and to similarity transforms), and the
+//! other labelings are kept as alternatives. Sealing uses that choice.
+//! Verification (which has the key) tries every alternative of an ambiguous
+//! component and keeps the one under which the most coarse edges are valid: on
+//! a sealed mesh that is the sealed labeling (all edges valid, against about
+//! 1/M for any other), so the choice is the same before and after sealing, and
+//! after any similarity transform or reordering.
+
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::topology::{Topology, NONE};
+
+/// One coarse edge e_i = (a, b) of M1 and its odd vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CoarseEdge {
+    /// Even end points (fine-mesh vertex indices); a -> b follows the winding of `tris[0]`.
+    pub a: u32,
+    pub b: u32,
+    /// The odd vertex inserted on this edge.
+    pub odd: u32,
+    /// Incident coarse triangles (index into `coarse_triangles`), `NONE` on a boundary.
+    pub tris: [u32; 2],
+    /// The coarse vertex opposite the edge in each incident coarse triangle.
+    pub opp: [u32; 2],
+}
+
+impl CoarseEdge {
+    pub fn is_boundary(&self) -> bool {
+        self.tris[1] == NONE
+    }
+}
+
+/// The decomposition M0 -> (M1, odd vertices).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decomposition {
+    /// Per fine vertex: kept in M1 (even) or inserted (odd).
+    pub is_even: Vec<bool>,
+    /// Coarse edges, sorted by their odd vertex index.
+    pub edges: Vec<CoarseEdge>,
+    /// Coarse triangles in fine-mesh vertex indices, with the fine mesh's winding.
+    pub coarse_triangles: Vec<[u32; 3]>,
+    /// Connected components of the fine mesh.
+    pub components: usize,
+    /// Components with more than one valid labeling (chosen by the tie rule).
+    pub tie_broken_components: usize,
+    /// Face roles of the chosen labeling (internal).
+    pub(crate) roles: Vec<u8>,
+    /// The valid labelings of each ambiguous component, lowest energy first.
+    pub(crate) alternatives: Vec<Alternative>,
+}
+
+/// All valid labelings of one ambiguous component.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Alternative {
+    pub faces: Vec<u32>,
+    pub options: Vec<Vec<u8>>,
+}
+
+impl Decomposition {
+    /// Number of valid labelings of each ambiguous component.
+    pub fn alternative_counts(&self) -> Vec<usize> {
+        self.alternatives.iter().map(|a| a.options.len()).collect()
+    }
+
+    /// The decomposition with option `choice[i]` for ambiguous component i.
+    pub(crate) fn with_choice(
+        &self,
+        positions: &[[f64; 3]],
+        tris: &[[u32; 3]],
+        topo: &Topology,
+        choice: &[usize],
+    ) -> Result<Decomposition> {
+        let mut role = self.roles.clone();
+        for (alt, &c) in self.alternatives.iter().zip(choice) {
+            for (i, &f) in alt.faces.iter().enumerate() {
+                role[f as usize] = alt.options[c][i];
+            }
+        }
+        build_output(
+            positions,
+            tris,
+            topo,
+            role,
+            self.components,
+            self.alternatives.clone(),
+        )
+    }
+
+    pub fn even_count(&self) -> usize {
+        self.is_even.iter().filter(|&&e| e).count()
+    }
+}
+
+const UNSET: u8 = 0;
+const CENTER: u8 = 1;
+/// Corner face whose even vertex is at corner k has role CORNER + k.
+const CORNER: u8 = 2;
+
+const L_UNSET: u8 = 0;
+const L_EVEN: u8 = 1;
+const L_ODD: u8 = 2;
+
+/// Recover the decomposition of a mesh (validates topology first).
+pub fn decompose(mesh: &Mesh) -> Result<Decomposition> {
+    let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    decompose_with(mesh, &topo)
+}
+
+/// Same, with a topology already built for this mesh.
+pub fn decompose_with(mesh: &Mesh, topo: &Topology) -> Result<Decomposition> {
+    decompose_parts(mesh.positions(), mesh.triangles(), topo)
+}
+
+/// Same, from raw positions and triangles (already validated) and their topology.
+pub fn decompose_parts(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+) -> Result<Decomposition> {
+    let nv = positions.len();
+    let (comp, ncomp) = topo.face_components();
+
+    // A vertex can be odd only with valence 6 inside or 4 (three faces) on a border.
+    let mut on_border = vec![false; nv];
+    for (f, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            if topo.adj[f][k] == NONE {
+                on_border[t[k] as usize] = true;
+                on_border[t[(k + 1) % 3] as usize] = true;
+            }
+        }
+    }
+    let can_be_odd: Vec<bool> = (0..nv)
+        .map(|v| {
+            let n = topo.faces_of(v as u32).len();
+            if on_border[v] {
+                n == 3
+            } else {
+                n == 6
+            }
+        })
+        .collect();
+
+    // Faces of each component, in face order (CSR by counting sort).
+    let mut comp_start = vec![0usize; ncomp + 1];
+    for &c in &comp {
+        comp_start[c as usize + 1] += 1;
+    }
+    for c in 0..ncomp {
+        comp_start[c + 1] += comp_start[c];
+    }
+    let mut comp_faces = vec![0u32; tris.len()];
+    let mut fill = comp_start.clone();
+    for (f, &c) in comp.iter().enumerate() {
+        comp_faces[fill[c as usize]] = f as u32;
+        fill[c as usize] += 1;
+    }
+
+    let mut role = vec![UNSET; tris.len()];
+    let mut label = vec![L_UNSET; nv];
+    let mut alternatives = Vec::new();
+    let mut scratch = Scratch::default();
+
+    for c in 0..ncomp {
+        let faces = &comp_faces[comp_start[c]..comp_start[c + 1]];
+        precheck(c, faces, tris, &can_be_odd)?;
+        let seed = faces[0];
+        let mut valid: Vec<(u8, Vec<u8>)> = Vec::new();
+        let mut best_failure: (usize, String) = (0, String::new());
+        for hyp in [CENTER, CORNER, CORNER + 1, CORNER + 2] {
+            match propagate(
+                seed,
+                hyp,
+                tris,
+                topo,
+                &can_be_odd,
+                &mut role,
+                &mut label,
+                &mut scratch,
+            ) {
+                Ok(()) => {
+                    let roles: Vec<u8> = faces.iter().map(|&f| role[f as usize]).collect();
+                    valid.push((hyp, roles));
+                }
+                Err((reached, why)) => {
+                    if reached >= best_failure.0 {
+                        best_failure = (reached, why);
+                    }
+                }
+            }
+            // Reset what this hypothesis touched.
+            for &f in &scratch.faces {
+                role[f as usize] = UNSET;
+            }
+            for &v in &scratch.verts {
+                label[v as usize] = L_UNSET;
+            }
+        }
+        let chosen = match valid.len() {
+            0 => {
+                return Err(Error::NotSemiRegular(format!(
+                    "component {c} ({} faces, containing face {seed}): no consistent 1-to-4 labeling: {}",
+                    faces.len(),
+                    best_failure.1
+                )))
+            }
+            1 => valid.pop().unwrap().1,
+            _ => {
+                let mut scored: Vec<(f64, Vec<u8>)> = valid
+                    .into_iter()
+                    .map(|(_, roles)| (labeling_energy(faces, &roles, tris, positions), roles))
+                    .collect();
+                scored.sort_by(|x, y| x.0.total_cmp(&y.0));
+                let options: Vec<Vec<u8>> = scored.into_iter().map(|(_, r)| r).collect();
+                let first = options[0].clone();
+                alternatives.push(Alternative { faces: faces.to_vec(), options });
+                first
+            }
+        };
+        for (i, &f) in faces.iter().enumerate() {
+            role[f as usize] = chosen[i];
+        }
+    }
+    build_output(positions, tris, topo, role, ncomp, alternatives)
+}
+
+#[derive(Default)]
+struct Scratch {
+    faces: Vec<u32>,
+    verts: Vec<u32>,
+    queue: Vec<u32>,
+}
+
+fn precheck(c: usize, faces: &[u32], tris: &[[u32; 3]], can_be_odd: &[bool]) -> Result<()> {
+    if faces.len() % 4 != 0 {
+        return Err(Error::NotSemiRegular(format!(
+            "component {c} has {} faces, not a multiple of 4",
+            faces.len()
+        )));
+    }
+    for &f in faces {
+        let t = tris[f as usize];
+        for k in 0..3 {
+            let (u, v) = (t[k], t[(k + 1) % 3]);
+            if !can_be_odd[u as usize] && !can_be_odd[v as usize] {
+                return Err(Error::NotSemiRegular(format!(
+                    "irregular vertices {} and {} are adjacent (an odd vertex has valence 6, or 4 on a border, \
+                     and even vertices are never adjacent)",
+                    u.min(v),
+                    u.max(v)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn corner_of(t: &[u32; 3], v: u32) -> usize {
+    if t[0] == v {
+        0
+    } else if t[1] == v {
+        1
+    } else {
+        2
+    }
+}
+
+/// Propagate one hypothesis over a component. On failure: (faces reached, reason).
+#[allow(clippy::too_many_arguments)]
+fn propagate(
+    seed: u32,
+    hyp: u8,
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    can_be_odd: &[bool],
+    role: &mut [u8],
+    label: &mut [u8],
+    s: &mut Scratch,
+) -> std::result::Result<(), (usize, String)> {
+    s.faces.clear();
+    s.verts.clear();
+    s.queue.clear();
+    role[seed as usize] = hyp;
+    s.faces.push(seed);
+    s.queue.push(seed);
+
+    macro_rules! fail {
+        ($($t:tt)*) => { return Err((s.faces.len(), format!($($t)*))) };
+    }
+    macro_rules! set_label {
+        ($v:expr, $l:expr) => {{
+            let v = $v;
+            let cur = label[v as usize];
+            if cur == L_UNSET {
+                if $l == L_ODD && !can_be_odd[v as usize] {
+                    fail!("vertex {v} would be odd but its valence is not 6 (4 on a border)");
+                }
+                label[v as usize] = $l;
+                s.verts.push(v);
+            } else if cur != $l {
+                fail!("vertex {v} would be both even and odd");
+            }
+        }};
+    }
+    macro_rules! assign {
+        ($g:expr, $r:expr) => {{
+            let g = $g;
+            let r = $r;
+            let cur = role[g as usize];
+            if cur == UNSET {
+                role[g as usize] = r;
+                s.faces.push(g);
+                s.queue.push(g);
+            } else if cur != r {
+                fail!(
+                    "face {g} would be both {} and {}",
+                    role_name(cur),
+                    role_name(r)
+                );
+            }
+        }};
+    }
+
+    while let Some(f) = s.queue.pop() {
+        let t = tris[f as usize];
+        let r = role[f as usize];
+        if r == CENTER {
+            for k in 0..3 {
+                set_label!(t[k], L_ODD);
+                let g = topo.adj[f as usize][k];
+                if g == NONE {
+                    fail!("face {f} would be central but touches the border");
+                }
+                let h = tris[g as usize];
+                let far = (0..3)
+                    .find(|&i| h[i] != t[k] && h[i] != t[(k + 1) % 3])
+                    .unwrap();
+                assign!(g, CORNER + far as u8);
+            }
+        } else {
+            let k = (r - CORNER) as usize;
+            let even = t[k];
+            set_label!(even, L_EVEN);
+            set_label!(t[(k + 1) % 3], L_ODD);
+            set_label!(t[(k + 2) % 3], L_ODD);
+            let g = topo.adj[f as usize][(k + 1) % 3];
+            if g == NONE {
+                fail!("face {f} would be a corner face whose odd-odd edge is on the border");
+            }
+            assign!(g, CENTER);
+            for e in [k, (k + 2) % 3] {
+                let g = topo.adj[f as usize][e];
+                if g != NONE {
+                    let c = corner_of(&tris[g as usize], even);
+                    assign!(g, CORNER + c as u8);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn role_name(r: u8) -> &'static str {
+    if r == CENTER {
+        "central"
+    } else {
+        "a corner with another even vertex"
+    }
+}
+
+/// sum |c|^2 / sum |e|^2 over the coarse edges of one labeling (each odd vertex
+/// once, from the corner faces that hold it at corner k+1).
+fn labeling_energy(faces: &[u32], roles: &[u8], tris: &[[u32; 3]], pos: &[[f64; 3]]) -> f64 {
+    // Each odd vertex o = t[k+1] of corner face (even a = t[k]) lies on edge (a, b)
+    // where b is the even vertex of the corner face across edge (t[k], t[k+1]),
+    // i.e. the other end. Collect (a, o) pairs and join them per o.
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(faces.len());
+    for (i, &f) in faces.iter().enumerate() {
+        let r = roles[i];
+        if r >= CORNER {
+            let k = (r - CORNER) as usize;
+            let t = tris[f as usize];
+            pairs.push((t[(k + 1) % 3], t[k]));
+            pairs.push((t[(k + 2) % 3], t[k]));
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    // Per-edge terms, summed in sorted order so the float result does not
+    // depend on face or vertex order.
+    let mut terms: Vec<(f64, f64)> = Vec::with_capacity(pairs.len() / 2);
+    let mut i = 0;
+    while i + 1 < pairs.len() {
+        if pairs[i].0 == pairs[i + 1].0 {
+            let o = pos[pairs[i].0 as usize];
+            let a = pos[pairs[i].1 as usize];
+            let b = pos[pairs[i + 1].1 as usize];
+            let mut c2 = 0.0;
+            let mut e2 = 0.0;
+            for k in 0..3 {
+                let m = 0.5 * (a[k] + b[k]);
+                c2 += (o[k] - m) * (o[k] - m);
+                e2 += (b[k] - a[k]) * (b[k] - a[k]);
+            }
+            terms.push((c2, e2));
+            i += 2;
+        } else {
+            i += 1;
+        }
+    }
+    terms.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    let num: f64 = terms.iter().map(|t| t.0).sum();
+    let den: f64 = terms.iter().map(|t| t.1).sum();
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+fn build_output(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    role: Vec<u8>,
+    components: usize,
+    alternatives: Vec<Alternative>,
+) -> Result<Decomposition> {
+    let nv = positions.len();
+    let mut is_even = vec![false; nv];
+    for (f, &r) in role.iter().enumerate() {
+        if r >= CORNER {
+            is_even[tris[f][(r - CORNER) as usize] as usize] = true;
+        }
+    }
+    let mut edge_of_odd = vec![NONE; nv];
+    let mut n_odd = 0u32;
+    for v in 0..nv {
+        if !is_even[v] {
+            edge_of_odd[v] = n_odd;
+            n_odd += 1;
+        }
+    }
+    let mut edges = vec![
+        CoarseEdge {
+            a: NONE,
+            b: NONE,
+            odd: 0,
+            tris: [NONE; 2],
+            opp: [NONE; 2]
+        };
+        n_odd as usize
+    ];
+    for v in 0..nv {
+        if !is_even[v] {
+            edges[edge_of_odd[v] as usize].odd = v as u32;
+        }
+    }
+    let mut coarse_triangles = Vec::with_capacity(tris.len() / 4);
+    for (f, &r) in role.iter().enumerate() {
+        if r != CENTER {
+            continue;
+        }
+        let t = tris[f];
+        // Even vertex across each edge (t[k], t[k+1]) of the central face.
+        let mut across = [0u32; 3];
+        for k in 0..3 {
+            let g = topo.adj[f][k] as usize;
+            let gr = role[g];
+            across[k] = tris[g][(gr - CORNER) as usize];
+        }
+        // (A, B, C) = (across edge 2, across edge 0, across edge 1); o_AB = t[0], o_BC = t[1], o_CA = t[2].
+        let (a, b, c) = (across[2], across[0], across[1]);
+        if a == b || b == c || c == a {
+            return Err(Error::NotSemiRegular(format!(
+                "the coarse triangle of central face {f} repeats vertex {}",
+                if a == b || a == c { a } else { b }
+            )));
+        }
+        let ti = coarse_triangles.len() as u32;
+        coarse_triangles.push([a, b, c]);
+        for (o, (p, q, opp)) in [(t[0], (a, b, c)), (t[1], (b, c, a)), (t[2], (c, a, b))] {
+            let e = &mut edges[edge_of_odd[o as usize] as usize];
+            if e.tris[0] == NONE {
+                e.a = p;
+                e.b = q;
+                e.tris[0] = ti;
+                e.opp[0] = opp;
+            } else if e.tris[1] == NONE && e.a == q && e.b == p {
+                e.tris[1] = ti;
+                e.opp[1] = opp;
+            } else {
+                return Err(Error::NotSemiRegular(format!(
+                    "odd vertex {o} does not lie between exactly two even vertices that are opposite in its ring"
+                )));
+            }
+        }
+    }
+    for e in &edges {
+        if e.tris[0] == NONE {
+            return Err(Error::NotSemiRegular(format!(
+                "odd vertex {} belongs to no coarse triangle",
+                e.odd
+            )));
+        }
+        let border = topo.faces_of(e.odd).len() == 3;
+        if border != e.is_boundary() {
+            return Err(Error::NotSemiRegular(format!(
+                "odd vertex {} is {} the border but its coarse edge is not",
+                e.odd,
+                if border { "on" } else { "off" }
+            )));
+        }
+        let (pa, pb) = (positions[e.a as usize], positions[e.b as usize]);
+        if pa == pb {
+            return Err(Error::ZeroLengthCoarseEdge {
+                a: e.a.min(e.b),
+                b: e.a.max(e.b),
+            });
+        }
+    }
+    Ok(Decomposition {
+        is_even,
+        edges,
+        coarse_triangles,
+        components,
+        tie_broken_components: alternatives.len(),
+        roles: role,
+        alternatives,
+    })
+}

@@ -1,0 +1,290 @@
+//! Blind verification: decompose, re-derive the code books, extract the symbols
+//! of every primitive; an edge is valid when they agree. Odd vertices take their
+//! edge's validity; an even vertex is invalid when any incident coarse edge is.
+//!
+//! Precision-aware mode: every vertex may be off its exact position by
+//! `tolerance_factor * u * |p|` (u the unit round-off of the mesh's effective
+//! storage precision). Each primitive then gives an interval, each interval a
+//! set of candidate symbols, and the edge is valid when the sets intersect for
+//! some dither bin the gr interval reaches. At the sealed placement the
+//! intervals are about 1% of a cell, so fragility is kept; far from the origin
+//! they grow exactly as the float grid does.
+
+use crate::error::Result;
+use crate::keys::{DerivedKeys, KeySet};
+use crate::mesh::Mesh;
+use crate::params::{Params, Primitives};
+use crate::primitives::{bin_of, frame, measure};
+use crate::quantizer::{symbols_of, ClassRange, SymbolSet};
+use crate::report::{Region, Report};
+use crate::seal::lattices;
+use crate::subdivision::{decompose_with, Decomposition};
+use crate::topology::Topology;
+use crate::wavelet::v3;
+
+/// Beyond this many dither bins in a gr interval the edge cannot be judged and
+/// counts as valid (only reachable on degenerate coarse triangles).
+const MAX_BINS: usize = 64;
+
+/// Verify `mesh` against `keys` and `params` (the seal's).
+pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+    params.validate()?;
+    let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    let mut dec = decompose_with(mesh, &topo)?;
+    let precision = mesh.effective_precision();
+    let pos = mesh.positions();
+    let factor = if params.precision_aware {
+        params.tolerance_factor * precision.unit_roundoff()
+    } else {
+        0.0
+    };
+    let delta = |v: u32| factor * v3(pos[v as usize]).length();
+    let derived = keys.derive(params);
+    let levels = params.step_levels;
+    let at: Vec<Params> = (0..levels).map(|k| params.level(k)).collect();
+    // Sampled validity count under each ladder level; the best level and count.
+    let best_level = |d: &Decomposition| -> (u32, usize) {
+        if levels == 1 {
+            return (0, 0);
+        }
+        let stride = (d.edges.len() / SAMPLE_EDGES).max(1);
+        (0..levels)
+            .map(|k| {
+                (
+                    k,
+                    edge_validity(pos, d, &at[k as usize], &derived, &delta, stride).valid_count(),
+                )
+            })
+            .fold((0, 0), |best, x| if x.1 > best.1 { x } else { best })
+    };
+    let full =
+        |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta, 1);
+
+    let (mut level, mut best_count) = best_level(&dec);
+    if !dec.alternatives.is_empty() {
+        // Tie rule with the key: per ambiguous component, the labeling under which
+        // the most edges are valid (components are independent, so one at a time).
+        if levels == 1 {
+            best_count = full(&dec, 0).valid_count();
+        }
+        let mut choice = vec![0usize; dec.alternatives.len()];
+        for i in 0..choice.len() {
+            let mut best = 0;
+            for o in 1..dec.alternatives[i].options.len() {
+                choice[i] = o;
+                let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
+                    continue;
+                };
+                let (k, count) = if levels == 1 {
+                    (0, full(&d, 0).valid_count())
+                } else {
+                    best_level(&d)
+                };
+                if count > best_count {
+                    best_count = count;
+                    best = o;
+                    level = k;
+                }
+            }
+            choice[i] = best;
+        }
+        if choice.iter().any(|&c| c != 0) {
+            dec = dec.with_choice(pos, mesh.triangles(), &topo, &choice)?;
+        }
+    }
+    let result = full(&dec, level);
+    Ok(build_report(
+        mesh,
+        dec,
+        result,
+        precision,
+        &at[level as usize],
+        level,
+    ))
+}
+
+/// Edges sampled per ladder level when looking for the seal's level.
+const SAMPLE_EDGES: usize = 2048;
+
+struct EdgeResults {
+    valid: Vec<bool>,
+    needing_tolerance: usize,
+    without_phi: usize,
+}
+
+impl EdgeResults {
+    fn valid_count(&self) -> usize {
+        self.valid.iter().filter(|&&v| v).count()
+    }
+}
+
+fn edge_validity(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    params: &Params,
+    derived: &DerivedKeys,
+    delta: &impl Fn(u32) -> f64,
+    stride: usize,
+) -> EdgeResults {
+    let want_phi = params.primitives == Primitives::Three;
+    let tolerant = params.precision_aware;
+    let mut valid = Vec::with_capacity(dec.edges.len());
+    let mut needing_tolerance = 0;
+    let mut without_phi = 0;
+    for edge in dec.edges.iter().step_by(stride) {
+        let f = frame(pos, edge, params, want_phi, delta);
+        let c = v3(pos[edge.odd as usize]) - f.mid;
+        let ms = measure(c, delta(edge.odd), &f, params);
+        if want_phi && ms.phi.is_none() {
+            without_phi += 1;
+        }
+        let (b_lo, b_hi) = (bin_of(f.gr_lo, params), bin_of(f.gr_hi, params));
+        let ok = if b_hi - b_lo >= MAX_BINS {
+            true
+        } else {
+            (b_lo..=b_hi).any(|b| {
+                let lat = lattices(b, derived, params);
+                let mut set = symbols_of(
+                    lat.theta.classes_in(ms.theta_lo, ms.theta_hi),
+                    &lat.theta,
+                    &derived.theta.symbol_of_class,
+                );
+                set = set.intersect(&symbols_of(
+                    lat.r.classes_in(ms.r_lo, ms.r_hi),
+                    &lat.r,
+                    &derived.r.symbol_of_class,
+                ));
+                if let Some((_, lo, hi)) = ms.phi {
+                    set = set.intersect(&symbols_of(
+                        lat.phi.classes_in(lo, hi),
+                        &lat.phi,
+                        &derived.phi.symbol_of_class,
+                    ));
+                }
+                !set.is_empty()
+            })
+        };
+        if ok && tolerant && stride == 1 && !strictly_valid(pos, edge, params, want_phi, derived) {
+            needing_tolerance += 1;
+        }
+        valid.push(ok);
+    }
+    EdgeResults {
+        valid,
+        needing_tolerance,
+        without_phi,
+    }
+}
+
+fn strictly_valid(
+    pos: &[[f64; 3]],
+    edge: &crate::subdivision::CoarseEdge,
+    params: &Params,
+    want_phi: bool,
+    keys: &DerivedKeys,
+) -> bool {
+    let f = frame(pos, edge, params, want_phi, &|_| 0.0);
+    let ms = measure(v3(pos[edge.odd as usize]) - f.mid, 0.0, &f, params);
+    let lat = lattices(bin_of(f.gr, params), keys, params);
+    let one = |l: &crate::quantizer::Lattice, x: f64, table: &[u32]| {
+        let j = l.nearest(x);
+        symbols_of(ClassRange::Span(j, j), l, table)
+    };
+    let mut set: SymbolSet = one(&lat.theta, ms.theta, &keys.theta.symbol_of_class);
+    set = set.intersect(&one(&lat.r, ms.r, &keys.r.symbol_of_class));
+    if let Some((v, _, _)) = ms.phi {
+        set = set.intersect(&one(&lat.phi, v, &keys.phi.symbol_of_class));
+    }
+    !set.is_empty()
+}
+
+fn build_report(
+    mesh: &Mesh,
+    dec: Decomposition,
+    result: EdgeResults,
+    precision: crate::params::Precision,
+    params: &Params,
+    step_level: u32,
+) -> Report {
+    let EdgeResults {
+        valid: edge_valid,
+        needing_tolerance: edges_needing_tolerance,
+        without_phi: edges_without_phi,
+    } = result;
+    let n = mesh.vertex_count();
+    let mut vertex_valid = vec![true; n];
+    for (e, &ok) in dec.edges.iter().zip(&edge_valid) {
+        if !ok {
+            vertex_valid[e.odd as usize] = false;
+            vertex_valid[e.a as usize] = false;
+            vertex_valid[e.b as usize] = false;
+        }
+    }
+    let regions = regions(mesh, &vertex_valid);
+    Report {
+        authentic: vertex_valid.iter().all(|&v| v),
+        primitives: params.primitives,
+        step_level,
+        steps: crate::report::Steps::of(params),
+        precision,
+        vertex_valid,
+        edges: dec.edges,
+        edge_valid,
+        edges_needing_tolerance,
+        edges_without_phi,
+        regions,
+    }
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let p = parent[x as usize];
+        parent[x as usize] = parent[p as usize];
+        x = p;
+    }
+    x
+}
+
+/// Connected components of invalid vertices along fine-mesh edges.
+fn regions(mesh: &Mesh, valid: &[bool]) -> Vec<Region> {
+    if valid.iter().all(|&v| v) {
+        return Vec::new();
+    }
+    let mut parent: Vec<u32> = (0..valid.len() as u32).collect();
+    for t in mesh.triangles() {
+        for k in 0..3 {
+            let (u, v) = (t[k], t[(k + 1) % 3]);
+            if !valid[u as usize] && !valid[v as usize] {
+                let (ru, rv) = (find(&mut parent, u), find(&mut parent, v));
+                if ru != rv {
+                    parent[ru.max(rv) as usize] = ru.min(rv);
+                }
+            }
+        }
+    }
+    let mut index_of_root = vec![u32::MAX; valid.len()];
+    let mut out: Vec<Region> = Vec::new();
+    let pos = mesh.positions();
+    for v in 0..valid.len() as u32 {
+        if valid[v as usize] {
+            continue;
+        }
+        let root = find(&mut parent, v);
+        if index_of_root[root as usize] == u32::MAX {
+            index_of_root[root as usize] = out.len() as u32;
+            out.push(Region {
+                vertices: Vec::new(),
+                bbox_min: [f64::INFINITY; 3],
+                bbox_max: [f64::NEG_INFINITY; 3],
+            });
+        }
+        let r = &mut out[index_of_root[root as usize] as usize];
+        r.vertices.push(v);
+        let p = pos[v as usize];
+        for k in 0..3 {
+            r.bbox_min[k] = r.bbox_min[k].min(p[k]);
+            r.bbox_max[k] = r.bbox_max[k].max(p[k]);
+        }
+    }
+    out
+}
