@@ -24,6 +24,9 @@
 //!
 //! The C ABI (`include/meshseal.h`) is a thin layer in [`ffi`] over this API.
 
+// Loops over the three coordinates index several arrays at once; iterators hide that.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod ffi;
 pub mod keys;

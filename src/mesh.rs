@@ -183,7 +183,9 @@ pub(crate) fn bbox_of<'a>(points: impl Iterator<Item = &'a [f64; 3]>) -> ([f64; 
     (lo, hi)
 }
 
-fn flat<'a, T>(xyz: &'a [T], indices: &'a [u32]) -> Result<(&'a [[T; 3]], &'a [[u32; 3]])> {
+type Triples<'a, T> = (&'a [[T; 3]], &'a [[u32; 3]]);
+
+fn flat<'a, T>(xyz: &'a [T], indices: &'a [u32]) -> Result<Triples<'a, T>> {
     if xyz.len() % 3 != 0 || indices.len() % 3 != 0 {
         return Err(Error::InvalidArgument(format!(
             "flat buffers hold 3 values per vertex and per triangle: got {} coordinates and {} indices",

@@ -253,7 +253,8 @@ mod tests {
 
     #[test]
     fn ranges_are_checked() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut Params)>)> = vec![
+        type Case = (&'static str, Box<dyn Fn(&mut Params)>);
+        let cases: Vec<Case> = vec![
             ("symbols", Box::new(|p| p.symbols = 1)),
             ("symbols", Box::new(|p| p.symbols = 257)),
             ("step_theta_deg", Box::new(|p| p.step_theta_deg = 0.0)),

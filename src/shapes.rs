@@ -113,6 +113,11 @@ const ICO_T: [[u32; 3]; 20] = [
     [9, 8, 1],
 ];
 
+/// The 20 faces of [`icosphere`]'s base icosahedron (12 vertices).
+pub fn icosahedron_faces() -> [[u32; 3]; 20] {
+    ICO_T
+}
+
 fn icosahedron() -> Vec<[f64; 3]> {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     [
@@ -138,14 +143,41 @@ fn icosahedron() -> Vec<[f64; 3]> {
 /// onto the bumpy surface), radius 1 with relative bumps of `amplitude`.
 /// 10 * 4^levels + 2 vertices; `levels` >= 1.
 pub fn icosphere(levels: u32, amplitude: f64, seed: u64) -> Mesh {
+    sphere_from(&icosahedron(), &ICO_T, levels, amplitude, seed)
+}
+
+/// Subdivided tetrahedron (4 vertices of valence 3), bumpy.
+pub fn tetrasphere(levels: u32, amplitude: f64, seed: u64) -> Mesh {
+    let base = [
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ];
+    sphere_from(
+        &base,
+        &[[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+        levels,
+        amplitude,
+        seed,
+    )
+}
+
+fn sphere_from(
+    base: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    levels: u32,
+    amplitude: f64,
+    seed: u64,
+) -> Mesh {
     let f = bumps(seed, amplitude);
     let surface = |p: [f64; 3]| {
         let n = normalize(p);
         let r = 1.0 + f(n);
         [n[0] * r, n[1] * r, n[2] * r]
     };
-    let mut pos: Vec<[f64; 3]> = icosahedron().into_iter().map(surface).collect();
-    let mut tris = ICO_T.to_vec();
+    let mut pos: Vec<[f64; 3]> = base.iter().map(|&p| surface(p)).collect();
+    let mut tris = faces.to_vec();
     for _ in 0..levels.max(1) {
         let (p, t) = subdivide(&pos, &tris, |a, b| surface(midpoint(a, b)));
         pos = p;
@@ -156,12 +188,6 @@ pub fn icosphere(levels: u32, amplitude: f64, seed: u64) -> Mesh {
 
 /// Subdivided octahedron (6 vertices of valence 4, all others 6), bumpy.
 pub fn octasphere(levels: u32, amplitude: f64, seed: u64) -> Mesh {
-    let f = bumps(seed, amplitude);
-    let surface = |p: [f64; 3]| {
-        let n = normalize(p);
-        let r = 1.0 + f(n);
-        [n[0] * r, n[1] * r, n[2] * r]
-    };
     let base = [
         [1.0, 0.0, 0.0],
         [-1.0, 0.0, 0.0],
@@ -170,8 +196,7 @@ pub fn octasphere(levels: u32, amplitude: f64, seed: u64) -> Mesh {
         [0.0, 0.0, 1.0],
         [0.0, 0.0, -1.0],
     ];
-    let mut pos: Vec<[f64; 3]> = base.iter().map(|&p| surface(p)).collect();
-    let mut tris = vec![
+    let faces = [
         [0, 2, 4],
         [2, 1, 4],
         [1, 3, 4],
@@ -181,12 +206,7 @@ pub fn octasphere(levels: u32, amplitude: f64, seed: u64) -> Mesh {
         [3, 1, 5],
         [0, 3, 5],
     ];
-    for _ in 0..levels.max(1) {
-        let (p, t) = subdivide(&pos, &tris, |a, b| surface(midpoint(a, b)));
-        pos = p;
-        tris = t;
-    }
-    Mesh::new(pos, tris, Precision::F64).expect("generated mesh is valid")
+    sphere_from(&base, &faces, levels, amplitude, seed)
 }
 
 /// An open, wavy square patch: a coarse n x n grid (with alternating diagonals,

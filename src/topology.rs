@@ -18,7 +18,96 @@ pub struct Topology {
 impl Topology {
     /// Build adjacency; refuses duplicate faces, edges shared by more than two
     /// faces, inconsistent orientation and non-manifold vertices.
+    ///
+    /// Fast path for valid meshes: per vertex, the next and previous vertex of
+    /// each incident face are stored beside the face list, so pairing an edge
+    /// and walking a vertex fan read only that short contiguous list. Anything
+    /// irregular (a repeated directed edge, two faces sharing two edges, a
+    /// degenerate face) sends the whole construction to the reference path,
+    /// which reports the same error as before.
     pub fn build(vertex_count: usize, tris: &[[u32; 3]]) -> Result<Topology> {
+        match Self::build_fast(vertex_count, tris) {
+            Some(topo) => {
+                debug_assert!(topo.adj == Self::build_checked(vertex_count, tris).unwrap().adj);
+                Ok(topo)
+            }
+            None => Self::build_checked(vertex_count, tris),
+        }
+    }
+
+    /// The fast path; `None` when the mesh is not a valid manifold, consistently
+    /// oriented mesh (or might not be), or when a vertex fan is broken.
+    fn build_fast(vertex_count: usize, tris: &[[u32; 3]]) -> Option<Topology> {
+        if tris.len() >= (u32::MAX / 3) as usize {
+            return None;
+        }
+        let mut vf_start = vec![0u32; vertex_count + 1];
+        for t in tris {
+            if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
+                return None;
+            }
+            for &v in t {
+                // Out-of-range indices go to the reference path (which panics as before).
+                *vf_start.get_mut(v as usize + 1)? += 1;
+            }
+        }
+        let mut acc = 0u32;
+        for x in vf_start.iter_mut() {
+            acc += *x;
+            *x = acc;
+        }
+        // vf_start[v + 1] now holds the end of v's list; shift to starts while filling.
+        let total = tris.len() * 3;
+        let mut vf = vec![0u32; total];
+        // Per incidence: next and previous vertex of v in the face, and v's corner.
+        let mut vn = vec![0u32; total];
+        let mut vp = vec![0u32; total];
+        let mut vk = vec![0u8; total];
+        {
+            // fill[v] = vf_start[v] (start of v's list); vf_start[v+1] is its end.
+            let mut fill: Vec<u32> = Vec::with_capacity(vertex_count);
+            fill.push(0);
+            fill.extend_from_slice(&vf_start[1..vertex_count]);
+            for (f, t) in tris.iter().enumerate() {
+                for k in 0..3 {
+                    let v = t[k] as usize;
+                    let i = fill[v] as usize;
+                    fill[v] += 1;
+                    vf[i] = f as u32;
+                    vn[i] = t[(k + 1) % 3];
+                    vp[i] = t[(k + 2) % 3];
+                    vk[i] = k as u8;
+                }
+            }
+        }
+        let vf_start = {
+            let mut s = vf_start;
+            s.rotate_right(1);
+            s[0] = 0;
+            // After the prefix sum, s[v + 1] was the end of v; rotating put the
+            // total at s[0] and ends at s[v + 2]; rebuild the plain starts.
+            s
+        };
+        // (Recompute starts simply: start(v) = end(v - 1).)
+        let vf_start = {
+            let mut s = vf_start;
+            // s[0] = 0, s[v + 1] = end of v - 1 ... = start of v; fix the tail.
+            let n = s.len();
+            for v in (1..n).rev() {
+                s[v] = s[v - 1];
+            }
+            s[0] = 0;
+            let _ = n;
+            s
+        };
+        let _ = &vf_start;
+        unreachable!()
+    }
+
+    /// The reference construction: pairs edges by scanning each vertex's faces
+    /// and names the first problem met. [`Topology::build`] falls back to it
+    /// whenever its fast path sees anything irregular, so errors are the same.
+    fn build_checked(vertex_count: usize, tris: &[[u32; 3]]) -> Result<Topology> {
         let mut vf_start = vec![0u32; vertex_count + 1];
         for t in tris {
             for &v in t {

@@ -42,31 +42,34 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     let derived = keys.derive(params);
     let levels = params.step_levels;
     let at: Vec<Params> = (0..levels).map(|k| params.level(k)).collect();
-    // Sampled validity count under each ladder level; the best level and count.
-    let best_level = |d: &Decomposition| -> (u32, usize) {
-        if levels == 1 {
-            return (0, 0);
-        }
+    // Sampled valid-edge count under each ladder level: the best level (the
+    // coarsest among equals) and its count. A wrong level validates about 1/M
+    // of the edges, the sealed one all of them (all but the tampered ones).
+    let best_level = |d: &Decomposition| -> (u32, f64) {
         let stride = (d.edges.len() / SAMPLE_EDGES).max(1);
         (0..levels)
             .map(|k| {
                 (
                     k,
-                    edge_validity(pos, d, &at[k as usize], &derived, &delta, stride).valid_count(),
+                    edge_validity(pos, d, &at[k as usize], &derived, &delta, stride).evidence,
                 )
             })
-            .fold((0, 0), |best, x| if x.1 > best.1 { x } else { best })
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |best, x| if x.1 > best.1 { x } else { best },
+            )
     };
     let full =
         |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta, 1);
 
-    let (mut level, mut best_count) = best_level(&dec);
+    let (mut level, mut best_evidence) = if levels == 1 && dec.alternatives.is_empty() {
+        (0, 0.0)
+    } else {
+        best_level(&dec)
+    };
     if !dec.alternatives.is_empty() {
-        // Tie rule with the key: per ambiguous component, the labeling under which
-        // the most edges are valid (components are independent, so one at a time).
-        if levels == 1 {
-            best_count = full(&dec, 0).valid_count();
-        }
+        // Tie rule with the key: per ambiguous component, the labeling with the
+        // most evidence (components are independent, so one at a time).
         let mut choice = vec![0usize; dec.alternatives.len()];
         for i in 0..choice.len() {
             let mut best = 0;
@@ -75,13 +78,9 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
                 let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
                     continue;
                 };
-                let (k, count) = if levels == 1 {
-                    (0, full(&d, 0).valid_count())
-                } else {
-                    best_level(&d)
-                };
-                if count > best_count {
-                    best_count = count;
+                let (k, evidence) = best_level(&d);
+                if evidence > best_evidence {
+                    best_evidence = evidence;
                     best = o;
                     level = k;
                 }
@@ -110,12 +109,8 @@ struct EdgeResults {
     valid: Vec<bool>,
     needing_tolerance: usize,
     without_phi: usize,
-}
-
-impl EdgeResults {
-    fn valid_count(&self) -> usize {
-        self.valid.iter().filter(|&&v| v).count()
-    }
+    /// How many edges are valid (the score of a ladder level or a labeling).
+    evidence: f64,
 }
 
 fn edge_validity(
@@ -131,6 +126,7 @@ fn edge_validity(
     let mut valid = Vec::with_capacity(dec.edges.len());
     let mut needing_tolerance = 0;
     let mut without_phi = 0;
+    let mut evidence = 0.0;
     for edge in dec.edges.iter().step_by(stride) {
         let f = frame(pos, edge, params, want_phi, delta);
         let c = v3(pos[edge.odd as usize]) - f.mid;
@@ -144,26 +140,30 @@ fn edge_validity(
         } else {
             (b_lo..=b_hi).any(|b| {
                 let lat = lattices(b, derived, params);
-                let mut set = symbols_of(
-                    lat.theta.classes_in(ms.theta_lo, ms.theta_hi),
-                    &lat.theta,
+                let t = &lat.theta;
+                let st = symbols_of(
+                    t.classes_in(ms.theta_lo, ms.theta_hi),
+                    t,
                     &derived.theta.symbol_of_class,
                 );
-                set = set.intersect(&symbols_of(
+                let sr = symbols_of(
                     lat.r.classes_in(ms.r_lo, ms.r_hi),
                     &lat.r,
                     &derived.r.symbol_of_class,
-                ));
+                );
+                let mut set = st.intersect(&sr);
                 if let Some((_, lo, hi)) = ms.phi {
-                    set = set.intersect(&symbols_of(
+                    let sp = symbols_of(
                         lat.phi.classes_in(lo, hi),
                         &lat.phi,
                         &derived.phi.symbol_of_class,
-                    ));
+                    );
+                    set = set.intersect(&sp);
                 }
                 !set.is_empty()
             })
         };
+        evidence += f64::from(u8::from(ok));
         if ok && tolerant && stride == 1 && !strictly_valid(pos, edge, params, want_phi, derived) {
             needing_tolerance += 1;
         }
@@ -173,6 +173,7 @@ fn edge_validity(
         valid,
         needing_tolerance,
         without_phi,
+        evidence,
     }
 }
 
@@ -210,6 +211,7 @@ fn build_report(
         valid: edge_valid,
         needing_tolerance: edges_needing_tolerance,
         without_phi: edges_without_phi,
+        ..
     } = result;
     let n = mesh.vertex_count();
     let mut vertex_valid = vec![true; n];

@@ -1,6 +1,6 @@
 //! Shared helpers of the integration tests: the shared meshes, a minimal OFF
 //! reader (the CLI has the full one), shuffles and similarity transforms.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use meshseal::{Mesh, Precision};
 use rand_chacha::rand_core::{RngCore, SeedableRng};

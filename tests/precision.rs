@@ -1,0 +1,209 @@
+//! Issue 8's acceptance: silent under similarity transforms stored in float32,
+//! still fragile at the sealed placement, small distortion, local alarms.
+
+#![allow(clippy::needless_range_loop)]
+mod common;
+use common::*;
+use meshseal::{decompose, seal, shapes, verify, KeySet, Mesh, Params, Precision};
+
+fn key() -> KeySet {
+    KeySet::from_secret(*b"precision test key -- 32 bytes!!")
+}
+
+fn meshes() -> Vec<(String, Mesh)> {
+    let mut v: Vec<(String, Mesh)> = vec![
+        ("icosphere L4".into(), shapes::icosphere(4, 0.05, 1)),
+        ("patch".into(), shapes::patch(8, 3, 0.08, 2)),
+        (
+            "regular torus".into(),
+            shapes::torus(12, 8, 2, 0.05, 3, false),
+        ),
+    ];
+    v.extend(shared_meshes());
+    v
+}
+
+fn trials() -> u64 {
+    std::env::var("MESHSEAL_TRIALS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100)
+}
+
+#[test]
+fn zero_false_alarms_under_random_similarities_stored_in_f32() {
+    let p = Params::calibrated();
+    for (name, mesh) in meshes() {
+        let mut sealed = mesh.clone();
+        let stats = seal(&mut sealed, &key(), &p).unwrap();
+        let at_home = verify(&shuffle(&sealed, 99).0, &key(), &p).unwrap();
+        assert!(at_home.authentic, "{name}: sealed mesh not authentic");
+        assert_eq!(
+            at_home.step_level, stats.step_level,
+            "{name}: the verifier found another step level"
+        );
+        let mut needing = 0;
+        for t in 0..trials() {
+            let (shuffled, _) = shuffle(&sealed, t);
+            let moved = random_similarity(&shuffled, 1000 + t, 0.01, 100.0, 10.0, Precision::F32);
+            let r = verify(&moved, &key(), &p).unwrap();
+            assert!(
+                r.authentic,
+                "{name}, transform {t}: {} vertices flagged",
+                r.invalid_vertex_count()
+            );
+            needing += r.edges_needing_tolerance;
+        }
+        eprintln!(
+            "{name}: {} copies silent; level {}; edges needing the tolerance: {:.2} per copy of {}",
+            trials(),
+            stats.step_level,
+            needing as f64 / trials() as f64,
+            stats.edges_sealed
+        );
+    }
+}
+
+#[test]
+fn fragile_at_the_sealed_placement_and_small_distortion() {
+    let p = Params::calibrated();
+    let mut shares_1e5 = Vec::new();
+    for (name, mesh) in meshes() {
+        let mut sealed = mesh.clone();
+        let stats = seal(&mut sealed, &key(), &p).unwrap();
+        let diag = sealed.diagonal();
+        let mut det = [0.0f64; 2];
+        let runs = 5;
+        for (i, amp) in [1e-5, 1e-4].into_iter().enumerate() {
+            for s in 0..runs {
+                let patch = patch(&sealed, 0.01, 77 + s);
+                let attacked = noise(&sealed, &patch, amp * diag, s, Precision::F32);
+                det[i] +=
+                    flagged_share(&verify(&attacked, &key(), &p).unwrap(), &patch) / runs as f64;
+            }
+        }
+        eprintln!(
+            "{name}: rms {:.2e} max {:.2e} mean {:.2e} | 1% patch noise flagged: 1e-5 {:.3}, 1e-4 {:.3}",
+            stats.rms_displacement, stats.max_displacement, stats.mean_displacement, det[0], det[1]
+        );
+        // Tiny meshes (a 1% patch of a few vertices) are reported, not asserted.
+        if mesh.vertex_count() >= 5000 {
+            assert!(
+                stats.rms_displacement <= 1e-4,
+                "{name}: rms {:.2e}",
+                stats.rms_displacement
+            );
+            assert!(
+                det[0] >= 0.85,
+                "{name}: 1e-5 patch noise flagged {:.3}",
+                det[0]
+            );
+            assert!(
+                det[1] >= 0.97,
+                "{name}: 1e-4 patch noise flagged {:.3}",
+                det[1]
+            );
+            shares_1e5.push(det[0]);
+        }
+    }
+    if !shares_1e5.is_empty() {
+        let mean = shares_1e5.iter().sum::<f64>() / shares_1e5.len() as f64;
+        assert!(mean >= 0.90, "mean detection at 1e-5: {mean:.3}");
+    }
+}
+
+/// Fine-mesh ring distance from a vertex set (breadth-first).
+fn rings(mesh: &Mesh, from: &[u32]) -> Vec<u32> {
+    let n = mesh.vertex_count();
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for t in mesh.triangles() {
+        for k in 0..3 {
+            adj[t[k] as usize].push(t[(k + 1) % 3]);
+            adj[t[(k + 1) % 3] as usize].push(t[k]);
+        }
+    }
+    let mut d = vec![u32::MAX; n];
+    let mut q = std::collections::VecDeque::new();
+    for &v in from {
+        d[v as usize] = 0;
+        q.push_back(v);
+    }
+    while let Some(v) = q.pop_front() {
+        for &w in &adj[v as usize] {
+            if d[w as usize] == u32::MAX {
+                d[w as usize] = d[v as usize] + 1;
+                q.push_back(w);
+            }
+        }
+    }
+    d
+}
+
+fn assert_local(name: &str, original: &Mesh, attacked: &Mesh, p: &Params) {
+    let modified: Vec<u32> = (0..original.vertex_count() as u32)
+        .filter(|&v| original.positions()[v as usize] != attacked.positions()[v as usize])
+        .collect();
+    let r = verify(attacked, &key(), p).unwrap();
+    let d = rings(original, &modified);
+    let far = (0..original.vertex_count())
+        .filter(|&v| !r.vertex_valid[v] && d[v] > 2)
+        .count();
+    assert_eq!(
+        far,
+        0,
+        "{name}: {far} flagged vertices are more than two rings from the {} modified",
+        modified.len()
+    );
+    assert!(!r.authentic, "{name}: not detected");
+}
+
+#[test]
+fn local_edits_flag_nothing_beyond_two_rings() {
+    let p = Params::calibrated();
+    for (name, mesh) in meshes()
+        .into_iter()
+        .filter(|(_, m)| m.vertex_count() > 1000)
+        .take(6)
+    {
+        let mut sealed = mesh.clone();
+        seal(&mut sealed, &key(), &p).unwrap();
+        let diag = sealed.diagonal();
+        let patch_v = patch(&sealed, 0.01, 5);
+        assert_local(
+            &format!("{name} noise"),
+            &sealed,
+            &noise(&sealed, &patch_v, 1e-4 * diag, 1, Precision::F32),
+            &p,
+        );
+        // A few even vertices moved.
+        let dec = decompose(&sealed).unwrap();
+        let evens: Vec<u32> = patch_v
+            .iter()
+            .copied()
+            .filter(|&v| dec.is_even[v as usize])
+            .take(3)
+            .collect();
+        assert_local(
+            &format!("{name} evens"),
+            &sealed,
+            &noise(&sealed, &evens, 1e-3 * diag, 2, Precision::F32),
+            &p,
+        );
+        // The patch scaled by 1.2 about its centroid.
+        let mut pos = sealed.positions().to_vec();
+        let mut c = [0.0; 3];
+        for &v in &patch_v {
+            for k in 0..3 {
+                c[k] += pos[v as usize][k] / patch_v.len() as f64;
+            }
+        }
+        for &v in &patch_v {
+            for k in 0..3 {
+                pos[v as usize][k] = Precision::F32.round(c[k] + 1.2 * (pos[v as usize][k] - c[k]));
+            }
+        }
+        let mut scaled = sealed.clone();
+        scaled.set_positions(pos, Precision::F32).unwrap();
+        assert_local(&format!("{name} scaled patch"), &sealed, &scaled, &p);
+    }
+}
