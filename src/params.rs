@@ -89,10 +89,12 @@ pub struct Params {
     pub normalization: Normalization,
     /// Smallest r the seal produces (|c| >= r_floor * L), so theta stays defined.
     pub r_floor: f64,
-    /// Step ladder: 1 = the steps above, always. n > 1 = the seal picks a level
-    /// k in 0..n from the mesh's precision budget and uses every step (and
-    /// r_floor) times 2^-k; the verifier recovers k blindly (the level under
-    /// which the most edges are valid). Small, coarse meshes get small steps.
+    /// Step ladder (EXPERIMENTAL, default 1 = the steps above, always). n > 1:
+    /// the seal picks a level k in 0..n from M1's precision budget and uses every
+    /// step (and r_floor) times 2^-k, so small coarse meshes get small steps; the
+    /// verifier recomputes k from M1. The budget assumes the mesh lies within
+    /// its bounding box around the origin, and a false alarm has been seen with
+    /// it at far placements: keep 1 unless you measure your meshes.
     pub step_levels: u32,
     /// Two primitives (paper) or three.
     pub primitives: Primitives,
@@ -117,9 +119,9 @@ impl Params {
     pub fn calibrated() -> Params {
         Params {
             symbols: 32,
-            step_theta_deg: 60.0,
-            step_r: 0.024,
-            step_phi_deg: 60.0,
+            step_theta_deg: 15.0,
+            step_r: 0.006,
+            step_phi_deg: 15.0,
             alpha_theta: 0.80,
             alpha_r: 0.99,
             alpha_phi: 0.99,
@@ -127,8 +129,8 @@ impl Params {
             gr_min: 0.0,
             gr_max: 1.5,
             normalization: Normalization::LocalMean,
-            r_floor: 0.008,
-            step_levels: 8,
+            r_floor: 0.002,
+            step_levels: 1,
             primitives: Primitives::Three,
             target_precision: Precision::F32,
             precision_aware: true,

@@ -89,40 +89,54 @@ pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats
     Ok(stats)
 }
 
-/// Cells of r must be at least this many times the r tolerance (at the
-/// sealed placement) on [`BUDGET_QUANTILE`] of the edges.
-const BUDGET_RATIO: f64 = 4.0;
+/// Cells of r must be at least this many times the r tolerance on
+/// [`BUDGET_QUANTILE`] of the edges.
+const BUDGET_RATIO: f64 = 1.0;
 const BUDGET_QUANTILE: f64 = 0.9;
 
-/// The finest ladder level whose r cells stay well above what rounding at the
-/// target precision (with the verifier's safety factor) can move r.
-fn choose_level(pos: &[[f64; 3]], dec: &crate::Decomposition, params: &Params) -> u32 {
-    let factor = params.tolerance_factor * params.target_precision.unit_roundoff();
-    let delta = |v: u32| factor * v3(pos[v as usize]).length();
-    let mut tol: Vec<f64> = dec
+/// The step-ladder level as a real number: its floor is the level. It is a
+/// function of the coarse mesh M1 alone (even vertices, which sealing never
+/// moves) and is similarity-invariant, so the verifier recomputes it blindly.
+///
+/// The budget assumes the mesh lies within its bounding box around the origin
+/// (|p| <= D/2, D the diagonal of M1's box): the r tolerance of edge i is then at
+/// most about `2 * tolerance_factor * u * D / L_i` (u the unit round-off of the
+/// target precision). The level is the finest at which an r cell (step_r 2^-k / M)
+/// is at least [`BUDGET_RATIO`] times that on [`BUDGET_QUANTILE`] of the edges.
+pub(crate) fn ladder_position(
+    pos: &[[f64; 3]],
+    dec: &crate::Decomposition,
+    params: &Params,
+) -> f64 {
+    if params.step_levels <= 1 || dec.edges.is_empty() {
+        return 0.0;
+    }
+    let evens = pos
+        .iter()
+        .zip(&dec.is_even)
+        .filter(|(_, &e)| e)
+        .map(|(p, _)| p);
+    let (lo, hi) = crate::mesh::bbox_of(evens);
+    let d = (v3(hi) - v3(lo)).length();
+    let mut lens: Vec<f64> = dec
         .edges
         .iter()
-        .map(|e| {
-            let f = frame(pos, e, params, false, &delta);
-            let ms = measure(v3(pos[e.odd as usize]) - f.mid, delta(e.odd), &f, params);
-            0.5 * (ms.r_hi - ms.r_lo)
-        })
+        .map(|e| frame(pos, e, params, false, &|_| 0.0).l)
         .collect();
-    if tol.is_empty() {
-        return 0;
+    let i = ((lens.len() - 1) as f64 * (1.0 - BUDGET_QUANTILE)) as usize;
+    let (_, l_q, _) = lens.select_nth_unstable_by(i, f64::total_cmp);
+    let tol = 2.0 * params.tolerance_factor * params.target_precision.unit_roundoff() * d / *l_q;
+    let cell = params.step_r / params.symbols as f64;
+    let x = (cell / (BUDGET_RATIO * tol)).log2();
+    if x.is_finite() {
+        x.clamp(0.0, (params.step_levels - 1) as f64 + 0.5)
+    } else {
+        0.0
     }
-    let i = ((tol.len() - 1) as f64 * BUDGET_QUANTILE) as usize;
-    let (_, q, _) = tol.select_nth_unstable_by(i, f64::total_cmp);
-    let q = *q;
-    let mut k = 0;
-    while k + 1 < params.step_levels {
-        let cell = params.step_r * f64::powi(2.0, -(k as i32 + 1)) / params.symbols as f64;
-        if cell < BUDGET_RATIO * q {
-            break;
-        }
-        k += 1;
-    }
-    k
+}
+
+fn choose_level(pos: &[[f64; 3]], dec: &crate::Decomposition, params: &Params) -> u32 {
+    ladder_position(pos, dec, params).floor() as u32
 }
 
 #[inline]

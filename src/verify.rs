@@ -17,7 +17,7 @@ use crate::params::{Params, Primitives};
 use crate::primitives::{bin_of, frame, measure};
 use crate::quantizer::{symbols_of, ClassRange, SymbolSet};
 use crate::report::{Region, Report};
-use crate::seal::lattices;
+use crate::seal::{ladder_position, lattices};
 use crate::subdivision::{decompose_with, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
@@ -42,34 +42,34 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     let derived = keys.derive(params);
     let levels = params.step_levels;
     let at: Vec<Params> = (0..levels).map(|k| params.level(k)).collect();
-    // Sampled valid-edge count under each ladder level: the best level (the
-    // coarsest among equals) and its count. A wrong level validates about 1/M
-    // of the edges, the sealed one all of them (all but the tampered ones).
-    let best_level = |d: &Decomposition| -> (u32, f64) {
-        let stride = (d.edges.len() / SAMPLE_EDGES).max(1);
-        (0..levels)
-            .map(|k| {
-                (
-                    k,
-                    edge_validity(pos, d, &at[k as usize], &derived, &delta, stride).evidence,
-                )
-            })
-            .fold(
-                (0, f64::NEG_INFINITY),
-                |best, x| if x.1 > best.1 { x } else { best },
-            )
+    // The ladder level is recomputed from M1; near a level boundary (where
+    // rounding could tip it) the neighbour is tried too and the level with
+    // more valid edges kept.
+    let level_of = |d: &Decomposition| -> (u32, usize) {
+        let x = ladder_position(pos, d, params);
+        let k = (x.floor() as u32).min(levels - 1);
+        let frac = x - x.floor();
+        let mut best = (k, full_count(pos, d, &at[k as usize], &derived, &delta));
+        let neighbour = if frac < LEVEL_SLACK && k > 0 {
+            Some(k - 1)
+        } else if frac > 1.0 - LEVEL_SLACK && k + 1 < levels {
+            Some(k + 1)
+        } else {
+            None
+        };
+        if let Some(n) = neighbour {
+            let c = full_count(pos, d, &at[n as usize], &derived, &delta);
+            if c > best.1 {
+                best = (n, c);
+            }
+        }
+        best
     };
-    let full =
-        |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta, 1);
 
-    let (mut level, mut best_evidence) = if levels == 1 && dec.alternatives.is_empty() {
-        (0, 0.0)
-    } else {
-        best_level(&dec)
-    };
+    let (mut level, mut best_count) = level_of(&dec);
     if !dec.alternatives.is_empty() {
-        // Tie rule with the key: per ambiguous component, the labeling with the
-        // most evidence (components are independent, so one at a time).
+        // Tie rule with the key: per ambiguous component, the labeling under which
+        // the most edges are valid (components are independent, so one at a time).
         let mut choice = vec![0usize; dec.alternatives.len()];
         for i in 0..choice.len() {
             let mut best = 0;
@@ -78,9 +78,9 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
                 let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
                     continue;
                 };
-                let (k, evidence) = best_level(&d);
-                if evidence > best_evidence {
-                    best_evidence = evidence;
+                let (k, count) = level_of(&d);
+                if count > best_count {
+                    best_count = count;
                     best = o;
                     level = k;
                 }
@@ -91,7 +91,7 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
             dec = dec.with_choice(pos, mesh.triangles(), &topo, &choice)?;
         }
     }
-    let result = full(&dec, level);
+    let result = edge_validity(pos, &dec, &at[level as usize], &derived, &delta, true);
     Ok(build_report(
         mesh,
         dec,
@@ -102,15 +102,27 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     ))
 }
 
-/// Edges sampled per ladder level when looking for the seal's level.
-const SAMPLE_EDGES: usize = 2048;
+/// Fraction of a ladder level within which the neighbouring level is tried.
+const LEVEL_SLACK: f64 = 0.02;
+
+fn full_count(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    params: &Params,
+    derived: &DerivedKeys,
+    delta: &impl Fn(u32) -> f64,
+) -> usize {
+    edge_validity(pos, dec, params, derived, delta, false)
+        .valid
+        .iter()
+        .filter(|&&v| v)
+        .count()
+}
 
 struct EdgeResults {
     valid: Vec<bool>,
     needing_tolerance: usize,
     without_phi: usize,
-    /// How many edges are valid (the score of a ladder level or a labeling).
-    evidence: f64,
 }
 
 fn edge_validity(
@@ -119,15 +131,18 @@ fn edge_validity(
     params: &Params,
     derived: &DerivedKeys,
     delta: &impl Fn(u32) -> f64,
-    stride: usize,
+    count_tolerance: bool,
 ) -> EdgeResults {
     let want_phi = params.primitives == Primitives::Three;
     let tolerant = params.precision_aware;
     let mut valid = Vec::with_capacity(dec.edges.len());
     let mut needing_tolerance = 0;
     let mut without_phi = 0;
-    let mut evidence = 0.0;
-    for edge in dec.edges.iter().step_by(stride) {
+    // The seal never leaves r below alpha_r * r_floor (it moves r toward a code
+    // word at or above the floor), so an r that cannot reach that is invalid:
+    // this keeps unsealed flat regions (c = 0) from passing on the tolerance.
+    let r_min = params.alpha_r * params.r_floor * (1.0 - 1e-9);
+    for edge in &dec.edges {
         let f = frame(pos, edge, params, want_phi, delta);
         let c = v3(pos[edge.odd as usize]) - f.mid;
         let ms = measure(c, delta(edge.odd), &f, params);
@@ -135,7 +150,9 @@ fn edge_validity(
             without_phi += 1;
         }
         let (b_lo, b_hi) = (bin_of(f.gr_lo, params), bin_of(f.gr_hi, params));
-        let ok = if b_hi - b_lo >= MAX_BINS {
+        let ok = if ms.r_hi < r_min {
+            false
+        } else if b_hi - b_lo >= MAX_BINS {
             true
         } else {
             (b_lo..=b_hi).any(|b| {
@@ -163,8 +180,11 @@ fn edge_validity(
                 !set.is_empty()
             })
         };
-        evidence += f64::from(u8::from(ok));
-        if ok && tolerant && stride == 1 && !strictly_valid(pos, edge, params, want_phi, derived) {
+        if ok
+            && tolerant
+            && count_tolerance
+            && !strictly_valid(pos, edge, params, want_phi, derived)
+        {
             needing_tolerance += 1;
         }
         valid.push(ok);
@@ -173,7 +193,6 @@ fn edge_validity(
         valid,
         needing_tolerance,
         without_phi,
-        evidence,
     }
 }
 
