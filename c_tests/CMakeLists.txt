@@ -1,0 +1,154 @@
+# C and C++ tests of the meshseal C ABI.
+#
+#   cmake -S c_tests -B build/c_tests [-DMESHSEAL_SANITIZE=ON] [-DMESHSEAL_MESHES=/path/to/meshes]
+#   cmake --build build/c_tests && ctest --test-dir build/c_tests --output-on-failure
+#
+# The library is built by cargo (`cargo build --release`, run here as part of
+# the build unless -DMESHSEAL_CARGO_BUILD=OFF) and staged into the build tree
+# as libmeshseal.so.0 (its soname) + libmeshseal.so and libmeshseal.a.
+# Labels: `c`, `openmesh`, `valgrind` (the C test under valgrind memcheck;
+# only without sanitizers): e.g. `ctest -L valgrind` or `ctest -LE valgrind`.
+cmake_minimum_required(VERSION 3.16)
+project(meshseal_c_tests LANGUAGES C CXX)
+enable_testing()
+
+get_filename_component(MESHSEAL_REPO "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
+
+if(DEFINED ENV{CARGO_TARGET_DIR} AND NOT "$ENV{CARGO_TARGET_DIR}" STREQUAL "")
+  set(_default_target "$ENV{CARGO_TARGET_DIR}")
+else()
+  set(_default_target "${MESHSEAL_REPO}/target")
+endif()
+set(MESHSEAL_CARGO_TARGET_DIR "${_default_target}" CACHE PATH "cargo's target directory")
+option(MESHSEAL_CARGO_BUILD "Run cargo build --release as part of the build" ON)
+option(MESHSEAL_SANITIZE "Build the tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MESHSEAL_OPENMESH "Build the OpenMesh harness (needs libopenmesh-dev)" ON)
+
+if(DEFINED ENV{MESHSEAL_MESHES} AND NOT "$ENV{MESHSEAL_MESHES}" STREQUAL "")
+  set(_default_meshes "$ENV{MESHSEAL_MESHES}")
+else()
+  get_filename_component(_default_meshes "${MESHSEAL_REPO}/../shared/meshes" ABSOLUTE)
+endif()
+set(MESHSEAL_MESHES "${_default_meshes}" CACHE PATH "Directory of semi-regular test meshes for the OpenMesh harness")
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+# ---- the library, built by cargo and staged with its soname
+set(_cargo_out "${MESHSEAL_CARGO_TARGET_DIR}/release")
+set(_stage "${CMAKE_BINARY_DIR}/stage/lib")
+set(_staged_so "${_stage}/libmeshseal.so.0")
+set(_staged_a "${_stage}/libmeshseal.a")
+if(MESHSEAL_CARGO_BUILD)
+  find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
+  add_custom_target(meshseal_cargo
+    COMMAND ${CMAKE_COMMAND} -E env CARGO_TARGET_DIR=${MESHSEAL_CARGO_TARGET_DIR}
+            ${CARGO} build --release --lib --manifest-path ${MESHSEAL_REPO}/Cargo.toml
+    BYPRODUCTS "${_cargo_out}/libmeshseal.so" "${_cargo_out}/libmeshseal.a"
+    COMMENT "cargo build --release --lib"
+    USES_TERMINAL)
+endif()
+add_custom_command(OUTPUT "${_staged_so}" "${_staged_a}"
+  COMMAND ${CMAKE_COMMAND} -E make_directory "${_stage}"
+  COMMAND ${CMAKE_COMMAND} -E copy "${_cargo_out}/libmeshseal.so" "${_staged_so}"
+  COMMAND ${CMAKE_COMMAND} -E create_symlink libmeshseal.so.0 "${_stage}/libmeshseal.so"
+  COMMAND ${CMAKE_COMMAND} -E copy "${_cargo_out}/libmeshseal.a" "${_staged_a}"
+  DEPENDS "${_cargo_out}/libmeshseal.so" "${_cargo_out}/libmeshseal.a"
+  COMMENT "Staging libmeshseal.so.0 and libmeshseal.a")
+add_custom_target(meshseal_stage DEPENDS "${_staged_so}" "${_staged_a}")
+if(MESHSEAL_CARGO_BUILD)
+  add_dependencies(meshseal_stage meshseal_cargo)
+endif()
+
+find_package(Threads REQUIRED)
+add_library(meshseal::meshseal SHARED IMPORTED)
+set_target_properties(meshseal::meshseal PROPERTIES
+  IMPORTED_LOCATION "${_staged_so}"
+  IMPORTED_SONAME "libmeshseal.so.0"
+  INTERFACE_INCLUDE_DIRECTORIES "${MESHSEAL_REPO}/include")
+add_library(meshseal::meshseal_static STATIC IMPORTED)
+set_target_properties(meshseal::meshseal_static PROPERTIES
+  IMPORTED_LOCATION "${_staged_a}"
+  INTERFACE_INCLUDE_DIRECTORIES "${MESHSEAL_REPO}/include"
+  INTERFACE_LINK_LIBRARIES "Threads::Threads;${CMAKE_DL_LIBS};m;rt;util")
+
+# ---- flags
+set(_warn_c -Wall -Wextra -Wpedantic -Werror -Wno-unused-function)
+set(_warn_cxx -Wall -Wextra -Werror -Wno-maybe-uninitialized)
+set(_san_flags)
+if(MESHSEAL_SANITIZE)
+  set(_san_flags -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+endif()
+set(_san_env "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1"
+             "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1"
+             "RUST_BACKTRACE=0")
+
+function(meshseal_test_target name)
+  add_dependencies(${name} meshseal_stage)
+  target_compile_options(${name} PRIVATE ${_san_flags})
+  target_link_options(${name} PRIVATE ${_san_flags})
+endfunction()
+
+# ---- the C test, against the shared and the static library
+foreach(kind IN ITEMS shared static)
+  set(t test_c_api_${kind})
+  add_executable(${t} test_c_api.c)
+  target_include_directories(${t} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(${t} PRIVATE ${_warn_c})
+  if(kind STREQUAL "shared")
+    target_link_libraries(${t} PRIVATE meshseal::meshseal Threads::Threads m)
+  else()
+    target_link_libraries(${t} PRIVATE meshseal::meshseal_static Threads::Threads m)
+  endif()
+  meshseal_test_target(${t})
+  add_test(NAME c_api_${kind} COMMAND ${t})
+  set_tests_properties(c_api_${kind} PROPERTIES LABELS "c" ENVIRONMENT "${_san_env}")
+endforeach()
+
+# ---- the C test under valgrind memcheck (not combinable with ASan)
+find_program(VALGRIND valgrind)
+if(VALGRIND AND NOT MESHSEAL_SANITIZE)
+  add_test(NAME c_api_valgrind
+    COMMAND ${VALGRIND} --tool=memcheck --error-exitcode=1 --leak-check=full
+            --show-leak-kinds=definite,indirect,possible --errors-for-leak-kinds=definite,indirect,possible
+            --track-origins=yes $<TARGET_FILE:test_c_api_shared>)
+  set_tests_properties(c_api_valgrind PROPERTIES LABELS "valgrind" ENVIRONMENT "RUST_BACKTRACE=0")
+elseif(NOT VALGRIND)
+  message(STATUS "valgrind not found: no c_api_valgrind test")
+endif()
+
+# ---- the OpenMesh harness
+if(MESHSEAL_OPENMESH)
+  find_package(OpenMesh REQUIRED CONFIG)
+  add_executable(openmesh_harness openmesh_harness.cpp)
+  target_include_directories(openmesh_harness PRIVATE "${MESHSEAL_REPO}/include")
+  target_compile_options(openmesh_harness PRIVATE ${_warn_cxx})
+  target_compile_definitions(openmesh_harness PRIVATE _USE_MATH_DEFINES)
+  target_link_libraries(openmesh_harness PRIVATE meshseal::meshseal OpenMeshCore OpenMeshTools)
+  meshseal_test_target(openmesh_harness)
+  set(_out "${CMAKE_BINARY_DIR}/harness_out")
+
+  add_test(NAME openmesh_synthetic COMMAND openmesh_harness "${_out}" --synthetic)
+  set_tests_properties(openmesh_synthetic PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}")
+
+  file(GLOB _meshes "${MESHSEAL_MESHES}/*.off" "${MESHSEAL_MESHES}/*.obj" "${MESHSEAL_MESHES}/*.ply")
+  list(SORT _meshes)
+  if(_meshes)
+    foreach(m IN LISTS _meshes)
+      get_filename_component(_n "${m}" NAME_WE)
+      add_test(NAME openmesh_${_n} COMMAND openmesh_harness "${_out}" "${m}")
+      set_tests_properties(openmesh_${_n} PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}" TIMEOUT 300)
+    endforeach()
+  else()
+    message(STATUS "No meshes in ${MESHSEAL_MESHES}: the shared-mesh test will report SKIPPED")
+    add_test(NAME openmesh_shared_meshes COMMAND openmesh_harness "${_out}" --dir "${MESHSEAL_MESHES}")
+    set_tests_properties(openmesh_shared_meshes PROPERTIES LABELS "openmesh" SKIP_RETURN_CODE 77
+                         ENVIRONMENT "${_san_env}")
+  endif()
+endif()

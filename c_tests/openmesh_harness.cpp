@@ -1,0 +1,345 @@
+// OpenMesh harness for the meshseal C API (through include/meshseal_openmesh.hpp).
+//
+// For each mesh: load with OpenMesh, seal, write binary PLY and ASCII OFF (9
+// significant digits), read both back and verify every vertex valid; apply a
+// rotation + translation + uniform scaling and a vertex/face shuffle, write,
+// read, verify every vertex valid; perturb a local patch and check that the
+// patch (and little else) is flagged.
+//
+//   openmesh_harness OUTDIR --synthetic      meshes made with OpenMesh's Loop and
+//                                            modified butterfly subdividers
+//   openmesh_harness OUTDIR FILE...          the given mesh files
+//   openmesh_harness OUTDIR --dir DIR        every .off/.obj/.ply/.stl in DIR
+//                                            (exit 77 = skipped if DIR is absent)
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
+#include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
+
+#include "meshseal_openmesh.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <dirent.h>
+#include <numeric>
+#include <random>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+using Mesh = OpenMesh::TriMesh_ArrayKernelT<>;
+namespace ms = meshseal::openmesh;
+
+static int failures = 0;
+
+#define EXPECT(cond, ...)                                                   \
+    do {                                                                    \
+        if (!(cond)) {                                                      \
+            ++failures;                                                     \
+            std::fprintf(stderr, "  FAIL %s:%d: %s: ", __FILE__, __LINE__, #cond); \
+            std::fprintf(stderr, __VA_ARGS__);                              \
+            std::fprintf(stderr, "\n");                                     \
+        }                                                                   \
+    } while (0)
+
+static double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+static bool read(Mesh& m, const std::string& path) {
+    m.clear();
+    OpenMesh::IO::Options opt;
+    return OpenMesh::IO::read_mesh(m, path, opt);
+}
+
+static size_t invalid_count(const ms::Verdict& v) {
+    return static_cast<size_t>(std::count(v.vertex_valid.begin(), v.vertex_valid.end(), 0));
+}
+
+// Write with OpenMesh, read back, verify: every vertex valid and the positions unchanged.
+static void round_trip(const Mesh& sealed, const std::string& path, OpenMesh::IO::Options opt,
+                       const ms::Keys& keys, const char* what) {
+    EXPECT(OpenMesh::IO::write_mesh(sealed, path, opt, 9), "cannot write %s", path.c_str());
+    Mesh back;
+    EXPECT(read(back, path), "cannot read %s", path.c_str());
+    EXPECT(back.n_vertices() == sealed.n_vertices() && back.n_faces() == sealed.n_faces(),
+           "%s: %zu/%zu vertices/faces read back, %zu/%zu written", what, back.n_vertices(), back.n_faces(),
+           sealed.n_vertices(), sealed.n_faces());
+    if (back.n_vertices() != sealed.n_vertices()) return;
+    size_t moved = 0;
+    for (auto vh : sealed.vertices()) moved += sealed.point(vh) != back.point(vh);
+    EXPECT(moved == 0, "%s: %zu positions changed in the file round trip", what, moved);
+    ms::Verdict v = ms::verify(back, keys);
+    EXPECT(v.authentic, "%s: %zu of %zu vertices invalid after the round trip", what, invalid_count(v),
+           v.vertex_valid.size());
+    std::printf("  %-28s authentic=%d (%zu edges needed the tolerance)\n", what, v.authentic,
+                v.summary.edges_needing_tolerance);
+}
+
+// Rotation + translation + uniform scaling, computed in double and stored in
+// float, then a vertex and face shuffle (faces also start at another corner).
+static Mesh transform_and_shuffle(const Mesh& in, unsigned seed, bool transform = true, bool shuffle = true) {
+    std::mt19937 rng(seed);
+    const double ax = 0.3, ay = -0.8, az = 0.52, n = std::sqrt(ax * ax + ay * ay + az * az);
+    const double ux = ax / n, uy = ay / n, uz = az / n, ang = 1.1, c = std::cos(ang), s = std::sin(ang);
+    const double R[3][3] = {{c + ux * ux * (1 - c), ux * uy * (1 - c) - uz * s, ux * uz * (1 - c) + uy * s},
+                            {uy * ux * (1 - c) + uz * s, c + uy * uy * (1 - c), uy * uz * (1 - c) - ux * s},
+                            {uz * ux * (1 - c) - uy * s, uz * uy * (1 - c) + ux * s, c + uz * uz * (1 - c)}};
+    const double scale = transform ? 1.7 : 1.0, T[3] = {transform ? 3.25 : 0.0, transform ? -1.5 : 0.0, transform ? 0.75 : 0.0};
+    std::vector<int> perm(in.n_vertices());
+    std::iota(perm.begin(), perm.end(), 0);
+    if (shuffle) std::shuffle(perm.begin(), perm.end(), rng);  // new vertex i is old vertex perm[i]
+    std::vector<int> where(perm.size());
+    Mesh out;
+    for (size_t i = 0; i < perm.size(); ++i) {
+        where[perm[i]] = static_cast<int>(i);
+        const auto p = in.point(Mesh::VertexHandle(perm[i]));
+        double q[3];
+        for (int r = 0; r < 3; ++r)
+            q[r] = transform ? scale * (R[r][0] * p[0] + R[r][1] * p[1] + R[r][2] * p[2]) + T[r] : p[r];
+        out.add_vertex(Mesh::Point(float(q[0]), float(q[1]), float(q[2])));
+    }
+    std::vector<int> faces(in.n_faces());
+    std::iota(faces.begin(), faces.end(), 0);
+    if (shuffle) std::shuffle(faces.begin(), faces.end(), rng);
+    for (int f : faces) {
+        std::vector<Mesh::VertexHandle> vs;
+        for (auto vh : in.fv_range(Mesh::FaceHandle(f))) vs.push_back(Mesh::VertexHandle(where[vh.idx()]));
+        if (shuffle) std::rotate(vs.begin(), vs.begin() + (f % 3), vs.end());
+        out.add_face(vs);
+    }
+    return out;
+}
+
+// Ring distance of every vertex from `seed` (-1 beyond max_ring).
+static std::vector<int> rings(const Mesh& m, Mesh::VertexHandle seed, int max_ring) {
+    std::vector<int> d(m.n_vertices(), -1);
+    std::vector<Mesh::VertexHandle> front{seed};
+    d[seed.idx()] = 0;
+    for (int r = 1; r <= max_ring && !front.empty(); ++r) {
+        std::vector<Mesh::VertexHandle> next;
+        for (auto v : front)
+            for (auto w : m.vv_range(v))
+                if (d[w.idx()] < 0) {
+                    d[w.idx()] = r;
+                    next.push_back(w);
+                }
+        front.swap(next);
+    }
+    return d;
+}
+
+static void tamper(const Mesh& sealed, const std::string& outdir, const std::string& name, const ms::Keys& keys) {
+    const int patch_rings = 2, slack = 6;
+    Mesh t = sealed;
+    const auto seed = Mesh::VertexHandle(static_cast<int>(t.n_vertices() / 3));
+    std::vector<int> d = rings(t, seed, patch_rings + slack);
+    t.request_face_normals();
+    t.request_vertex_normals();
+    t.update_normals();
+    double diag = 0;
+    {
+        Mesh::Point lo = t.point(seed), hi = lo;
+        for (auto vh : t.vertices()) {
+            lo.minimize(t.point(vh));
+            hi.maximize(t.point(vh));
+        }
+        diag = (hi - lo).norm();
+    }
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0.5, 1.0);
+    size_t patch = 0;
+    for (auto vh : t.vertices())
+        if (d[vh.idx()] >= 0 && d[vh.idx()] <= patch_rings) {
+            t.set_point(vh, t.point(vh) + t.normal(vh) * float(1e-3 * diag * u(rng)));
+            ++patch;
+        }
+    ms::Verdict v = ms::verify_and_colour(t, keys);
+    size_t flagged = 0, far = 0;
+    for (size_t i = 0; i < v.vertex_valid.size(); ++i) {
+        if (v.vertex_valid[i]) continue;
+        if (d[i] >= 0 && d[i] <= patch_rings) ++flagged;
+        if (d[i] < 0) ++far;
+    }
+    EXPECT(!v.authentic, "tampered mesh reported authentic");
+    EXPECT(v.summary.region_count >= 1, "no tampered region");
+    EXPECT(flagged * 2 >= patch, "only %zu of %zu patch vertices flagged", flagged, patch);
+    EXPECT(far == 0, "%zu invalid vertices more than %d rings from the patch", far, slack);
+    const Mesh::Color red(255, 0, 0);
+    size_t red_count = 0;
+    for (auto vh : t.vertices()) red_count += t.color(vh) == red;
+    EXPECT(red_count == invalid_count(v), "%zu red vertices, %zu invalid", red_count, invalid_count(v));
+    OpenMesh::IO::Options copt = OpenMesh::IO::Options::Binary | OpenMesh::IO::Options::VertexColor;
+    EXPECT(OpenMesh::IO::write_mesh(t, outdir + "/" + name + ".tampered.ply", copt), "cannot write coloured PLY");
+    std::printf("  %-28s %zu/%zu patch vertices flagged, %zu invalid in %zu region(s), none far away: %s\n",
+                "local patch perturbed", flagged, patch, invalid_count(v), v.summary.region_count,
+                far == 0 ? "yes" : "NO");
+}
+
+static void pipeline(Mesh mesh, const std::string& name, const std::string& outdir) {
+    auto t0 = std::chrono::steady_clock::now();
+    std::printf("%s: %zu vertices, %zu faces\n", name.c_str(), mesh.n_vertices(), mesh.n_faces());
+    ms::Keys keys = ms::Keys::from_hex("9f86d081884c7d659a2feaa0c55ad015a3bf4f1b2b0b822cd15d6c15b0f00a08");
+    meshseal_seal_stats st{};
+    try {
+        st = ms::seal(mesh, keys);
+    } catch (const ms::Error& e) {
+        if (e.code() == MESHSEAL_E_AMBIGUOUS_DECOMPOSITION) {
+            std::printf("  refused as documented (no order-free decomposition): %s\n", e.what());
+            return;
+        }
+        EXPECT(false, "seal failed: %s", e.what());
+        return;
+    }
+    std::printf("  sealed %zu edges in %.2fs, max displacement %.2e of the diagonal\n", st.edges_sealed,
+                seconds_since(t0), st.max_displacement);
+    try {
+        const std::string base = outdir + "/" + name;
+        round_trip(mesh, base + ".sealed.ply", OpenMesh::IO::Options::Binary, keys, "binary PLY round trip");
+        round_trip(mesh, base + ".sealed.off", OpenMesh::IO::Options::Default, keys, "ASCII OFF round trip");
+        round_trip(transform_and_shuffle(mesh, 12345, true, false), base + ".similarity.ply",
+                   OpenMesh::IO::Options::Binary, keys, "similarity transform");
+        round_trip(transform_and_shuffle(mesh, 12345, false, true), base + ".shuffled.ply",
+                   OpenMesh::IO::Options::Binary, keys, "vertex/face shuffle");
+        round_trip(transform_and_shuffle(mesh, 12345), base + ".moved.ply", OpenMesh::IO::Options::Binary, keys,
+                   "similarity + shuffle");
+        tamper(mesh, outdir, name, keys);
+    } catch (const ms::Error& e) {
+        EXPECT(false, "%s", e.what());
+    }
+    std::printf("  done in %.2fs\n", seconds_since(t0));
+}
+
+// Coarse meshes for the subdividers.
+static Mesh icosahedron(double bump) {
+    static const double t = 1.6180339887498949;
+    static const double P[12][3] = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    static const int T[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+    Mesh m;
+    std::vector<Mesh::VertexHandle> v;
+    for (int i = 0; i < 12; ++i) {
+        double r = 1.0 + bump * std::sin(1.7 * i + 0.3);
+        v.push_back(m.add_vertex(Mesh::Point(float(P[i][0] * r), float(P[i][1] * r), float(P[i][2] * r))));
+    }
+    for (auto& f : T) m.add_face(v[f[0]], v[f[1]], v[f[2]]);
+    return m;
+}
+
+// An open, irregular terrain patch: a jittered 5 x 4 grid with alternating diagonals.
+static Mesh terrain() {
+    Mesh m;
+    const int W = 5, H = 4;
+    std::vector<Mesh::VertexHandle> v;
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i) {
+            float x = i + 0.21f * std::sin(3.1f * i + 1.3f * j), y = j + 0.17f * std::cos(2.3f * i - j);
+            v.push_back(m.add_vertex(Mesh::Point(x, y, 0.4f * std::sin(x) * std::cos(0.7f * y))));
+        }
+    for (int j = 0; j + 1 < H; ++j)
+        for (int i = 0; i + 1 < W; ++i) {
+            auto a = v[j * W + i], b = v[j * W + i + 1], c = v[(j + 1) * W + i + 1], d = v[(j + 1) * W + i];
+            if ((i + j) % 2) {
+                m.add_face(a, b, c);
+                m.add_face(a, c, d);
+            } else {
+                m.add_face(a, b, d);
+                m.add_face(b, c, d);
+            }
+        }
+    return m;
+}
+
+static int synthetic(const std::string& outdir) {
+    {
+        Mesh m = icosahedron(0.15);
+        OpenMesh::Subdivider::Uniform::LoopT<Mesh> loop;
+        loop.attach(m);
+        loop(3);
+        loop.detach();
+        pipeline(m, "ico_loop3", outdir);
+    }
+    {
+        Mesh m = icosahedron(0.1);
+        OpenMesh::Subdivider::Uniform::ModifiedButterflyT<Mesh> bf;
+        bf.attach(m);
+        bf(3);
+        bf.detach();
+        pipeline(m, "ico_butterfly3", outdir);
+    }
+    {
+        Mesh m = terrain();
+        OpenMesh::Subdivider::Uniform::LoopT<Mesh> loop;
+        loop.attach(m);
+        loop(3);
+        loop.detach();
+        pipeline(m, "terrain_loop3", outdir);
+    }
+    {
+        Mesh m = terrain();
+        OpenMesh::Subdivider::Uniform::ModifiedButterflyT<Mesh> bf;
+        bf.attach(m);
+        bf(4);
+        bf.detach();
+        pipeline(m, "terrain_butterfly4", outdir);
+    }
+    return 0;
+}
+
+static std::string stem(const std::string& path) {
+    std::string base = path.substr(path.find_last_of('/') + 1);
+    return base.substr(0, base.find_last_of('.'));
+}
+
+static void run_file(const std::string& path, const std::string& outdir) {
+    Mesh m;
+    if (!read(m, path)) {
+        EXPECT(false, "OpenMesh cannot read %s", path.c_str());
+        return;
+    }
+    pipeline(m, stem(path), outdir);
+}
+
+int main(int argc, char** argv) {
+    if (argc < 3) {
+        std::fprintf(stderr, "usage: %s OUTDIR (--synthetic | --dir DIR | FILE...)\n", argv[0]);
+        return 2;
+    }
+    const std::string outdir = argv[1];
+    mkdir(outdir.c_str(), 0755);
+    std::printf("meshseal %s, OpenMesh harness\n", meshseal_version());
+    const std::string mode = argv[2];
+    if (mode == "--synthetic") {
+        synthetic(outdir);
+    } else if (mode == "--dir") {
+        const std::string dir = argc > 3 ? argv[3] : "";
+        DIR* d = opendir(dir.c_str());
+        if (!d) {
+            std::printf("SKIPPED: mesh directory '%s' is absent (set MESHSEAL_MESHES or -DMESHSEAL_MESHES=...)\n",
+                        dir.c_str());
+            return 77;
+        }
+        std::vector<std::string> files;
+        while (dirent* e = readdir(d)) {
+            std::string n = e->d_name;
+            for (const char* ext : {".off", ".obj", ".ply", ".stl"})
+                if (n.size() > 4 && n.compare(n.size() - 4, 4, ext) == 0) files.push_back(dir + "/" + n);
+        }
+        closedir(d);
+        std::sort(files.begin(), files.end());
+        if (files.empty()) {
+            std::printf("SKIPPED: no mesh files in '%s'\n", dir.c_str());
+            return 77;
+        }
+        for (const auto& f : files) run_file(f, outdir);
+    } else {
+        for (int i = 2; i < argc; ++i) run_file(argv[i], outdir);
+    }
+    std::printf("%s: %d failure(s)\n", failures ? "FAILED" : "PASSED", failures);
+    return failures ? 1 : 0;
+}

@@ -1,0 +1,283 @@
+//! The verification-report handle.
+
+use super::buf::{out_ptr, output};
+use super::error::guard;
+use super::handle::{self, handle};
+use super::mesh::precision_code;
+use super::params::primitives_code;
+use crate::error::{Error, Result};
+use crate::report::{Region, Report};
+
+/// The result of meshseal_verify(), owned by the library (opaque). Immutable:
+/// may be read from several threads at once. Free it with meshseal_report_free().
+pub struct meshseal_report {
+    tag: u64,
+    pub(crate) inner: Report,
+}
+const MAGIC: u64 = 0x7265_706f_5f72_7074; // "repo_rpt"
+handle!(meshseal_report, MAGIC, "report");
+
+pub(crate) fn wrap_report(inner: Report) -> meshseal_report {
+    meshseal_report { tag: MAGIC, inner }
+}
+
+/// Counts of a report (a plain struct the caller owns).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct meshseal_report_summary {
+    /// True when every vertex is valid.
+    pub authentic: bool,
+    /// Storage precision the tolerance assumed (MESHSEAL_PRECISION_*).
+    pub precision: i32,
+    /// Number of primitives checked (MESHSEAL_PRIMITIVES_*).
+    pub primitives: i32,
+    /// Vertices of the verified mesh.
+    pub vertex_count: usize,
+    /// Vertices flagged invalid.
+    pub invalid_vertex_count: usize,
+    /// Coarse edges (one per odd vertex).
+    pub coarse_edge_count: usize,
+    /// Coarse edges flagged invalid.
+    pub invalid_edge_count: usize,
+    /// Edges that were valid only thanks to the precision tolerance.
+    pub edges_needing_tolerance: usize,
+    /// Edges whose phi was skipped (three-primitive mode).
+    pub edges_without_phi: usize,
+    /// Connected regions of invalid vertices.
+    pub region_count: usize,
+}
+
+/// One tampered region (a plain struct the caller owns).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct meshseal_region {
+    /// Number of (invalid) vertices in the region; see meshseal_report_region_vertices().
+    pub vertex_count: usize,
+    /// Lower corner of the region's axis-aligned bounding box.
+    pub bbox_min: [f64; 3],
+    /// Upper corner of the region's axis-aligned bounding box.
+    pub bbox_max: [f64; 3],
+}
+
+unsafe fn with<'a>(report: *const meshseal_report) -> Result<&'a Report> {
+    Ok(&handle::get(report)?.inner)
+}
+
+fn region(r: &Report, index: usize) -> Result<&Region> {
+    r.regions.get(index).ok_or_else(|| {
+        Error::InvalidArgument(format!(
+            "region index {index}, but the report has {} regions",
+            r.regions.len()
+        ))
+    })
+}
+
+/// Free a report. NULL is a no-op.
+///
+/// @param report a handle from meshseal_verify(), or NULL.
+/// @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p report is not a live
+///         report handle; nothing is freed then.
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_free(report: *mut meshseal_report) -> i32 {
+    guard(|| handle::free(report))
+}
+
+/// Whether the mesh is authentic (every vertex valid).
+///
+/// @param report a live report handle. Not NULL.
+/// @param out    receives true or false. Not NULL.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_authentic(
+    report: *const meshseal_report,
+    out: *mut bool,
+) -> i32 {
+    guard(|| {
+        out_ptr(out, "out")?;
+        out.write(with(report)?.authentic);
+        Ok(())
+    })
+}
+
+/// All counts of a report at once.
+///
+/// @param report a live report handle. Not NULL.
+/// @param out    receives the counts. Not NULL.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_get_summary(
+    report: *const meshseal_report,
+    out: *mut meshseal_report_summary,
+) -> i32 {
+    guard(|| {
+        out_ptr(out, "out")?;
+        let r = with(report)?;
+        out.write(meshseal_report_summary {
+            authentic: r.authentic,
+            precision: precision_code(r.precision),
+            primitives: primitives_code(r.primitives),
+            vertex_count: r.vertex_count(),
+            invalid_vertex_count: r.invalid_vertex_count(),
+            coarse_edge_count: r.coarse_edge_count(),
+            invalid_edge_count: r.invalid_edge_count(),
+            edges_needing_tolerance: r.edges_needing_tolerance,
+            edges_without_phi: r.edges_without_phi,
+            region_count: r.regions.len(),
+        });
+        Ok(())
+    })
+}
+
+/// Per-vertex validity, in the mesh's vertex order: 1 valid, 0 invalid.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param valid    caller buffer of @p capacity bytes; receives vertex_count bytes. Not NULL.
+/// @param capacity at least the summary's vertex_count.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
+///         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_vertex_validity(
+    report: *const meshseal_report,
+    valid: *mut u8,
+    capacity: usize,
+) -> i32 {
+    guard(|| {
+        let r = with(report)?;
+        let dst = output(valid, capacity, r.vertex_valid.len(), "valid")?;
+        for (d, v) in dst.iter_mut().zip(&r.vertex_valid) {
+            *d = u8::from(*v);
+        }
+        Ok(())
+    })
+}
+
+/// Indices of the invalid vertices, ascending.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param vertices caller buffer of @p capacity indices; receives invalid_vertex_count. Not NULL
+///                 (even when the count is 0).
+/// @param capacity at least the summary's invalid_vertex_count.
+/// @return as meshseal_report_vertex_validity().
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_invalid_vertices(
+    report: *const meshseal_report,
+    vertices: *mut u32,
+    capacity: usize,
+) -> i32 {
+    guard(|| {
+        let r = with(report)?;
+        let invalid = r.invalid_vertices();
+        output(vertices, capacity, invalid.len(), "vertices")?.copy_from_slice(&invalid);
+        Ok(())
+    })
+}
+
+/// Per-coarse-edge validity, parallel to meshseal_report_edges(): 1 valid, 0 invalid.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param valid    caller buffer of @p capacity bytes; receives coarse_edge_count bytes. Not NULL.
+/// @param capacity at least the summary's coarse_edge_count.
+/// @return as meshseal_report_vertex_validity().
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_edge_validity(
+    report: *const meshseal_report,
+    valid: *mut u8,
+    capacity: usize,
+) -> i32 {
+    guard(|| {
+        let r = with(report)?;
+        let dst = output(valid, capacity, r.edge_valid.len(), "valid")?;
+        for (d, v) in dst.iter_mut().zip(&r.edge_valid) {
+            *d = u8::from(*v);
+        }
+        Ok(())
+    })
+}
+
+/// The coarse edges, sorted by odd vertex: three vertex indices per edge,
+/// (a, b, odd), where a and b are the even end points (a -> b follows the
+/// winding of the first incident coarse triangle) and odd the vertex inserted on it.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param abo      caller buffer of @p capacity indices; receives 3 * coarse_edge_count. Not NULL.
+/// @param capacity in elements, at least 3 * the summary's coarse_edge_count.
+/// @return as meshseal_report_vertex_validity().
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_edges(
+    report: *const meshseal_report,
+    abo: *mut u32,
+    capacity: usize,
+) -> i32 {
+    guard(|| {
+        let r = with(report)?;
+        let dst = output(abo, capacity, r.edges.len() * 3, "abo")?;
+        for (d, e) in dst.chunks_exact_mut(3).zip(&r.edges) {
+            d.copy_from_slice(&[e.a, e.b, e.odd]);
+        }
+        Ok(())
+    })
+}
+
+/// Number of tampered regions (connected sets of invalid vertices, ordered by their lowest vertex).
+///
+/// @param report a live report handle. Not NULL.
+/// @param out    receives the count. Not NULL.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_region_count(
+    report: *const meshseal_report,
+    out: *mut usize,
+) -> i32 {
+    guard(|| {
+        out_ptr(out, "out")?;
+        out.write(with(report)?.regions.len());
+        Ok(())
+    })
+}
+
+/// Vertex count and bounding box of one region.
+///
+/// @param report a live report handle. Not NULL.
+/// @param index  region index, below meshseal_report_region_count().
+/// @param out    receives the region. Not NULL.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
+///         ::MESHSEAL_E_INVALID_ARGUMENT (index out of range).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_region(
+    report: *const meshseal_report,
+    index: usize,
+    out: *mut meshseal_region,
+) -> i32 {
+    guard(|| {
+        out_ptr(out, "out")?;
+        let g = region(with(report)?, index)?;
+        out.write(meshseal_region {
+            vertex_count: g.vertices.len(),
+            bbox_min: g.bbox_min,
+            bbox_max: g.bbox_max,
+        });
+        Ok(())
+    })
+}
+
+/// The vertices of one region, ascending.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param index    region index, below meshseal_report_region_count().
+/// @param vertices caller buffer of @p capacity indices; receives the region's vertex_count. Not NULL.
+/// @param capacity at least the region's vertex_count.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
+///         ::MESHSEAL_E_INVALID_ARGUMENT (index out of range), ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_region_vertices(
+    report: *const meshseal_report,
+    index: usize,
+    vertices: *mut u32,
+    capacity: usize,
+) -> i32 {
+    guard(|| {
+        let g = region(with(report)?, index)?;
+        output(vertices, capacity, g.vertices.len(), "vertices")?.copy_from_slice(&g.vertices);
+        Ok(())
+    })
+}
