@@ -1,16 +1,9 @@
 //! `meshseal`: seal semi-regular meshes with a fragile watermark, verify them
 //! and locate tampering. See cli/README.md for commands, formats and exit codes.
 
-mod args;
-mod commands;
-mod demo;
-mod fail;
-mod io;
-mod json;
-mod render;
-
-use args::Command;
-use fail::Fail;
+use meshseal_cli::args::{self, Command};
+use meshseal_cli::fail::{self, Fail};
+use meshseal_cli::{commands, demo};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

@@ -1,0 +1,11 @@
+//! The modules of the `meshseal` tool, as a library so that examples (the
+//! tamper evaluation, `cargo run -p meshseal-cli --example evaluate`) can reuse
+//! the file readers and writers and the renderer. The binary is src/main.rs.
+
+pub mod args;
+pub mod commands;
+pub mod demo;
+pub mod fail;
+pub mod io;
+pub mod json;
+pub mod render;
