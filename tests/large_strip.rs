@@ -1,0 +1,113 @@
+//! A 4M-vertex mesh with one long strip component: a coarse ribbon of 666,667
+//! quads (two rows of vertices, alternating diagonals) wound on a helix and
+//! refined once by 1-to-4 subdivision. Decomposition, sealing and verification
+//! must work on a thread with a 1 MiB stack (no recursion that grows with the
+//! mesh) and finish in reasonable time.
+//!
+//! Release only (debug builds take minutes):
+//! `cargo test --release --test large_strip`.
+
+use meshseal::*;
+use std::time::Instant;
+
+/// Coarse quads along the strip: 2 Q + 2 coarse vertices and 4 Q + 1 coarse
+/// edges, so 6 Q + 3 fine vertices.
+const QUADS: u32 = 666_667;
+
+fn strip(quads: u32) -> Mesh {
+    // Coarse vertices in (u, v) parameter space: bottom row v = 0, top row v = 1.
+    let mut uv = Vec::with_capacity(2 * (quads as usize + 1));
+    for i in 0..=quads {
+        uv.push([i as f64, 0.0, 0.0]);
+        uv.push([i as f64, 1.0, 0.0]);
+    }
+    let (b, t) = (|i: u32| 2 * i, |i: u32| 2 * i + 1);
+    let mut tris = Vec::with_capacity(2 * quads as usize);
+    for i in 0..quads {
+        // Alternating diagonals: coarse vertices of valence 2 and 4 only, so
+        // the decomposition is unique.
+        if i % 2 == 0 {
+            tris.push([b(i), b(i + 1), t(i + 1)]);
+            tris.push([b(i), t(i + 1), t(i)]);
+        } else {
+            tris.push([b(i), b(i + 1), t(i)]);
+            tris.push([b(i + 1), t(i + 1), t(i)]);
+        }
+    }
+    let (uv, tris) = shapes::subdivide(&uv, &tris, |p, q| {
+        [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, 0.0]
+    });
+    // Wind onto a helix of radius 500 and pitch 3 with a gentle radial wave,
+    // so coordinates stay below 10^4 (float32 keeps about 1e-3 of an edge).
+    let (radius, pitch) = (500.0f64, 3.0f64);
+    let pos: Vec<[f64; 3]> = uv
+        .iter()
+        .map(|&[u, v, _]| {
+            let a = u / radius;
+            let rr = radius + 0.04 * (0.7 * u).sin() * (3.0 * v + 0.3 * u).cos();
+            [
+                rr * a.cos(),
+                rr * a.sin(),
+                pitch * a / std::f64::consts::TAU + v,
+            ]
+        })
+        .collect();
+    Mesh::new(pos, tris, Precision::F64).expect("the strip is a valid mesh")
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "4M vertices: run with `cargo test --release --test large_strip`"
+)]
+fn four_million_vertex_strip_on_a_small_stack() {
+    std::thread::Builder::new()
+        .name("large_strip".into())
+        .stack_size(1 << 20)
+        .spawn(run)
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+fn run() {
+    let t0 = Instant::now();
+    let mesh = strip(QUADS);
+    assert_eq!(mesh.vertex_count(), 6 * QUADS as usize + 3);
+    assert!(mesh.vertex_count() >= 4_000_000);
+    let t_build = t0.elapsed();
+
+    let t = Instant::now();
+    let info = info(&mesh).unwrap();
+    assert_eq!(info.shape.components, 1);
+    assert_eq!(info.shape.boundary_loops, 1);
+    let d = info.decomposition.unwrap();
+    assert_eq!(d.coarse_faces, 2 * QUADS as usize);
+    assert_eq!(d.odd_vertices, 4 * QUADS as usize + 1);
+    assert_eq!(d.tie_broken_components, 0);
+    let t_info = t.elapsed();
+
+    let keys = KeySet::from_secret([3; 32]);
+    let params = Params::calibrated();
+    let mut sealed = mesh.clone();
+    drop(mesh);
+    let t = Instant::now();
+    let stats = seal(&mut sealed, &keys, &params).unwrap();
+    assert_eq!(stats.edges_sealed, 4 * QUADS as usize + 1);
+    let t_seal = t.elapsed();
+
+    let t = Instant::now();
+    let report = verify(&sealed, &keys, &params).unwrap();
+    assert!(
+        report.authentic,
+        "{} invalid edges",
+        report.invalid_edge_count()
+    );
+    let t_verify = t.elapsed();
+    eprintln!(
+        "large strip: {} vertices; build {t_build:.1?}, info {t_info:.1?}, seal {t_seal:.1?} \
+         (level {}), verify {t_verify:.1?}",
+        sealed.vertex_count(),
+        stats.step_level
+    );
+}
