@@ -5,6 +5,9 @@
 use crate::error::{Error, Result};
 use crate::params::Precision;
 
+/// Largest coordinate magnitude accepted.
+pub const MAX_COORDINATE: f64 = 1e30;
+
 /// A validated indexed triangle mesh.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
@@ -39,6 +42,15 @@ impl Mesh {
             .position(|p| !p.iter().all(|c| c.is_finite()))
         {
             return Err(Error::NonFiniteCoordinate { vertex: v });
+        }
+        // Beyond this the rounding bounds of verification overflow: refuse.
+        if let Some(v) = positions
+            .iter()
+            .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
+        {
+            return Err(Error::TooLarge(format!(
+                "vertex {v} has a coordinate beyond {MAX_COORDINATE:e}"
+            )));
         }
         let n = positions.len();
         let mut used = vec![false; n];

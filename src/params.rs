@@ -178,9 +178,9 @@ impl Params {
         if !(2..=256).contains(&self.symbols) {
             return bad("symbols", format!("{} is outside [2, 256]", self.symbols));
         }
-        in_range("step_theta_deg", self.step_theta_deg, 0.0, 90.0, true)?;
-        in_range("step_r", self.step_r, 0.0, 1.0, true)?;
-        in_range("step_phi_deg", self.step_phi_deg, 0.0, 180.0, true)?;
+        in_range("step_theta_deg", self.step_theta_deg, 1e-3, 90.0, false)?;
+        in_range("step_r", self.step_r, 1e-7, 1.0, false)?;
+        in_range("step_phi_deg", self.step_phi_deg, 1e-3, 180.0, false)?;
         in_range("alpha_theta", self.alpha_theta, 0.5, 1.0, false)?;
         in_range("alpha_r", self.alpha_r, 0.5, 1.0, false)?;
         in_range("alpha_phi", self.alpha_phi, 0.5, 1.0, false)?;

@@ -102,20 +102,24 @@ impl Lattice {
     /// Nearest in-domain code word of class `class` to x that is >= `floor`.
     pub fn nearest_of_class(&self, x: f64, class: u32, floor: f64) -> i64 {
         let m = self.m as i64;
-        let base = ((x - self.offset) / self.spacing).round() as i64;
-        // Candidates of the class around base.
+        // Clamp in f64 first: a hostile coefficient must not overflow or loop.
+        let base = ((x - self.offset) / self.spacing)
+            .round()
+            .clamp(-(1i64 << 60) as f64, (1i64 << 60) as f64) as i64;
         let mut j = base - (base - class as i64).rem_euclid(m);
         if (j + m) as f64 * self.spacing + self.offset - x < x - self.value(j) {
             j += m;
         }
-        let lo = self
-            .j_lo
-            .max(((floor - self.offset) / self.spacing).ceil() as i64);
-        while j < lo {
-            j += m;
+        let lo = self.j_lo.max(
+            ((floor - self.offset) / self.spacing)
+                .ceil()
+                .clamp(-(1i64 << 60) as f64, (1i64 << 60) as f64) as i64,
+        );
+        if j < lo {
+            j += (lo - j + m - 1) / m * m;
         }
-        while j > self.j_hi {
-            j -= m;
+        if j > self.j_hi {
+            j -= (j - self.j_hi + m - 1) / m * m;
         }
         j
     }

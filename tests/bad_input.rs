@@ -620,6 +620,14 @@ fn hostile_coordinates_in_verify_answer() {
     ] {
         let mut q = sealed.positions().to_vec();
         q[odd][k] = value;
+        if value.abs() > meshseal::mesh::MAX_COORDINATE {
+            let r = Mesh::new(q, sealed.triangles().to_vec(), Precision::F64);
+            assert!(
+                matches!(r, Err(meshseal::Error::TooLarge(_))),
+                "{value}: {r:?}"
+            );
+            continue;
+        }
         let m = f64_mesh(q, sealed.triangles().to_vec());
         let t = Instant::now();
         let r = verify(&m, &keys(), &Params::default()).unwrap();
