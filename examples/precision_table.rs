@@ -10,18 +10,32 @@ use common::*;
 use meshseal::{seal, shapes, verify, KeySet, Mesh, Params, Precision, Primitives};
 
 fn main() {
-    let trials: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let trials: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     let key = KeySet::from_secret(*b"precision table key, 32 bytes!!!");
     let mut meshes: Vec<(String, Mesh)> = vec![
-        ("icosphere L5 (generated)".into(), shapes::icosphere(5, 0.05, 1)),
-        ("regular torus (generated)".into(), shapes::torus(24, 12, 2, 0.05, 3, false)),
+        (
+            "icosphere L5 (generated)".into(),
+            shapes::icosphere(5, 0.05, 1),
+        ),
+        (
+            "regular torus (generated)".into(),
+            shapes::torus(24, 12, 2, 0.05, 3, false),
+        ),
     ];
     meshes.extend(shared_meshes());
     let mut two = Params::calibrated();
     two.primitives = Primitives::Two;
     let mut paper_f32 = Params::paper();
     paper_f32.target_precision = Precision::F32;
-    let presets = [("calibrated (3 primitives)", Params::calibrated()), ("calibrated, 2 primitives", two), ("paper", Params::paper()), ("paper, sealed at f32", paper_f32)];
+    let presets = [
+        ("calibrated (3 primitives)", Params::calibrated()),
+        ("calibrated, 2 primitives", two),
+        ("paper", Params::paper()),
+        ("paper, sealed at f32", paper_f32),
+    ];
     println!("{trials} random similarities per mesh (rotation, scale log-uniform in [0.01, 100], translation up to 10 diagonals, vertex and face shuffle), stored in float32. Detection: uniform noise of 1e-5 and 1e-4 of the diagonal on a 1% patch, 3 patches, f32.\n");
     println!("| preset | mesh | copies with false alarms | flagged vertices (all copies) | edges needing tolerance (per copy) | detection 1e-5 | detection 1e-4 | RMS | max | mean |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
@@ -37,7 +51,14 @@ fn main() {
             };
             let (mut bad_copies, mut flagged, mut needing) = (0, 0, 0);
             for t in 0..trials {
-                let moved = random_similarity(&shuffle(&sealed, t).0, 1000 + t, 0.01, 100.0, 10.0, Precision::F32);
+                let moved = random_similarity(
+                    &shuffle(&sealed, t).0,
+                    1000 + t,
+                    0.01,
+                    100.0,
+                    10.0,
+                    Precision::F32,
+                );
                 let r = verify(&moved, &key, p).unwrap();
                 bad_copies += !r.authentic as usize;
                 flagged += r.invalid_vertex_count();

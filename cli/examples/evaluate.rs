@@ -88,10 +88,7 @@ fn norm(a: [f64; 3]) -> f64 {
 // ---------------------------------------------------------------- mesh helpers
 
 fn with_positions(m: &Mesh, pos: Vec<[f64; 3]>, prec: Precision) -> Mesh {
-    let pos = pos
-        .into_iter()
-        .map(|p| p.map(|x| prec.round(x)))
-        .collect();
+    let pos = pos.into_iter().map(|p| p.map(|x| prec.round(x))).collect();
     let mut out = m.clone();
     out.set_positions(pos, prec).expect("finite positions");
     out
@@ -337,9 +334,8 @@ impl<'a> Grid<'a> {
         g
     }
     fn coord(&self, p: [f64; 3]) -> [usize; 3] {
-        [0, 1, 2].map(|k| {
-            (((p[k] - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1)
-        })
+        [0, 1, 2]
+            .map(|k| (((p[k] - self.lo[k]) / self.cell).max(0.0) as usize).min(self.dims[k] - 1))
     }
     fn index(&self, c: [usize; 3]) -> usize {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
@@ -433,7 +429,11 @@ fn error_text(e: &Error) -> String {
 /// Compare the verdict with the set of modified vertices (indices of `attacked`).
 fn judge(r: &Report, modified: &[bool], adj: &[Vec<u32>]) -> Outcome {
     let mut o = Outcome {
-        text_authentic: if r.authentic { "yes".into() } else { "no".into() },
+        text_authentic: if r.authentic {
+            "yes".into()
+        } else {
+            "no".into()
+        },
         modified: 0,
         flagged_modified: 0,
         untouched: 0,
@@ -523,21 +523,22 @@ fn load_meshes(quick: bool) -> Vec<(String, Mesh)> {
             if quick && name != "wtt_cut_ico_645.off" && name != "wtt_bunny_16386.off" {
                 continue;
             }
-            match io::read_mesh(&p).map_err(|e| e.to_string()).and_then(|raw| {
-                mesh_from_raw(raw, &name).map_err(|e| e.to_string())
-            }) {
+            match io::read_mesh(&p)
+                .map_err(|e| e.to_string())
+                .and_then(|raw| mesh_from_raw(raw, &name).map_err(|e| e.to_string()))
+            {
                 Ok(m) => out.push((name, m)),
                 Err(e) => println!("skipping {name}: {e}"),
             }
         }
     } else {
-        println!(
-            "skipping the shared meshes: {} not found",
-            dir.display()
-        );
+        println!("skipping the shared meshes: {} not found", dir.display());
     }
     if !quick || out.len() < 2 {
-        out.push(("icosphere(5, 0.05, 1)".into(), shapes::icosphere(5, 0.05, 1)));
+        out.push((
+            "icosphere(5, 0.05, 1)".into(),
+            shapes::icosphere(5, 0.05, 1),
+        ));
         out.push((
             "torus(24, 12, 2, 0.05, 3)".into(),
             shapes::torus(24, 12, 2, 0.05, 3, false),
@@ -563,7 +564,10 @@ fn run_mesh(
     let presets: Vec<(&str, Params)> = if cfg.quick {
         vec![("calibrated", Params::calibrated())]
     } else {
-        vec![("calibrated", Params::calibrated()), ("paper (f32)", paper_f32())]
+        vec![
+            ("calibrated", Params::calibrated()),
+            ("paper (f32)", paper_f32()),
+        ]
     };
     for (pname, params) in &presets {
         let mut m = original.clone();
@@ -575,7 +579,8 @@ fn run_mesh(
                     "| {name} | {n} | {pname} | {} | | | |",
                     error_text(&e)
                 );
-                t.notes.push(format!("{name}, {pname}: sealing failed: {e}"));
+                t.notes
+                    .push(format!("{name}, {pname}: sealing failed: {e}"));
                 if *pname == "calibrated" {
                     t.content_failures
                         .push(format!("{name}: calibrated seal failed: {e}"));
@@ -614,7 +619,11 @@ fn content_rows(
     let mut rng = Rng::new(0xC0FFEE);
     type Op<'a> = Box<dyn Fn(&mut Rng) -> Result<Mesh, String> + 'a>;
     let mut ops: Vec<(String, usize, Op)> = vec![
-        ("identity".into(), 1, Box::new(|_r: &mut Rng| Ok(sealed.clone()))),
+        (
+            "identity".into(),
+            1,
+            Box::new(|_r: &mut Rng| Ok(sealed.clone())),
+        ),
         (
             "vertex shuffle".into(),
             cfg.content_trials,
@@ -640,7 +649,12 @@ fn content_rows(
             cfg.content_trials,
             Box::new(move |r: &mut Rng| {
                 let d = r.dir();
-                Ok(similarity(sealed, IDENTITY, 1.0, scale(d, 10.0 * diag * r.unit())))
+                Ok(similarity(
+                    sealed,
+                    IDENTITY,
+                    1.0,
+                    scale(d, 10.0 * diag * r.unit()),
+                ))
             }),
         ),
         (
@@ -663,7 +677,11 @@ fn content_rows(
             }),
         ),
     ];
-    for (fmt, fname) in [(Format::Off, "OFF"), (Format::Ply, "PLY"), (Format::Obj, "OBJ")] {
+    for (fmt, fname) in [
+        (Format::Off, "OFF"),
+        (Format::Ply, "PLY"),
+        (Format::Obj, "OBJ"),
+    ] {
         for (stored, sname) in [(Stored::F32, "f32"), (Stored::F64, "f64")] {
             ops.push((
                 format!("file round trip {fname} {sname}"),
@@ -688,9 +706,9 @@ fn content_rows(
         let mut tol = 0;
         let mut err = None;
         for _ in 0..trials {
-            match op(&mut rng).and_then(|m| {
-                meshseal::verify(&m, keys, params).map_err(|e| error_text(&e))
-            }) {
+            match op(&mut rng)
+                .and_then(|m| meshseal::verify(&m, keys, params).map_err(|e| error_text(&e)))
+            {
                 Ok(r) => {
                     authentic += r.authentic as usize;
                     flagged = flagged.max(r.invalid_vertex_count());
@@ -709,8 +727,9 @@ fn content_rows(
             pct(flagged, sealed.vertex_count())
         );
         if pname == "calibrated" && (err.is_some() || authentic < trials) {
-            t.content_failures
-                .push(format!("{name}: {label}: {verdict}, up to {flagged} vertices flagged"));
+            t.content_failures.push(format!(
+                "{name}: {label}: {verdict}, up to {flagged} vertices flagged"
+            ));
         }
     }
 }
@@ -1002,7 +1021,11 @@ fn attack_rows(
                 modified[map[v] as usize] = true;
             }
         }
-        let label = format!("cropping: {} of {} faces removed", tris.len() - nt.len(), tris.len());
+        let label = format!(
+            "cropping: {} of {} faces removed",
+            tris.len() - nt.len(),
+            tris.len()
+        );
         match Mesh::new(newpos, nt, sealed.precision())
             .and_then(|m| meshseal::verify(&m, keys, params).map(|r| (m, r)))
         {
@@ -1041,7 +1064,8 @@ fn single_vertex_rows(
     };
     let mut sealed2 = original.clone();
     if let Err(e) = meshseal::seal(&mut sealed2, keys, &p2) {
-        t.notes.push(format!("{name}: two-primitive seal failed: {e}"));
+        t.notes
+            .push(format!("{name}: two-primitive seal failed: {e}"));
         return;
     }
     let Ok(dec) = meshseal::decompose(sealed3) else {
@@ -1227,7 +1251,10 @@ fn report(t: &Tables, cfg: &Config, secs: f64, out_dir: &Path, root: &Path) -> S
         t.single
     );
     if !t.pictures.is_empty() {
-        let _ = writeln!(s, "## Validity maps\n\nWhite: valid, red: invalid; four views.\n");
+        let _ = writeln!(
+            s,
+            "## Validity maps\n\nWhite: valid, red: invalid; four views.\n"
+        );
         let rel = out_dir.strip_prefix(root).unwrap_or(out_dir);
         for (file, caption) in &t.pictures {
             let link = if cfg.quick {
