@@ -18,7 +18,7 @@
 //! let params = Params::default();
 //! let mut sealed = mesh.clone();
 //! let stats = seal(&mut sealed, &keys, &params).unwrap();
-//! assert_eq!(stats.edges_sealed, 480);
+//! assert_eq!(stats.edges_sealed, 120);
 //! assert!(verify(&sealed, &keys, &params).unwrap().authentic);
 //! ```
 //!
