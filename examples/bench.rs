@@ -1,0 +1,604 @@
+//! meshseal benchmark: decomposition, seal and verify on semi-regular meshes of
+//! about 10K, 100K, 1M and 4M vertices, against two baselines on the same data:
+//! a SHA-256 of the f32 position and u32 index buffers, and OpenMesh reading
+//! the same mesh from a binary PLY into a TriMesh (C++, `bench/openmesh_read`).
+//!
+//! ```sh
+//! cargo run --release --example bench             # full table (~2-3 min)
+//! cargo run --release --example bench -- --quick  # 10K and 100K only (seconds)
+//! ```
+//!
+//! Options:
+//! * `--quick`            10K and 100K only, fewer runs.
+//! * `--runs N`           runs per measurement at every size (default: 15/9/5/3).
+//! * `--sizes a,b,...`    a subset of `10k,100k,1m,4m`.
+//! * `--no-openmesh`      skip the OpenMesh baseline (otherwise it is built
+//!   with cmake into `$CARGO_TARGET_DIR/openmesh_read`, or taken from
+//!   `$MESHSEAL_OPENMESH_READ`; missing cmake/OpenMesh only prints n/a).
+//! * `--profile OP SIZE [N]`  run only OP (`decompose`, `seal`, `verify`,
+//!   `import`) N times on SIZE, for `perf record`.
+//!
+//! Peak extra memory is measured with a counting global allocator: the peak
+//! of live heap bytes during one call, minus what was live before it (the
+//! input `Mesh` and the f32/u32 buffers are not counted; the call's result is).
+
+use meshseal::{decompose, seal, verify, KeySet, Mesh, Params};
+use sha2::{Digest, Sha256};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::hint::black_box;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+// ---------------------------------------------------------------- allocator
+
+struct Counting;
+
+static CURRENT: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+#[inline]
+fn grow(n: usize) {
+    let now = CURRENT.fetch_add(n, Ordering::Relaxed) + n;
+    PEAK.fetch_max(now, Ordering::Relaxed);
+}
+
+#[inline]
+fn shrink(n: usize) {
+    CURRENT.fetch_sub(n, Ordering::Relaxed);
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let p = System.alloc(l);
+        if !p.is_null() {
+            grow(l.size());
+        }
+        p
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        let p = System.alloc_zeroed(l);
+        if !p.is_null() {
+            grow(l.size());
+        }
+        p
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        System.dealloc(p, l);
+        shrink(l.size());
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
+        let q = System.realloc(p, l, new);
+        if !q.is_null() {
+            if new >= l.size() {
+                grow(new - l.size());
+            } else {
+                shrink(l.size() - new);
+            }
+        }
+        q
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+/// Run `f` once; its result and the peak of live heap bytes above the level at the start.
+fn peak_extra<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let base = CURRENT.load(Ordering::Relaxed);
+    PEAK.store(base, Ordering::Relaxed);
+    let out = f();
+    (out, PEAK.load(Ordering::Relaxed) - base)
+}
+
+// ---------------------------------------------------------------- meshes
+
+fn shared_meshes() -> PathBuf {
+    if let Ok(p) = std::env::var("MESHSEAL_SHARED_MESHES") {
+        return PathBuf::from(p);
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes")
+}
+
+/// Positions and triangles.
+type Soup = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
+fn read_off(path: &Path) -> std::io::Result<Soup> {
+    let text = std::fs::read_to_string(path)?;
+    let bad = |m: &str| std::io::Error::new(std::io::ErrorKind::InvalidData, m.to_string());
+    let mut tok = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or(""))
+        .flat_map(|l| l.split_whitespace());
+    if tok.next() != Some("OFF") {
+        return Err(bad("not an OFF file"));
+    }
+    let mut num = || -> std::io::Result<f64> {
+        tok.next()
+            .ok_or_else(|| bad("truncated"))?
+            .parse::<f64>()
+            .map_err(|_| bad("bad number"))
+    };
+    let (nv, nf, _) = (num()? as usize, num()? as usize, num()?);
+    let mut pos = Vec::with_capacity(nv);
+    for _ in 0..nv {
+        pos.push([num()?, num()?, num()?]);
+    }
+    let mut tris = Vec::with_capacity(nf);
+    for _ in 0..nf {
+        if num()? as u32 != 3 {
+            return Err(bad("not a triangle mesh"));
+        }
+        tris.push([num()? as u32, num()? as u32, num()? as u32]);
+    }
+    Ok((pos, tris))
+}
+
+/// Midpoint plus a smooth, deterministic offset of a few percent of the edge
+/// length (a displaced subdivision: non-zero wavelet coefficients of varied
+/// direction, like real detail).
+fn displaced_mid(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    let m = [
+        0.5 * (a[0] + b[0]),
+        0.5 * (a[1] + b[1]),
+        0.5 * (a[2] + b[2]),
+    ];
+    let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+    let s = 0.04 * l;
+    [
+        m[0] + s * (37.0 * m[1] + 11.0 * m[2] + 0.3).sin(),
+        m[1] + s * (41.0 * m[2] + 13.0 * m[0] + 1.1).sin(),
+        m[2] + s * (43.0 * m[0] + 17.0 * m[1] + 2.3).sin(),
+    ]
+}
+
+struct Case {
+    shape: String,
+    xyz: Vec<f32>,
+    idx: Vec<u32>,
+}
+
+fn flatten(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> (Vec<f32>, Vec<u32>) {
+    let xyz = pos.iter().flatten().map(|&c| c as f32).collect();
+    let idx = tris.iter().flatten().copied().collect();
+    (xyz, idx)
+}
+
+fn subdivided(base: &str, levels: u32) -> (String, Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let path = shared_meshes().join(base);
+    let (mut pos, mut tris) = read_off(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (set MESHSEAL_SHARED_MESHES to the folder of the shared meshes)",
+            path.display()
+        )
+    });
+    for _ in 0..levels {
+        let (p, t) = meshseal::shapes::subdivide(&pos, &tris, displaced_mid);
+        pos = p;
+        tris = t;
+    }
+    let name = base.trim_end_matches(".off");
+    let shape = if levels == 0 {
+        name.to_string()
+    } else {
+        format!("{name} + {levels}x displaced 1-to-4")
+    };
+    (shape, pos, tris)
+}
+
+fn make_case(label: &'static str) -> Case {
+    let (shape, pos, tris) = match label {
+        "10k" => {
+            let m = meshseal::shapes::icosphere(5, 0.05, 7);
+            (
+                "bumpy icosphere, 5 levels".to_string(),
+                m.positions().to_vec(),
+                m.triangles().to_vec(),
+            )
+        }
+        "100k" => subdivided("armadillo_loop_96k.off", 0),
+        "1m" => subdivided("bunny_remesh_70k.off", 2),
+        "4m" => subdivided("bunny_remesh_70k.off", 3),
+        _ => panic!("unknown size {label} (10k, 100k, 1m, 4m)"),
+    };
+    let (xyz, idx) = flatten(&pos, &tris);
+    Case { shape, xyz, idx }
+}
+
+fn write_ply(path: &Path, xyz: &[f32], idx: &[u32]) -> std::io::Result<()> {
+    let nv = xyz.len() / 3;
+    let nf = idx.len() / 3;
+    let mut buf = Vec::with_capacity(64 + xyz.len() * 4 + nf * 13);
+    write!(
+        buf,
+        "ply\nformat binary_little_endian 1.0\ncomment meshseal bench\n\
+         element vertex {nv}\nproperty float x\nproperty float y\nproperty float z\n\
+         element face {nf}\nproperty list uchar int vertex_indices\nend_header\n"
+    )?;
+    for c in xyz {
+        buf.extend_from_slice(&c.to_le_bytes());
+    }
+    for t in idx.chunks_exact(3) {
+        buf.push(3);
+        for &i in t {
+            buf.extend_from_slice(&(i as i32).to_le_bytes());
+        }
+    }
+    std::fs::write(path, buf)
+}
+
+// ---------------------------------------------------------------- timing
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// This thread's CPU time in ms (steadier than wall time on a shared machine).
+fn thread_cpu_ms() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: valid pointer to a timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
+}
+
+/// One measurement: median thread CPU time and median wall time (ms) of the
+/// runs, and the peak extra memory (bytes) of the first run.
+#[derive(Clone, Copy)]
+struct Meas {
+    cpu: f64,
+    wall: f64,
+    peak: usize,
+}
+
+/// `runs` calls of `f`, each after a fresh `setup` (untimed).
+fn measure<S, T>(runs: usize, mut setup: impl FnMut() -> S, mut f: impl FnMut(S) -> T) -> Meas {
+    let mut cpu = Vec::with_capacity(runs);
+    let mut wall = Vec::with_capacity(runs);
+    let mut peak = 0;
+    for i in 0..runs {
+        let s = setup();
+        let c0 = thread_cpu_ms();
+        let t0 = Instant::now();
+        let (out, p) = peak_extra(|| f(s));
+        let dt = t0.elapsed().as_secs_f64() * 1e3;
+        let dc = thread_cpu_ms() - c0;
+        drop(black_box(out));
+        if i == 0 {
+            peak = p;
+        }
+        wall.push(dt);
+        cpu.push(dc);
+    }
+    Meas {
+        cpu: median(cpu),
+        wall: median(wall),
+        peak,
+    }
+}
+
+fn sha256(xyz: &[f32], idx: &[u32]) -> [u8; 32] {
+    let mut h = Sha256::new();
+    // The buffers as they lie in memory (little-endian on this machine).
+    // SAFETY: plain-old-data slices viewed as bytes.
+    let pb = unsafe { std::slice::from_raw_parts(xyz.as_ptr().cast::<u8>(), xyz.len() * 4) };
+    let ib = unsafe { std::slice::from_raw_parts(idx.as_ptr().cast::<u8>(), idx.len() * 4) };
+    h.update(pb);
+    h.update(ib);
+    h.finalize().into()
+}
+
+// ---------------------------------------------------------------- OpenMesh
+
+fn openmesh_tool(enabled: bool) -> Option<PathBuf> {
+    if !enabled {
+        return None;
+    }
+    if let Ok(p) = std::env::var("MESHSEAL_OPENMESH_READ") {
+        return Some(PathBuf::from(p));
+    }
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"));
+    let build = target.join("openmesh_read");
+    let exe = build.join("openmesh_read");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/openmesh_read");
+    let ok = Command::new("cmake")
+        .args(["-S", &src.to_string_lossy(), "-B", &build.to_string_lossy()])
+        .arg("-DCMAKE_BUILD_TYPE=Release")
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
+        && Command::new("cmake")
+            .args(["--build", &build.to_string_lossy()])
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false);
+    if ok && exe.exists() {
+        Some(exe)
+    } else {
+        eprintln!("note: OpenMesh baseline unavailable (needs cmake, g++, libopenmesh-dev)");
+        None
+    }
+}
+
+/// OpenMesh's (cpu, wall) median ms.
+fn openmesh_read_ms(tool: &Path, ply: &Path, runs: usize, nv: usize) -> Option<(f64, f64)> {
+    let out = Command::new(tool)
+        .arg(ply)
+        .arg(runs.to_string())
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        eprintln!(
+            "openmesh_read failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        return None;
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let field = |k: &str| {
+        text.split_whitespace()
+            .find_map(|w| w.strip_prefix(k))
+            .and_then(|v| v.parse::<f64>().ok())
+    };
+    if field("vertices=") != Some(nv as f64) {
+        eprintln!("openmesh_read: unexpected output {text}");
+        return None;
+    }
+    Some((field("cpu_median_ms=")?, field("median_ms=")?))
+}
+
+// ---------------------------------------------------------------- main
+
+struct Row {
+    label: &'static str,
+    shape: String,
+    nv: usize,
+    nf: usize,
+    runs: usize,
+    import: Meas,
+    decompose: Meas,
+    seal: Meas,
+    verify: Meas,
+    sha: Meas,
+    openmesh: Option<(f64, f64)>,
+}
+
+fn default_runs(label: &str) -> usize {
+    match label {
+        "10k" => 15,
+        "100k" => 9,
+        "1m" => 5,
+        _ => 3,
+    }
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let mut quick = false;
+    let mut runs_override = None;
+    let mut sizes: Vec<&'static str> = vec!["10k", "100k", "1m", "4m"];
+    let mut with_openmesh = true;
+    let mut profile: Option<(String, String, usize)> = None;
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--quick" => quick = true,
+            "--runs" => runs_override = args.next().and_then(|n| n.parse::<usize>().ok()),
+            "--sizes" => {
+                let list = args.next().unwrap_or_default();
+                sizes = ["10k", "100k", "1m", "4m"]
+                    .into_iter()
+                    .filter(|s| list.split(',').any(|x| x.eq_ignore_ascii_case(s)))
+                    .collect();
+            }
+            "--no-openmesh" => with_openmesh = false,
+            "--profile" => {
+                let op = args.next().expect("--profile OP SIZE [N]");
+                let size = args.next().expect("--profile OP SIZE [N]");
+                let n = args.next().and_then(|n| n.parse().ok()).unwrap_or(20);
+                profile = Some((op, size, n));
+            }
+            "-h" | "--help" => {
+                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--profile OP SIZE [N]]");
+                return;
+            }
+            "--bench" => {} // passed by `cargo bench`-style harnesses
+            other => panic!("unknown argument {other} (see --help)"),
+        }
+    }
+    if quick {
+        sizes.retain(|s| *s == "10k" || *s == "100k");
+    }
+    let keys = KeySet::from_secret([42; 32]);
+    let params = Params::calibrated();
+
+    if let Some((op, size, n)) = profile {
+        let label: &'static str = Box::leak(size.to_ascii_lowercase().into_boxed_str());
+        let case = make_case(label);
+        let mesh = Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap();
+        let mut sealed = mesh.clone();
+        seal(&mut sealed, &keys, &params).unwrap();
+        let t0 = Instant::now();
+        let c0 = thread_cpu_ms();
+        for _ in 0..n {
+            match op.as_str() {
+                "import" => drop(black_box(
+                    Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap(),
+                )),
+                "decompose" => drop(black_box(decompose(&mesh).unwrap())),
+                "seal" => {
+                    let mut m = mesh.clone();
+                    black_box(seal(&mut m, &keys, &params).unwrap());
+                }
+                "verify" => drop(black_box(verify(&sealed, &keys, &params).unwrap())),
+                _ => panic!("unknown op {op}"),
+            }
+        }
+        eprintln!(
+            "{op} on {label} ({} vertices): {:.1} ms CPU, {:.1} ms wall per call",
+            mesh.vertex_count(),
+            (thread_cpu_ms() - c0) / n as f64,
+            t0.elapsed().as_secs_f64() * 1e3 / n as f64
+        );
+        return;
+    }
+
+    let tool = openmesh_tool(with_openmesh);
+    let data_dir = std::env::temp_dir().join(format!("meshseal-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&data_dir).expect("temp dir");
+
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    for &label in &sizes {
+        let t_gen = Instant::now();
+        let mut case = make_case(label);
+        let runs = runs_override.unwrap_or(if quick {
+            default_runs(label).min(5)
+        } else {
+            default_runs(label)
+        });
+        let nv = case.xyz.len() / 3;
+        let nf = case.idx.len() / 3;
+        eprintln!(
+            "[{label}] {} : {nv} vertices, {nf} faces (made in {:.1} s), {runs} runs",
+            case.shape,
+            t_gen.elapsed().as_secs_f64()
+        );
+
+        let import = measure(
+            runs,
+            || (),
+            |_| Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap(),
+        );
+        let mesh = Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap();
+        let decomposition = measure(runs, || (), |_| decompose(&mesh).unwrap());
+        let seal_t = measure(
+            runs,
+            || mesh.clone(),
+            |mut m| {
+                let stats = seal(&mut m, &keys, &params).unwrap();
+                (m, stats)
+            },
+        );
+        let mut sealed = mesh.clone();
+        seal(&mut sealed, &keys, &params).unwrap();
+        drop(mesh);
+        let report = verify(&sealed, &keys, &params).unwrap();
+        assert!(report.authentic, "{label}: sealed mesh does not verify");
+        drop(report);
+        let verify_t = measure(runs, || (), |_| verify(&sealed, &keys, &params).unwrap());
+
+        // Baselines on the sealed data (what a host would store and read back).
+        let (xyz, idx) = flatten(sealed.positions(), sealed.triangles());
+        let shape = std::mem::take(&mut case.shape);
+        drop(case);
+        let sha = measure(runs.max(5), || (), |_| sha256(&xyz, &idx));
+        let openmesh = tool.as_ref().and_then(|tool| {
+            let ply = data_dir.join(format!("{label}.ply"));
+            write_ply(&ply, &xyz, &idx).expect("write PLY");
+            let r = openmesh_read_ms(tool, &ply, runs, nv);
+            let _ = std::fs::remove_file(&ply);
+            r
+        });
+        let row = Row {
+            label,
+            shape,
+            nv,
+            nf,
+            runs,
+            import,
+            decompose: decomposition,
+            seal: seal_t,
+            verify: verify_t,
+            sha,
+            openmesh,
+        };
+        eprintln!(
+            "[{label}] wall medians: decompose {:.1} ms, seal {:.1} ms, verify {:.1} ms, sha256 {:.1} ms, openmesh {}",
+            row.decompose.wall,
+            row.seal.wall,
+            row.verify.wall,
+            row.sha.wall,
+            row.openmesh.map_or("n/a".into(), |v| format!("{:.1} ms", v.1))
+        );
+        rows.push(row);
+    }
+    let _ = std::fs::remove_dir_all(&data_dir);
+    print_tables(&rows);
+    println!(
+        "\n(total {:.0} s; medians of the runs shown, one thread, release build)",
+        started.elapsed().as_secs_f64()
+    );
+}
+
+fn print_tables(rows: &[Row]) {
+    let ns_v = |ms: f64, nv: usize| ms * 1e6 / nv as f64;
+    let bpv = |b: usize, nv: usize| b as f64 / nv as f64;
+    println!("\n### Times: median thread CPU ms (one core), and ratios to the baselines\n");
+    println!("| size | mesh | vertices | runs | decompose | seal | verify | import | SHA-256 | OpenMesh read | verify / SHA-256 | verify / OpenMesh |");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let om = r.openmesh.map_or("n/a".into(), |v| format!("{:.1}", v.0));
+        let om_ratio = r
+            .openmesh
+            .map_or("n/a".into(), |v| format!("{:.2}x", r.verify.cpu / v.0));
+        println!(
+            "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.1}x | {} |",
+            r.label,
+            r.shape,
+            r.nv,
+            r.runs,
+            r.decompose.cpu,
+            r.seal.cpu,
+            r.verify.cpu,
+            r.import.cpu,
+            r.sha.cpu,
+            om,
+            r.verify.cpu / r.sha.cpu,
+            om_ratio
+        );
+    }
+    println!("\n### Wall-clock medians (ms; noisy on a shared machine)\n");
+    println!("| size | decompose | seal | verify | import | SHA-256 | OpenMesh read |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        println!(
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} |",
+            r.label,
+            r.decompose.wall,
+            r.seal.wall,
+            r.verify.wall,
+            r.import.wall,
+            r.sha.wall,
+            r.openmesh.map_or("n/a".into(), |v| format!("{:.1}", v.1))
+        );
+    }
+    println!("\n### Per vertex: CPU time (ns) and peak extra heap (bytes)\n");
+    println!("| size | faces | decompose ns/v | seal ns/v | verify ns/v | decompose B/v | seal B/v | verify B/v | import B/v |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        println!(
+            "| {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
+            r.label,
+            r.nf,
+            ns_v(r.decompose.cpu, r.nv),
+            ns_v(r.seal.cpu, r.nv),
+            ns_v(r.verify.cpu, r.nv),
+            bpv(r.decompose.peak, r.nv),
+            bpv(r.seal.peak, r.nv),
+            bpv(r.verify.peak, r.nv),
+            bpv(r.import.peak, r.nv),
+        );
+    }
+}
