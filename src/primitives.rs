@@ -85,14 +85,17 @@ pub fn frame(
     let d_mid = 0.5 * (da + db);
     let d_e = da + db;
 
-    // Opposite vertices (canonical: sorted by index so the float sums do not
-    // depend on which incident triangle came first).
-    let opp: Vec<(u32, DVec3)> = edge
-        .opp
-        .iter()
-        .filter(|&&o| o != NONE)
-        .map(|&o| (o, v3(pos[o as usize])))
-        .collect();
+    // Opposite vertices. Every sum below is either of two terms or over sorted
+    // values, so the floats do not depend on which triangle came first.
+    let mut opp_buf = [(0u32, DVec3::ZERO); 2];
+    let mut n_opp = 0;
+    for &o in &edge.opp {
+        if o != NONE {
+            opp_buf[n_opp] = (o, v3(pos[o as usize]));
+            n_opp += 1;
+        }
+    }
+    let opp = &opp_buf[..n_opp];
 
     let (l, d_l) = match params.normalization {
         Normalization::EdgeLength => (len_e, d_e),
@@ -102,7 +105,7 @@ pub fn frame(
             lens[0] = len_e;
             errs[0] = d_e;
             let mut n = 1;
-            for &(o, po) in &opp {
+            for &(o, po) in opp {
                 let dx = delta(o);
                 lens[n] = (po - pa).length();
                 errs[n] = dx + da;
@@ -110,10 +113,9 @@ pub fn frame(
                 errs[n + 1] = dx + db;
                 n += 2;
             }
-            let mut ls = lens[..n].to_vec();
-            ls.sort_by(f64::total_cmp);
-            let mut es = errs[..n].to_vec();
-            es.sort_by(f64::total_cmp);
+            let (ls, es) = (&mut lens[..n], &mut errs[..n]);
+            ls.sort_unstable_by(f64::total_cmp);
+            es.sort_unstable_by(f64::total_cmp);
             (
                 ls.iter().sum::<f64>() / n as f64,
                 es.iter().sum::<f64>() / n as f64,

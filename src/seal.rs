@@ -14,9 +14,13 @@ use crate::quantizer::{compensate, Lattice};
 use crate::report::{SealStats, Steps};
 use crate::subdivision::decompose_parts;
 use crate::topology::Topology;
+use crate::verify::R_MAX;
 use crate::wavelet::v3;
 use glam::DVec3;
 use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Largest r the seal targets, safely below the verifier's [`R_MAX`].
+const R_CAP: f64 = 0.9 * R_MAX;
 
 /// A decoded value must sit at least this fraction of half a cell inside its cell.
 const SEAL_MARGIN: f64 = 0.02;
@@ -277,15 +281,23 @@ fn place_edge(c: DVec3, f: &EdgeFrame, keys: &DerivedKeys, params: &Params) -> O
         let alpha = |a: f64| if exact { 1.0 } else { a };
         let s = keys.theta.symbol_of_class[lat.theta.class(jt) as usize];
         let t_new = compensate(theta, lat.theta.value(jt), alpha(params.alpha_theta));
-        let jr = lat
-            .r
-            .nearest_of_class(r, keys.r.class_of_symbol[s as usize], params.r_floor)
-            + shift * m;
-        if lat.r.value(jr) < params.r_floor.max(0.0) {
+        // r never ends above R_MAX: a coefficient beyond it takes an exact
+        // code word below it (the verifier refuses larger r).
+        let too_big = r > R_CAP;
+        let jr = lat.r.nearest_of_class(
+            r.min(R_CAP),
+            keys.r.class_of_symbol[s as usize],
+            params.r_floor,
+        ) + shift * m;
+        if lat.r.value(jr) < params.r_floor.max(0.0) || lat.r.value(jr) > R_CAP {
             continue;
         }
-        let r_new = compensate(r, lat.r.value(jr), alpha(params.alpha_r))
-            .max(lat.r.value(jr).min(r.max(0.0)));
+        let r_new = if too_big {
+            lat.r.value(jr)
+        } else {
+            compensate(r, lat.r.value(jr), alpha(params.alpha_r))
+                .max(lat.r.value(jr).min(r.max(0.0)))
+        };
         let (dir, jp) = if use_phi {
             let jp = lat
                 .phi

@@ -45,11 +45,13 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     // The ladder level is recomputed from M1; near a level boundary (where
     // rounding could tip it) the neighbour is tried too and the level with
     // more valid edges kept.
-    let level_of = |d: &Decomposition| -> (u32, usize) {
+    let check =
+        |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta);
+    let level_of = |d: &Decomposition| -> (u32, EdgeResults) {
         let x = ladder_position(pos, d, params);
         let k = (x.floor() as u32).min(levels - 1);
         let frac = x - x.floor();
-        let mut best = (k, full_count(pos, d, &at[k as usize], &derived, &delta));
+        let mut best = (k, check(d, k));
         let neighbour = if frac < LEVEL_SLACK && k > 0 {
             Some(k - 1)
         } else if frac > 1.0 - LEVEL_SLACK && k + 1 < levels {
@@ -58,15 +60,15 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
             None
         };
         if let Some(n) = neighbour {
-            let c = full_count(pos, d, &at[n as usize], &derived, &delta);
-            if c > best.1 {
-                best = (n, c);
+            let r = check(d, n);
+            if r.valid_count() > best.1.valid_count() {
+                best = (n, r);
             }
         }
         best
     };
 
-    let (mut level, mut best_count) = level_of(&dec);
+    let (mut level, mut result) = level_of(&dec);
     if !dec.alternatives.is_empty() {
         // Tie rule with the key: per ambiguous component, the labeling under which
         // the most edges are valid (components are independent, so one at a time).
@@ -78,9 +80,9 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
                 let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
                     continue;
                 };
-                let (k, count) = level_of(&d);
-                if count > best_count {
-                    best_count = count;
+                let (k, r) = level_of(&d);
+                if r.valid_count() > result.valid_count() {
+                    result = r;
                     best = o;
                     level = k;
                 }
@@ -89,9 +91,9 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
         }
         if choice.iter().any(|&c| c != 0) {
             dec = dec.with_choice(pos, mesh.triangles(), &topo, &choice)?;
+            (level, result) = level_of(&dec);
         }
     }
-    let result = edge_validity(pos, &dec, &at[level as usize], &derived, &delta, true);
     Ok(build_report(
         mesh,
         dec,
@@ -105,25 +107,23 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
 /// Fraction of a ladder level within which the neighbouring level is tried.
 const LEVEL_SLACK: f64 = 0.02;
 
-fn full_count(
-    pos: &[[f64; 3]],
-    dec: &Decomposition,
-    params: &Params,
-    derived: &DerivedKeys,
-    delta: &impl Fn(u32) -> f64,
-) -> usize {
-    edge_validity(pos, dec, params, derived, delta, false)
-        .valid
-        .iter()
-        .filter(|&&v| v)
-        .count()
-}
-
 struct EdgeResults {
     valid: Vec<bool>,
     needing_tolerance: usize,
     without_phi: usize,
 }
+
+impl EdgeResults {
+    fn valid_count(&self) -> usize {
+        self.valid.iter().filter(|&&v| v).count()
+    }
+}
+
+/// The seal never makes r larger than this (it takes the exact code word
+/// instead of compensating when r is above it), so a larger r is a change: an
+/// odd vertex thrown far away cannot hide in the tolerance that its own large
+/// coordinates buy it.
+pub const R_MAX: f64 = 8.0;
 
 fn edge_validity(
     pos: &[[f64; 3]],
@@ -131,7 +131,6 @@ fn edge_validity(
     params: &Params,
     derived: &DerivedKeys,
     delta: &impl Fn(u32) -> f64,
-    count_tolerance: bool,
 ) -> EdgeResults {
     let want_phi = params.primitives == Primitives::Three;
     let tolerant = params.precision_aware;
@@ -150,7 +149,10 @@ fn edge_validity(
             without_phi += 1;
         }
         let (b_lo, b_hi) = (bin_of(f.gr_lo, params), bin_of(f.gr_hi, params));
-        let ok = if ms.r_hi < r_min {
+        // Whether an interval met more than one cell or bin (else the tolerant
+        // decision is the strict one and needs no second look).
+        let mut widened = b_hi > b_lo;
+        let ok = if ms.r_hi < r_min || ms.r_lo > R_MAX {
             false
         } else if b_hi - b_lo >= MAX_BINS {
             true
@@ -169,22 +171,20 @@ fn edge_validity(
                     &derived.r.symbol_of_class,
                 );
                 let mut set = st.intersect(&sr);
+                widened |= st.len() > 1 || sr.len() > 1;
                 if let Some((_, lo, hi)) = ms.phi {
                     let sp = symbols_of(
                         lat.phi.classes_in(lo, hi),
                         &lat.phi,
                         &derived.phi.symbol_of_class,
                     );
+                    widened |= sp.len() > 1;
                     set = set.intersect(&sp);
                 }
                 !set.is_empty()
             })
         };
-        if ok
-            && tolerant
-            && count_tolerance
-            && !strictly_valid(pos, edge, params, want_phi, derived)
-        {
+        if ok && tolerant && widened && !strictly_valid(pos, edge, params, want_phi, derived) {
             needing_tolerance += 1;
         }
         valid.push(ok);
