@@ -289,6 +289,17 @@ static void test_params(void) {
     EXPECT(meshseal_params_get_step_levels(p, NULL), MESHSEAL_E_NULL_POINTER);
     OK(meshseal_params_set_step_levels(p, levels0));
 
+    OK(meshseal_params_get_threads(p, &u));
+    CHECK(u == 1);
+    OK(meshseal_params_set_threads(p, 0));
+    OK(meshseal_params_get_threads(p, &u));
+    CHECK(u == 0);
+    EXPECT(meshseal_params_set_threads(p, 257), MESHSEAL_E_INVALID_PARAMETER);
+    CHECK(contains(meshseal_last_error_message(), "threads"));
+    EXPECT(meshseal_params_set_threads(NULL, 1), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_params_get_threads(p, NULL), MESHSEAL_E_NULL_POINTER);
+    OK(meshseal_params_set_threads(p, 1));
+
     int32_t e = -1;
     OK(meshseal_params_get_normalization(p, &e));
     CHECK(e == MESHSEAL_NORMALIZATION_LOCAL_MEAN);

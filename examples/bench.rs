@@ -10,6 +10,7 @@
 //!
 //! Options:
 //! * `--quick`            10K and 100K only, fewer runs.
+//! * `--threads N`        the parallel path (compare the wall-clock tables).
 //! * `--runs N`           runs per measurement at every size (default: 15/9/5/3).
 //! * `--sizes a,b,...`    a subset of `10k,100k,1m,4m`.
 //! * `--no-openmesh`      skip the OpenMesh baseline (otherwise it is built
@@ -391,6 +392,7 @@ fn main() {
     let mut sizes: Vec<&'static str> = vec!["10k", "100k", "1m", "4m"];
     let mut with_openmesh = true;
     let mut profile: Option<(String, String, usize)> = None;
+    let mut threads = 1u32;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
@@ -403,6 +405,14 @@ fn main() {
                     .collect();
             }
             "--no-openmesh" => with_openmesh = false,
+            // The parallel path: with N > 1 only the wall-clock table is meaningful
+            // (thread CPU time counts the calling thread alone).
+            "--threads" => {
+                threads = args
+                    .next()
+                    .and_then(|n| n.parse().ok())
+                    .expect("--threads N")
+            }
             "--profile" => {
                 let op = args.next().expect("--profile OP SIZE [N]");
                 let size = args.next().expect("--profile OP SIZE [N]");
@@ -410,7 +420,7 @@ fn main() {
                 profile = Some((op, size, n));
             }
             "-h" | "--help" => {
-                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--profile OP SIZE [N]]");
+                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--threads N] [--profile OP SIZE [N]]");
                 return;
             }
             "--bench" => {} // passed by `cargo bench`-style harnesses
@@ -421,7 +431,8 @@ fn main() {
         sizes.retain(|s| *s == "10k" || *s == "100k");
     }
     let keys = KeySet::from_secret([42; 32]);
-    let params = Params::calibrated();
+    let mut params = Params::calibrated();
+    params.threads = threads;
 
     if let Some((op, size, n)) = profile {
         let label: &'static str = Box::leak(size.to_ascii_lowercase().into_boxed_str());

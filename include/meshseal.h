@@ -750,6 +750,13 @@ int32_t meshseal_params_set_r_floor(struct meshseal_params *params, double value
 int32_t meshseal_params_set_step_levels(struct meshseal_params *params, uint32_t value);
 
 /**
+ * Set the number of threads for the per-edge work of seal and verify: 1 (the default)
+ * runs on the calling thread only, 0 uses every available core, at most 256. Results do
+ * not depend on it.
+ */
+int32_t meshseal_params_set_threads(struct meshseal_params *params, uint32_t value);
+
+/**
  * Set the number of primitives: ::MESHSEAL_PRIMITIVES_TWO (theta and r, the paper)
  * or ::MESHSEAL_PRIMITIVES_THREE (theta, r and phi).
  */
@@ -840,6 +847,11 @@ int32_t meshseal_params_get_r_floor(const struct meshseal_params *params, double
  * Get the number of levels of the step ladder.
  */
 int32_t meshseal_params_get_step_levels(const struct meshseal_params *params, uint32_t *out);
+
+/**
+ * Get the number of threads (0 = every available core).
+ */
+int32_t meshseal_params_get_threads(const struct meshseal_params *params, uint32_t *out);
 
 /**
  * Get the number of primitives (a MESHSEAL_PRIMITIVES_* value: 2 or 3).

@@ -31,6 +31,7 @@ pub mod error;
 pub mod ffi;
 pub mod keys;
 pub mod mesh;
+mod parallel;
 pub mod params;
 pub mod primitives;
 pub mod quantizer;

@@ -103,6 +103,10 @@ pub struct Params {
     /// Precision-aware verification: accept every code-word cell reachable by
     /// rounding the verified mesh's coordinates at its storage precision.
     pub precision_aware: bool,
+    /// Threads for the per-edge work of seal and verify: 1 (the default) runs
+    /// on the calling thread only, 0 uses every available core. The results do
+    /// not depend on it.
+    pub threads: u32,
     /// Safety factor on the rounding bound (how many roundings of a coordinate
     /// the verifier tolerates, e.g. a transform computed in float32).
     pub tolerance_factor: f64,
@@ -135,6 +139,7 @@ impl Params {
             target_precision: Precision::F32,
             precision_aware: true,
             tolerance_factor: 8.0,
+            threads: 1,
         }
     }
 
@@ -158,6 +163,7 @@ impl Params {
             target_precision: Precision::F64,
             precision_aware: false,
             tolerance_factor: 8.0,
+            threads: 1,
         }
     }
 
@@ -203,6 +209,9 @@ impl Params {
                 "step_levels",
                 format!("{} is outside [1, 16]", self.step_levels),
             );
+        }
+        if self.threads > 256 {
+            return bad("threads", format!("{} is above 256", self.threads));
         }
         in_range("tolerance_factor", self.tolerance_factor, 1.0, 1e6, false)?;
         Ok(())

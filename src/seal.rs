@@ -47,19 +47,28 @@ pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats
     };
     let params = &params.level(step_level);
 
-    let mut out = pos.clone();
-    let mut resealed = 0;
-    let mut with_phi = 0;
-    for edge in &dec.edges {
+    let place = |edge: &crate::CoarseEdge| {
         let f = frame(&pos, edge, params, want_phi, &|_| 0.0);
         let c = v3(pos[edge.odd as usize]) - f.mid;
-        let placed = place_edge(c, &f, &derived, params).ok_or_else(|| {
+        place_edge(c, &f, &derived, params).ok_or_else(|| {
             Error::SealFailed(format!(
                 "no placement of odd vertex {} (coarse edge {}-{}) decodes after rounding to {:?}: \
                  the coordinates are too large for the edge length at this precision",
                 edge.odd, edge.a, edge.b, target
             ))
-        })?;
+        })
+    };
+    let placed = crate::parallel::map(
+        &dec.edges,
+        crate::parallel::thread_count(params.threads),
+        place,
+    );
+    let mut out = pos.clone();
+    let mut resealed = 0;
+    let mut with_phi = 0;
+    // The first failing edge in edge order, whatever the thread count.
+    for (edge, placed) in dec.edges.iter().zip(placed) {
+        let placed = placed?;
         out[edge.odd as usize] = placed.position;
         resealed += placed.retried as usize;
         with_phi += placed.phi as usize;

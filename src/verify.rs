@@ -130,24 +130,20 @@ fn edge_validity(
     dec: &Decomposition,
     params: &Params,
     derived: &DerivedKeys,
-    delta: &impl Fn(u32) -> f64,
+    delta: &(impl Fn(u32) -> f64 + Sync),
 ) -> EdgeResults {
     let want_phi = params.primitives == Primitives::Three;
     let tolerant = params.precision_aware;
-    let mut valid = Vec::with_capacity(dec.edges.len());
-    let mut needing_tolerance = 0;
-    let mut without_phi = 0;
     // The seal never leaves r below alpha_r * r_floor (it moves r toward a code
     // word at or above the floor), so an r that cannot reach that is invalid:
     // this keeps unsealed flat regions (c = 0) from passing on the tolerance.
     let r_min = params.alpha_r * params.r_floor * (1.0 - 1e-9);
-    for edge in &dec.edges {
+    // Per edge: (valid, valid only thanks to the tolerance, phi skipped).
+    let judge = |edge: &crate::subdivision::CoarseEdge| -> (bool, bool, bool) {
         let f = frame(pos, edge, params, want_phi, delta);
         let c = v3(pos[edge.odd as usize]) - f.mid;
         let ms = measure(c, delta(edge.odd), &f, params);
-        if want_phi && ms.phi.is_none() {
-            without_phi += 1;
-        }
+        let no_phi = want_phi && ms.phi.is_none();
         let (b_lo, b_hi) = (bin_of(f.gr_lo, params), bin_of(f.gr_hi, params));
         // Whether an interval met more than one cell or bin (else the tolerant
         // decision is the strict one and needs no second look).
@@ -184,11 +180,15 @@ fn edge_validity(
                 !set.is_empty()
             })
         };
-        if ok && tolerant && widened && !strictly_valid(pos, edge, params, want_phi, derived) {
-            needing_tolerance += 1;
-        }
-        valid.push(ok);
-    }
+        let needing =
+            ok && tolerant && widened && !strictly_valid(pos, edge, params, want_phi, derived);
+        (ok, needing, no_phi)
+    };
+    let threads = crate::parallel::thread_count(params.threads);
+    let judged = crate::parallel::map(&dec.edges, threads, judge);
+    let valid = judged.iter().map(|j| j.0).collect();
+    let needing_tolerance = judged.iter().filter(|j| j.1).count();
+    let without_phi = judged.iter().filter(|j| j.2).count();
     EdgeResults {
         valid,
         needing_tolerance,

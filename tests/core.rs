@@ -469,3 +469,34 @@ fn parameters_are_checked_by_seal_and_verify() {
         Err(Error::InvalidParameter { .. })
     ));
 }
+
+#[test]
+fn parallel_path_gives_identical_results() {
+    let mesh = shapes::icosphere(6, 0.05, 50); // 30720 edges: enough for several threads
+    let seq = Params::calibrated();
+    let mut par = seq.clone();
+    par.threads = 0;
+    let (mut a, mut b) = (mesh.clone(), mesh.clone());
+    let sa = seal(&mut a, &key(), &seq).unwrap();
+    let sb = seal(&mut b, &key(), &par).unwrap();
+    assert_eq!(a, b, "sealed positions differ between 1 and all threads");
+    assert_eq!(sa, sb);
+    let attacked = noise(
+        &a,
+        &patch(&a, 0.05, 1),
+        1e-4 * a.diagonal(),
+        2,
+        Precision::F32,
+    );
+    for m in [&a, &attacked] {
+        for t in [2, 3, 0] {
+            let mut p = seq.clone();
+            p.threads = t;
+            assert_eq!(
+                verify(m, &key(), &seq).unwrap(),
+                verify(m, &key(), &p).unwrap(),
+                "threads = {t}"
+            );
+        }
+    }
+}

@@ -67,6 +67,8 @@ parameters (the verifier must use the sealer's):
   --step-r X                  D_r (in units of the normalising length)
   --step-phi DEG              D_phi in degrees (3 primitives)
   --step-levels N             the seal may halve the steps up to N-1 times to fit the mesh
+                              (experimental, default 1)
+  --threads N                 threads for the per-edge work (1 default, 0 = all cores)
   --alpha-theta A             compensation factors in [0.5, 1]
   --alpha-r A
   --alpha-phi A
@@ -311,7 +313,8 @@ struct ParamArgs {
     sets: Vec<(&'static str, String)>,
 }
 
-const PARAM_OPTIONS: [&str; 17] = [
+const PARAM_OPTIONS: [&str; 18] = [
+    "threads",
     "step-levels",
     "precision",
     "primitives",
@@ -404,6 +407,7 @@ impl ParamArgs {
                 "symbols" => params.symbols = int()?,
                 "bins" => params.bins = int()?,
                 "step-levels" => params.step_levels = int()?,
+                "threads" => params.threads = int()?,
                 "step-theta" => params.step_theta_deg = num()?,
                 "step-r" => params.step_r = num()?,
                 "step-phi" => params.step_phi_deg = num()?,

@@ -264,6 +264,17 @@ pub unsafe extern "C" fn meshseal_params_set_step_levels(
     set(params, |p| p.step_levels = value)
 }
 
+/// Set the number of threads for the per-edge work of seal and verify: 1 (the default)
+/// runs on the calling thread only, 0 uses every available core, at most 256. Results do
+/// not depend on it.
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_params_set_threads(
+    params: *mut meshseal_params,
+    value: u32,
+) -> i32 {
+    set(params, |p| p.threads = value)
+}
+
 /// Set the number of primitives: ::MESHSEAL_PRIMITIVES_TWO (theta and r, the paper)
 /// or ::MESHSEAL_PRIMITIVES_THREE (theta, r and phi).
 #[no_mangle]
@@ -444,6 +455,15 @@ pub unsafe extern "C" fn meshseal_params_get_step_levels(
     out: *mut u32,
 ) -> i32 {
     get(params, out, |p| p.step_levels)
+}
+
+/// Get the number of threads (0 = every available core).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_params_get_threads(
+    params: *const meshseal_params,
+    out: *mut u32,
+) -> i32 {
+    get(params, out, |p| p.threads)
 }
 
 /// Get the number of primitives (a MESHSEAL_PRIMITIVES_* value: 2 or 3).
