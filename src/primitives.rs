@@ -254,7 +254,8 @@ pub fn measure(c: DVec3, d_odd: f64, f: &EdgeFrame, params: &Params) -> Measure 
         let cp = c_perp.length();
         let kappa = phi_min_ratio(params) * f.l;
         phi_strict = cp >= kappa;
-        let d_cp = d_c + len_c * t_e;
+        // Tilting e by t_e moves the projection of c off it by up to 2 |c| t_e.
+        let d_cp = d_c + 2.0 * len_c * t_e;
         if cp - d_cp >= kappa * (1.0 + f.d_l / f.l.max(f64::MIN_POSITIVE)) + 0.0 {
             let value = c_perp.cross(f.n_perp).length().atan2(c_perp.dot(f.n_perp));
             let tp = if cp > d_cp {
