@@ -125,7 +125,7 @@ impl Params {
             symbols: 32,
             step_theta_deg: 15.0,
             step_r: 0.006,
-            step_phi_deg: 15.0,
+            step_phi_deg: 7.5,
             alpha_theta: 0.80,
             alpha_r: 0.99,
             alpha_phi: 0.99,
