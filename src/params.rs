@@ -89,12 +89,14 @@ pub struct Params {
     pub normalization: Normalization,
     /// Smallest r the seal produces (|c| >= r_floor * L), so theta stays defined.
     pub r_floor: f64,
-    /// Step ladder (EXPERIMENTAL, default 1 = the steps above, always). n > 1:
-    /// the seal picks a level k in 0..n from M1's precision budget and uses every
-    /// step (and r_floor) times 2^-k, so small coarse meshes get small steps; the
-    /// verifier recomputes k from M1. The budget assumes the mesh lies within
-    /// its bounding box around the origin, and a false alarm has been seen with
-    /// it at far placements: keep 1 unless you measure your meshes.
+    /// Step ladder: 1 = always the steps above (the paper). n > 1 (calibrated: 8):
+    /// the seal picks a level k in 0..n from M1's float32 precision budget and
+    /// uses every step (and r_floor) times 2^-k, so coarse meshes, whose edges
+    /// are long against the float grid, get finer steps and stay imperceptible;
+    /// dense meshes stay at level 0. The level is a similarity-invariant function
+    /// of M1 (even vertices, which sealing never moves): the verifier recomputes
+    /// it, trying the neighbouring level too near a level boundary. See
+    /// `seal::ladder_position`.
     pub step_levels: u32,
     /// Two primitives (paper) or three.
     pub primitives: Primitives,
@@ -134,7 +136,7 @@ impl Params {
             gr_max: 1.5,
             normalization: Normalization::LocalMean,
             r_floor: 0.002,
-            step_levels: 1,
+            step_levels: 8,
             primitives: Primitives::Three,
             target_precision: Precision::F32,
             precision_aware: true,

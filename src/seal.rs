@@ -22,6 +22,10 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// Largest r the seal targets, safely below the verifier's [`R_MAX`].
 const R_CAP: f64 = 0.9 * R_MAX;
 
+/// Largest move, over the bounding-box diagonal, that rounding the input to the
+/// target precision may cause before sealing refuses.
+const MAX_STORAGE_ROUNDING: f64 = 1e-5;
+
 /// A decoded value must sit at least this fraction of half a cell inside its cell.
 const SEAL_MARGIN: f64 = 0.02;
 
@@ -35,6 +39,21 @@ pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats
     let target = params.target_precision;
     let input = mesh.positions();
     let pos: Vec<[f64; 3]> = input.iter().map(|p| round3(*p, target)).collect();
+    // Storing at the target precision must not itself be a visible change.
+    let diag = mesh.diagonal();
+    let rounding = input
+        .iter()
+        .zip(&pos)
+        .map(|(p, q)| (v3(*p) - v3(*q)).length())
+        .fold(0.0, f64::max);
+    if rounding > MAX_STORAGE_ROUNDING * diag {
+        return Err(Error::SealFailed(format!(
+            "storing the mesh at {target:?} moves a vertex by {:.1e} of the bounding-box diagonal: \
+             the coordinates are too large for the mesh's size at this precision (seal at F64, \
+             or move the mesh near the origin first)",
+            rounding / diag
+        )));
+    }
     let tris = mesh.triangles();
     let topo = Topology::build(pos.len(), tris)?;
     let dec = decompose_parts(&pos, tris, &topo)?;
@@ -104,18 +123,19 @@ pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats
 
 /// Cells of r must be at least this many times the r tolerance on
 /// [`BUDGET_QUANTILE`] of the edges.
-const BUDGET_RATIO: f64 = 1.0;
+const BUDGET_RATIO: f64 = 4.0;
 const BUDGET_QUANTILE: f64 = 0.9;
 
 /// The step-ladder level as a real number: its floor is the level. It is a
 /// function of the coarse mesh M1 alone (even vertices, which sealing never
 /// moves) and is similarity-invariant, so the verifier recomputes it blindly.
 ///
-/// The budget assumes the mesh lies within its bounding box around the origin
-/// (|p| <= D/2, D the diagonal of M1's box): the r tolerance of edge i is then at
-/// most about `2 * tolerance_factor * u * D / L_i` (u the unit round-off of the
-/// target precision). The level is the finest at which an r cell (step_r 2^-k / M)
-/// is at least [`BUDGET_RATIO`] times that on [`BUDGET_QUANTILE`] of the edges.
+/// The budget assumes the mesh lies around the origin (|p| <= R, R the largest
+/// distance of an even vertex from the evens' centroid: rotation-invariant,
+/// unlike a bounding box): the r tolerance of edge i is then at most about
+/// `4 * tolerance_factor * u * R / L_i` (u the unit round-off of float32, the
+/// usual storage, whatever the target precision). The level is the finest at which an r cell (step_r 2^-k / M) is
+/// at least [`BUDGET_RATIO`] times that on [`BUDGET_QUANTILE`] of the edges.
 pub(crate) fn ladder_position(
     pos: &[[f64; 3]],
     dec: &crate::Decomposition,
@@ -124,13 +144,17 @@ pub(crate) fn ladder_position(
     if params.step_levels <= 1 || dec.edges.is_empty() {
         return 0.0;
     }
-    let evens = pos
+    let evens: Vec<DVec3> = pos
         .iter()
         .zip(&dec.is_even)
         .filter(|(_, &e)| e)
-        .map(|(p, _)| p);
-    let (lo, hi) = crate::mesh::bbox_of(evens);
-    let d = (v3(hi) - v3(lo)).length();
+        .map(|(p, _)| v3(*p))
+        .collect();
+    let centroid = evens.iter().copied().sum::<DVec3>() / evens.len() as f64;
+    let radius = evens
+        .iter()
+        .map(|p| (*p - centroid).length())
+        .fold(0.0, f64::max);
     let mut lens: Vec<f64> = dec
         .edges
         .iter()
@@ -138,7 +162,9 @@ pub(crate) fn ladder_position(
         .collect();
     let i = ((lens.len() - 1) as f64 * (1.0 - BUDGET_QUANTILE)) as usize;
     let (_, l_q, _) = lens.select_nth_unstable_by(i, f64::total_cmp);
-    let tol = 2.0 * params.tolerance_factor * params.target_precision.unit_roundoff() * d / *l_q;
+    // Always the float32 budget: the verifier may not know which precision the
+    // seal targeted (an f64 seal is then simply stronger than it needs to be).
+    let tol = 4.0 * params.tolerance_factor * Precision::F32.unit_roundoff() * radius / *l_q;
     let cell = params.step_r / params.symbols as f64;
     let x = (cell / (BUDGET_RATIO * tol)).log2();
     if x.is_finite() {
@@ -274,7 +300,11 @@ fn place_edge(c: DVec3, f: &EdgeFrame, keys: &DerivedKeys, params: &Params) -> O
     let m = params.symbols as i64;
     let j0 = lat.theta.nearest(theta);
     // (theta code word, r code word shift in periods, exact code words?)
-    let attempts: [(i64, i64, bool); 7] = [
+    // The last two are the fallback for an edge whose phi cell is too fine for
+    // the rounding at this placement: c nearly along e (the smallest theta code
+    // words), so |c_perp| < kappa L and phi is not used, by seal or verifier.
+    let lo = lat.theta.j_lo;
+    let attempts: [(i64, i64, bool); 9] = [
         (j0, 0, false),
         (j0, 0, true),
         (j0, 1, true),
@@ -282,11 +312,14 @@ fn place_edge(c: DVec3, f: &EdgeFrame, keys: &DerivedKeys, params: &Params) -> O
         (j0 + 1, 0, true),
         (j0 - 1, 0, true),
         (j0, 2, true),
+        (lo, 0, true),
+        (lo + 1, 0, true),
     ];
     for (n, &(jt, shift, exact)) in attempts.iter().enumerate() {
         if jt < lat.theta.j_lo || jt > lat.theta.j_hi {
             continue;
         }
+        let use_phi = use_phi && n < 7;
         let alpha = |a: f64| if exact { 1.0 } else { a };
         let s = keys.theta.symbol_of_class[lat.theta.class(jt) as usize];
         let t_new = compensate(theta, lat.theta.value(jt), alpha(params.alpha_theta));

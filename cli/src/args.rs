@@ -67,7 +67,7 @@ parameters (the verifier must use the sealer's):
   --step-r X                  D_r (in units of the normalising length)
   --step-phi DEG              D_phi in degrees (3 primitives)
   --step-levels N             the seal may halve the steps up to N-1 times to fit the mesh
-                              (experimental, default 1)
+                              (calibrated 8, paper 1)
   --threads N                 threads for the per-edge work (1 default, 0 = all cores)
   --alpha-theta A             compensation factors in [0.5, 1]
   --alpha-r A
