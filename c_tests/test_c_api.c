@@ -804,6 +804,50 @@ typedef struct shared {
     int ok;
 } shared;
 
+/* The two seal errors that need a particular mesh: SEAL_FAILED (a mesh too far
+ * from the origin for float32) and ZERO_LENGTH_COARSE_EDGE (two even end points
+ * of a coarse edge moved together); a failed seal leaves the mesh as it was. */
+static void test_seal_errors(void) {
+    test_sphere s;
+    CHECK(test_sphere_make(3, &s) == 0);
+    const size_t nv = s.vertex_count;
+    meshseal_keys *k = make_keys();
+    double *far = (double *)malloc(3 * nv * sizeof(double));
+    double *back = (double *)malloc(3 * nv * sizeof(double));
+    for (size_t i = 0; i < 3 * nv; i++) far[i] = s.xyz[i] + (i % 3 == 0 ? 1e9 : 0.0);
+    meshseal_mesh *m = NULL;
+    OK(meshseal_mesh_new_f64(far, nv, s.indices, s.face_count, &m));
+    EXPECT(meshseal_seal(m, k, NULL, NULL), MESHSEAL_E_SEAL_FAILED);
+    CHECK(contains(meshseal_last_error_message(), "too large"));
+    OK(meshseal_mesh_positions_f64(m, back, 3 * nv));
+    CHECK(memcmp(far, back, 3 * nv * sizeof(double)) == 0);
+    OK(meshseal_mesh_free(m));
+
+    /* Find a coarse edge through a report, then collapse it. */
+    meshseal_mesh *ok = sphere_mesh(&s);
+    meshseal_report *r = NULL;
+    OK(meshseal_verify(ok, k, NULL, &r));
+    const size_t n_edges = nv - 162;
+    uint32_t *abo = (uint32_t *)malloc(3 * n_edges * sizeof(uint32_t));
+    OK(meshseal_report_edges(r, abo, 3 * n_edges));
+    OK(meshseal_report_free(r));
+    OK(meshseal_mesh_free(ok));
+    uint32_t a = abo[0], b = abo[1];
+    free(abo);
+    memcpy(far, s.xyz, 3 * nv * sizeof(double));
+    for (int c = 0; c < 3; c++) far[3 * b + c] = far[3 * a + c];
+    OK(meshseal_mesh_new_f64(far, nv, s.indices, s.face_count, &m));
+    EXPECT(meshseal_seal(m, k, NULL, NULL), MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE);
+    CHECK(contains(meshseal_last_error_message(), "zero length"));
+    EXPECT(meshseal_verify(m, k, NULL, &r), MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE);
+    CHECK(r == NULL);
+    OK(meshseal_mesh_free(m));
+    free(far);
+    free(back);
+    OK(meshseal_keys_free(k));
+    test_sphere_free(&s);
+}
+
 static void *verify_thread(void *arg) {
     shared *sh = (shared *)arg;
     sh->ok = 1;
@@ -856,6 +900,7 @@ int main(void) {
     test_params();
     test_mesh();
     test_seal_verify();
+    test_seal_errors();
     test_threads();
     CHECK(meshseal_live_handle_count() == live); /* every handle was freed */
     printf("meshseal %s C API test: %d checks, %d failures\n", meshseal_version(), checks, failures);
