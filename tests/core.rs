@@ -259,16 +259,17 @@ fn miss_rate_of_single_odd_vertex_changes_is_about_1_over_m() {
     );
     eprintln!("two primitives: {esc2} of {trials} single odd-vertex changes escaped ({:.2}%, 1/M = {:.2}%)", 100.0 * esc2 / trials as f64, 100.0 / m);
     p.primitives = Primitives::Three;
-    let esc3 = odd_vertex_trials(&mesh, &p, trials, (1e-2, 1e-1), 7) as f64;
+    // Issue 9: at least 5000 changes, escape <= 0.3% (1/M^2 = 0.1%).
+    let trials3 = 5000;
+    let esc3 = odd_vertex_trials(&mesh, &p, trials3, (1e-2, 1e-1), 7) as f64;
     eprintln!(
-        "three primitives: {esc3} of {trials} escaped ({:.2}%, 1/M^2 = {:.2}%)",
-        100.0 * esc3 / trials as f64,
+        "three primitives: {esc3} of {trials3} escaped ({:.3}%, 1/M^2 = {:.3}%)",
+        100.0 * esc3 / trials3 as f64,
         100.0 / m / m
     );
     assert!(
-        esc3 <= 8.0,
-        "three primitives: {esc3} escapes of {trials}, expected about {:.1}",
-        trials as f64 / m / m
+        esc3 <= 0.003 * trials3 as f64,
+        "three primitives: {esc3} escapes of {trials3}"
     );
 }
 

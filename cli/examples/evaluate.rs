@@ -491,6 +491,9 @@ struct Tables {
     pictures: Vec<(String, String)>,
     /// Content-preserving rows (calibrated) that flagged a vertex or failed.
     content_failures: Vec<String>,
+    /// Rows where meshseal falls short (of the paper or of "caught and located"),
+    /// each with a sentence on why.
+    shortfalls: Vec<String>,
     notes: Vec<String>,
 }
 
@@ -589,6 +592,14 @@ fn run_mesh(
             }
         };
         let sd = surface_distance(original, &m, cfg.samples, 17);
+        if *pname == "calibrated" && stats.rms_displacement > 1.1e-4 {
+            t.shortfalls.push(format!(
+                "{name}: RMS displacement {:.2e} of the diagonal is above the paper's 1.1e-4: steps are \
+                 relative to the local coarse edge length, and this mesh's coarse edges are long against \
+                 its diagonal (the step ladder stops where the float32 budget does).",
+                stats.rms_displacement
+            ));
+        }
         let _ = writeln!(
             t.distortion,
             "| {name} | {n} | {pname} | {} | {:.2e} | {:.2e} | {:.2e} |",
@@ -765,6 +776,29 @@ fn attack_row(
 }
 
 fn push_outcome(t: &mut Tables, name: &str, label: &str, o: &Outcome) {
+    let share = o.flagged_modified as f64 / o.modified.max(1) as f64;
+    if o.modified > 0 && (o.text_authentic == "yes" || share < 0.9) {
+        let why = if label.contains("3e-6") || label.contains("1e-5") {
+            "the move is below the sensitivity floor: smaller than a code-word cell of r \
+             (D_r / M of the local coarse edge length, widened by the float32 tolerance) on most \
+             edges, so most symbols do not change"
+        } else if label.contains("pull") || label.contains("smoothing") {
+            "a smooth change moves neighbouring vertices together, and a wavelet coefficient only \
+             measures an odd vertex's deviation from its coarse edge's midpoint: where that barely \
+             changes, the edge stays valid"
+        } else {
+            "the change is small against this mesh's code-word cells"
+        };
+        t.shortfalls.push(format!(
+            "{name}, {label}: {}, {} of the modified vertices flagged; {why}.",
+            if o.text_authentic == "yes" {
+                "verified authentic"
+            } else {
+                "caught"
+            },
+            pct(o.flagged_modified, o.modified)
+        ));
+    }
     let _ = writeln!(
         t.attacks,
         "| {name} | {label} | {} | {} | {} | {} | {} |",
@@ -1068,19 +1102,25 @@ fn single_vertex_rows(
             .push(format!("{name}: two-primitive seal failed: {e}"));
         return;
     }
-    let Ok(dec) = meshseal::decompose(sealed3) else {
-        return;
-    };
     let adj = adjacency(n, original.triangles());
     let m_sym = p3.symbols as f64;
     for (prim, sealed, params, expect) in [
         ("three", sealed3, &p3, 1.0 / (m_sym * m_sym)),
         ("two", &sealed2, &p2, 1.0 / m_sym),
     ] {
+        // Odd and even as the verifier sees this sealed mesh: on an ambiguous
+        // mesh (a regular torus) the keyless decomposition may be another one.
+        let Ok(home) = meshseal::verify(sealed, keys, params) else {
+            return;
+        };
+        let mut is_odd = vec![false; n];
+        for e in &home.edges {
+            is_odd[e.odd as usize] = true;
+        }
         for odd in [true, false] {
             let mut rng = Rng::new(0x5EED + odd as u64);
             let candidates: Vec<u32> = (0..n as u32)
-                .filter(|&v| dec.is_even[v as usize] != odd)
+                .filter(|&v| is_odd[v as usize] == odd)
                 .collect();
             let mut missed = 0;
             let mut located = 0;
@@ -1109,6 +1149,15 @@ fn single_vertex_rows(
                     }
                     Err(_) => located += 1,
                 }
+            }
+            if trials >= 100 && missed as f64 > 3.0 * expect * trials as f64 + 3.0 {
+                t.shortfalls.push(format!(
+                    "{name}, one {} vertex, {prim} primitives: {missed} of {trials} changes escaped \
+                     against an estimate of {:.2}%: on this mesh some edges carry fewer informative \
+                     primitives (phi skipped, or tolerance intervals wider than a cell).",
+                    if odd { "odd" } else { "even" },
+                    100.0 * expect
+                ));
             }
             let _ = writeln!(
                 t.single,
@@ -1159,6 +1208,7 @@ fn main() {
         single: String::new(),
         pictures: Vec::new(),
         content_failures: Vec::new(),
+        shortfalls: Vec::new(),
         notes: Vec::new(),
     };
     let meshes = load_meshes(quick);
@@ -1264,6 +1314,15 @@ fn report(t: &Tables, cfg: &Config, secs: f64, out_dir: &Path, root: &Path) -> S
             };
             let _ = writeln!(s, "{caption}:\n\n![{caption}]({link})\n");
         }
+    }
+    let _ = writeln!(s, "## Where meshseal falls short\n");
+    if t.shortfalls.is_empty() {
+        let _ = writeln!(s, "No row of this run falls short.\n");
+    } else {
+        for f in &t.shortfalls {
+            let _ = writeln!(s, "- {f}");
+        }
+        s.push('\n');
     }
     if !t.notes.is_empty() {
         let _ = writeln!(s, "## Notes\n");
