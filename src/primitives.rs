@@ -69,6 +69,47 @@ fn unit_normal(a: DVec3, b: DVec3, x: DVec3) -> (DVec3, f64) {
     (if len > 0.0 { n / len } else { DVec3::ZERO }, len)
 }
 
+/// The normalisation length L of a coarse edge and its error bound under the
+/// per-vertex error `delta` (even vertices only: sealing never changes it).
+pub fn normalization_length(
+    pos: &[[f64; 3]],
+    edge: &CoarseEdge,
+    params: &Params,
+    delta: &impl Fn(u32) -> f64,
+) -> (f64, f64) {
+    let (pa, pb) = (v3(pos[edge.a as usize]), v3(pos[edge.b as usize]));
+    let (da, db) = (delta(edge.a), delta(edge.b));
+    let len_e = (pb - pa).length();
+    let d_e = da + db;
+    match params.normalization {
+        Normalization::EdgeLength => (len_e, d_e),
+        Normalization::LocalMean => {
+            let mut lens = [0.0f64; 5];
+            let mut errs = [0.0f64; 5];
+            lens[0] = len_e;
+            errs[0] = d_e;
+            let mut n = 1;
+            for &o in edge.opp.iter().filter(|&&o| o != NONE) {
+                let po = v3(pos[o as usize]);
+                let dx = delta(o);
+                lens[n] = (po - pa).length();
+                errs[n] = dx + da;
+                lens[n + 1] = (po - pb).length();
+                errs[n + 1] = dx + db;
+                n += 2;
+            }
+            // Sorted sums: the float result does not depend on which triangle came first.
+            let (ls, es) = (&mut lens[..n], &mut errs[..n]);
+            ls.sort_unstable_by(f64::total_cmp);
+            es.sort_unstable_by(f64::total_cmp);
+            (
+                ls.iter().sum::<f64>() / n as f64,
+                es.iter().sum::<f64>() / n as f64,
+            )
+        }
+    }
+}
+
 /// Frame of coarse edge `edge` under per-vertex position error `delta`.
 pub fn frame(
     pos: &[[f64; 3]],
@@ -97,31 +138,7 @@ pub fn frame(
     }
     let opp = &opp_buf[..n_opp];
 
-    let (l, d_l) = match params.normalization {
-        Normalization::EdgeLength => (len_e, d_e),
-        Normalization::LocalMean => {
-            let mut lens = [0.0f64; 5];
-            let mut errs = [0.0f64; 5];
-            lens[0] = len_e;
-            errs[0] = d_e;
-            let mut n = 1;
-            for &(o, po) in opp {
-                let dx = delta(o);
-                lens[n] = (po - pa).length();
-                errs[n] = dx + da;
-                lens[n + 1] = (po - pb).length();
-                errs[n + 1] = dx + db;
-                n += 2;
-            }
-            let (ls, es) = (&mut lens[..n], &mut errs[..n]);
-            ls.sort_unstable_by(f64::total_cmp);
-            es.sort_unstable_by(f64::total_cmp);
-            (
-                ls.iter().sum::<f64>() / n as f64,
-                es.iter().sum::<f64>() / n as f64,
-            )
-        }
-    };
+    let (l, d_l) = normalization_length(pos, edge, params, delta);
 
     // gr = |e| / sum of median lengths.
     let mut medians = [0.0f64; 2];

@@ -158,7 +158,7 @@ pub(crate) fn ladder_position(
     let mut lens: Vec<f64> = dec
         .edges
         .iter()
-        .map(|e| frame(pos, e, params, false, &|_| 0.0).l)
+        .map(|e| crate::primitives::normalization_length(pos, e, params, &|_| 0.0).0)
         .collect();
     let i = ((lens.len() - 1) as f64 * (1.0 - BUDGET_QUANTILE)) as usize;
     let (_, l_q, _) = lens.select_nth_unstable_by(i, f64::total_cmp);
