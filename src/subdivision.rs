@@ -187,58 +187,38 @@ pub fn decompose_parts(
         let seed = faces[0];
         let mut valid: Vec<(u8, Vec<u8>)> = Vec::new();
         let mut best_failure: (usize, String) = (0, String::new());
-        // Fast pass: propagate in face order (cache-friendly). Which hypotheses
-        // are valid does not depend on the order; only the reason a failing one
-        // gives does, so when none is valid the hypotheses are run again in the
-        // reference (depth-first) order for the same message as before.
-        for ordered in [true, false] {
-            for hyp in [CENTER, CORNER, CORNER + 1, CORNER + 2] {
-                let run = if ordered {
-                    propagate_ordered(
-                        faces,
-                        hyp,
-                        tris,
-                        topo,
-                        &can_be_odd,
-                        &mut role,
-                        &mut label,
-                        &mut scratch,
-                    )
-                } else {
-                    propagate(
-                        seed,
-                        hyp,
-                        tris,
-                        topo,
-                        &can_be_odd,
-                        &mut role,
-                        &mut label,
-                        &mut scratch,
-                    )
-                };
-                match run {
-                    Ok(()) => {
-                        let roles: Vec<u8> = faces.iter().map(|&f| role[f as usize]).collect();
-                        valid.push((hyp, roles));
-                    }
-                    Err((reached, why)) => {
-                        if reached >= best_failure.0 {
-                            best_failure = (reached, why);
-                        }
+        // Propagate each hypothesis in face order (cache-friendly). Which
+        // hypotheses are valid does not depend on the order; only the reason a
+        // failing one gives does.
+        for hyp in [CENTER, CORNER, CORNER + 1, CORNER + 2] {
+            let run = propagate_ordered(
+                faces,
+                hyp,
+                tris,
+                topo,
+                &can_be_odd,
+                &mut role,
+                &mut label,
+                &mut scratch,
+            );
+            match run {
+                Ok(()) => {
+                    let roles: Vec<u8> = faces.iter().map(|&f| role[f as usize]).collect();
+                    valid.push((hyp, roles));
+                }
+                Err((reached, why)) => {
+                    if reached >= best_failure.0 {
+                        best_failure = (reached, why);
                     }
                 }
-                // Reset what this hypothesis touched.
-                for &f in &scratch.faces {
-                    role[f as usize] = UNSET;
-                }
-                for &v in &scratch.verts {
-                    label[v as usize] = L_UNSET;
-                }
             }
-            if !valid.is_empty() {
-                break;
+            // Reset what this hypothesis touched.
+            for &f in &scratch.faces {
+                role[f as usize] = UNSET;
             }
-            best_failure = (0, String::new());
+            for &v in &scratch.verts {
+                label[v as usize] = L_UNSET;
+            }
         }
         let chosen = match valid.len() {
             0 => {
@@ -309,107 +289,13 @@ fn corner_of(t: &[u32; 3], v: u32) -> usize {
     }
 }
 
-/// Propagate one hypothesis over a component. On failure: (faces reached, reason).
-#[allow(clippy::too_many_arguments)]
-fn propagate(
-    seed: u32,
-    hyp: u8,
-    tris: &[[u32; 3]],
-    topo: &Topology,
-    can_be_odd: &[bool],
-    role: &mut [u8],
-    label: &mut [u8],
-    s: &mut Scratch,
-) -> std::result::Result<(), (usize, String)> {
-    s.faces.clear();
-    s.verts.clear();
-    s.queue.clear();
-    role[seed as usize] = hyp;
-    s.faces.push(seed);
-    s.queue.push(seed);
-
-    macro_rules! fail {
-        ($($t:tt)*) => { return Err((s.faces.len(), format!($($t)*))) };
-    }
-    macro_rules! set_label {
-        ($v:expr, $l:expr) => {{
-            let v = $v;
-            let cur = label[v as usize];
-            if cur == L_UNSET {
-                if $l == L_ODD && !can_be_odd[v as usize] {
-                    fail!("vertex {v} would be odd but its valence is not 6 (4 on a border)");
-                }
-                label[v as usize] = $l;
-                s.verts.push(v);
-            } else if cur != $l {
-                fail!("vertex {v} would be both even and odd");
-            }
-        }};
-    }
-    macro_rules! assign {
-        ($g:expr, $r:expr) => {{
-            let g = $g;
-            let r = $r;
-            let cur = role[g as usize];
-            if cur == UNSET {
-                role[g as usize] = r;
-                s.faces.push(g);
-                s.queue.push(g);
-            } else if cur != r {
-                fail!(
-                    "face {g} would be both {} and {}",
-                    role_name(cur),
-                    role_name(r)
-                );
-            }
-        }};
-    }
-
-    while let Some(f) = s.queue.pop() {
-        let t = tris[f as usize];
-        let r = role[f as usize];
-        if r == CENTER {
-            for k in 0..3 {
-                set_label!(t[k], L_ODD);
-                let g = topo.adj[f as usize][k];
-                if g == NONE {
-                    fail!("face {f} would be central but touches the border");
-                }
-                let h = tris[g as usize];
-                let far = (0..3)
-                    .find(|&i| h[i] != t[k] && h[i] != t[(k + 1) % 3])
-                    .unwrap();
-                assign!(g, CORNER + far as u8);
-            }
-        } else {
-            let k = (r - CORNER) as usize;
-            let even = t[k];
-            set_label!(even, L_EVEN);
-            set_label!(t[(k + 1) % 3], L_ODD);
-            set_label!(t[(k + 2) % 3], L_ODD);
-            let g = topo.adj[f as usize][(k + 1) % 3];
-            if g == NONE {
-                fail!("face {f} would be a corner face whose odd-odd edge is on the border");
-            }
-            assign!(g, CENTER);
-            for e in [k, (k + 2) % 3] {
-                let g = topo.adj[f as usize][e];
-                if g != NONE {
-                    let c = corner_of(&tris[g as usize], even);
-                    assign!(g, CORNER + c as u8);
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-/// [`propagate`] in face order: the component's faces are swept in increasing
-/// index and each labelled face is expanded when the sweep reaches it; a face
-/// labelled behind the sweep is expanded at once (from a stack). Every labelled
-/// face is expanded exactly once, so the constraints checked are the same as in
-/// [`propagate`] and a hypothesis is valid under one iff under the other, with
-/// the same roles and labels; only the first conflict found may differ.
+/// Propagate one hypothesis (the role of the component's first face) over the
+/// component. The faces are swept in increasing index and each labelled face is
+/// expanded when the sweep reaches it; a face labelled behind the sweep is
+/// expanded at once (from a stack). Every labelled face is expanded exactly
+/// once, and every constraint between neighbours is checked, so whether a
+/// hypothesis is valid does not depend on the order; only the first conflict
+/// found does. On failure: (faces reached, reason).
 #[allow(clippy::too_many_arguments)]
 fn propagate_ordered(
     faces: &[u32],
@@ -683,72 +569,4 @@ fn build_output(
         roles: role,
         alternatives,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::shapes;
-
-    /// The face-order propagation accepts exactly the hypotheses the reference
-    /// depth-first one accepts, with the same roles and labels.
-    #[test]
-    fn ordered_propagation_matches_reference() {
-        let meshes = [
-            shapes::icosphere(3, 0.05, 1),
-            shapes::octasphere(2, 0.05, 2),
-            shapes::patch(4, 2, 0.1, 3),
-            shapes::torus(6, 5, 2, 0.1, 4, true),
-            shapes::torus(6, 5, 1, 0.1, 5, false),
-        ];
-        for mesh in &meshes {
-            let tris = mesh.triangles();
-            // Also with the faces in reverse order (the sweep then mostly runs from the stack).
-            let rev: Vec<[u32; 3]> = tris.iter().rev().copied().collect();
-            for tris in [tris.to_vec(), rev] {
-                let nv = mesh.vertex_count();
-                let topo = Topology::build(nv, &tris).unwrap();
-                let can_be_odd: Vec<bool> = (0..nv as u32)
-                    .map(|v| {
-                        let n = topo.faces_of(v).len();
-                        n == 6 || n == 3
-                    })
-                    .collect();
-                let faces: Vec<u32> = (0..tris.len() as u32).collect();
-                for hyp in [CENTER, CORNER, CORNER + 1, CORNER + 2] {
-                    let mut out = Vec::new();
-                    for ordered in [false, true] {
-                        let mut role = vec![UNSET; tris.len()];
-                        let mut label = vec![L_UNSET; nv];
-                        let mut s = Scratch::default();
-                        let r = if ordered {
-                            propagate_ordered(
-                                &faces,
-                                hyp,
-                                &tris,
-                                &topo,
-                                &can_be_odd,
-                                &mut role,
-                                &mut label,
-                                &mut s,
-                            )
-                        } else {
-                            propagate(
-                                faces[0],
-                                hyp,
-                                &tris,
-                                &topo,
-                                &can_be_odd,
-                                &mut role,
-                                &mut label,
-                                &mut s,
-                            )
-                        };
-                        out.push(r.is_ok().then_some((role, label)));
-                    }
-                    assert_eq!(out[0], out[1], "hypothesis {hyp}");
-                }
-            }
-        }
-    }
 }
