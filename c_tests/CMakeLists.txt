@@ -137,6 +137,16 @@ if(MESHSEAL_OPENMESH)
   add_test(NAME openmesh_synthetic COMMAND openmesh_harness "${_out}" --synthetic)
   set_tests_properties(openmesh_synthetic PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}")
 
+  # File round trips with the command-line tool (built by scripts/ctest.sh).
+  set(MESHSEAL_CLI "${_cargo_out}/meshseal" CACHE FILEPATH "the meshseal command-line tool")
+  set(_cli_meshes "${MESHSEAL_MESHES}/wtt_cut_ico_645.off" "${MESHSEAL_MESHES}/wtt_bunny_16386.off")
+  if(EXISTS "${MESHSEAL_CLI}" AND EXISTS "${MESHSEAL_MESHES}/wtt_cut_ico_645.off")
+    add_test(NAME openmesh_cli_round_trip COMMAND openmesh_harness "${_out}" --cli "${MESHSEAL_CLI}" ${_cli_meshes})
+    set_tests_properties(openmesh_cli_round_trip PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}")
+  else()
+    message(STATUS "No meshseal CLI at ${MESHSEAL_CLI} or no shared meshes: the CLI round trip is not tested")
+  endif()
+
   file(GLOB _meshes "${MESHSEAL_MESHES}/*.off" "${MESHSEAL_MESHES}/*.obj" "${MESHSEAL_MESHES}/*.ply")
   list(SORT _meshes)
   if(_meshes)

@@ -11,6 +11,8 @@
 //   openmesh_harness OUTDIR FILE...          the given mesh files
 //   openmesh_harness OUTDIR --dir DIR        every .off/.obj/.ply/.stl in DIR
 //                                            (exit 77 = skipped if DIR is absent)
+//   openmesh_harness OUTDIR --cli BIN FILE... file round trips between the meshseal
+//                                            command-line tool and OpenMesh
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
@@ -23,10 +25,13 @@
 #include <cmath>
 #include <cstdio>
 #include <dirent.h>
+#include <fstream>
+#include <sstream>
 #include <numeric>
 #include <random>
 #include <string>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <vector>
 
 using Mesh = OpenMesh::TriMesh_ArrayKernelT<>;
@@ -305,6 +310,46 @@ static void run_file(const std::string& path, const std::string& outdir) {
     pipeline(m, stem(path), outdir);
 }
 
+static int run(const std::string& cmd) {
+    int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+// Files written by the meshseal CLI are read by OpenMesh with identical float32
+// positions (binary PLY and shortest-text OFF agree) and verify through the C
+// API; files OpenMesh writes (binary PLY, OFF at 9 digits) verify with the CLI.
+static void cli_round_trip(const std::string& bin, const std::string& path, const std::string& outdir) {
+    const std::string name = stem(path), base = outdir + "/" + name + ".cli";
+    const std::string key = outdir + "/cli.key";
+    std::printf("%s (CLI <-> OpenMesh)\n", name.c_str());
+    EXPECT(run("'" + bin + "' keygen --force --out '" + key + "'") == 0, "keygen failed");
+    for (const char* ext : {".ply", ".off"})
+        EXPECT(run("'" + bin + "' seal --key '" + key + "' '" + path + "' '" + base + ext + "' >/dev/null") == 0,
+               "meshseal seal to %s failed", ext);
+    Mesh ply, off;
+    EXPECT(read(ply, base + ".ply") && read(off, base + ".off"), "OpenMesh cannot read the CLI's files");
+    EXPECT(ply.n_vertices() == off.n_vertices() && ply.n_vertices() > 0, "vertex counts differ");
+    if (ply.n_vertices() != off.n_vertices()) return;
+    size_t differ = 0;
+    for (auto vh : ply.vertices()) differ += ply.point(vh) != off.point(vh);
+    EXPECT(differ == 0, "%zu positions differ between the CLI's PLY and OFF as OpenMesh reads them", differ);
+    std::ifstream kf(key);
+    std::string hex;
+    kf >> hex;
+    ms::Keys keys = ms::Keys::from_hex(hex);
+    ms::Verdict v = ms::verify(ply, keys);
+    EXPECT(v.authentic, "the CLI's sealed PLY, read by OpenMesh: %zu invalid vertices", invalid_count(v));
+    std::printf("  CLI file read by OpenMesh    authentic=%d\n", v.authentic);
+    OpenMesh::IO::Options bin_opt(OpenMesh::IO::Options::Binary);
+    EXPECT(OpenMesh::IO::write_mesh(ply, base + ".om.ply", bin_opt), "cannot write PLY");
+    EXPECT(OpenMesh::IO::write_mesh(ply, base + ".om.off", OpenMesh::IO::Options(), 9), "cannot write OFF");
+    for (const char* ext : {".om.ply", ".om.off"}) {
+        int rc = run("'" + bin + "' verify --key '" + key + "' '" + base + ext + "' >/dev/null");
+        EXPECT(rc == 0, "meshseal verify of OpenMesh's %s: exit %d", ext, rc);
+        std::printf("  OpenMesh %-8s read by CLI  exit=%d\n", ext, rc);
+    }
+}
+
 int main(int argc, char** argv) {
     if (argc < 3) {
         std::fprintf(stderr, "usage: %s OUTDIR (--synthetic | --dir DIR | FILE...)\n", argv[0]);
@@ -316,6 +361,12 @@ int main(int argc, char** argv) {
     const std::string mode = argv[2];
     if (mode == "--synthetic") {
         synthetic(outdir);
+    } else if (mode == "--cli") {
+        if (argc < 5) {
+            std::fprintf(stderr, "usage: %s OUTDIR --cli BIN FILE...\n", argv[0]);
+            return 2;
+        }
+        for (int i = 4; i < argc; ++i) cli_round_trip(argv[3], argv[i], outdir);
     } else if (mode == "--dir") {
         const std::string dir = argc > 3 ? argv[3] : "";
         DIR* d = opendir(dir.c_str());

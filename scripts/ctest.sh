@@ -36,7 +36,7 @@ run_ctest() {
 }
 
 step "1. cargo build --release"
-(cd "$repo" && cargo build --release --lib)
+(cd "$repo" && cargo build --release --lib && cargo build --release -p meshseal-cli --bin meshseal)
 readelf -d "$target/release/libmeshseal.so" | grep -q 'SONAME.*\[libmeshseal\.so\.0\]' ||
     { echo "libmeshseal.so lacks the soname libmeshseal.so.0" >&2; exit 1; }
 echo "soname: libmeshseal.so.0"
