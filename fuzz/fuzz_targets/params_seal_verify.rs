@@ -52,6 +52,7 @@ fuzz_target!(|data: &[u8]| {
         },
         precision_aware: r.u8() & 1 == 0,
         tolerance_factor: pick(&mut r, 1.0, 64.0),
+        threads: r.u32() % 4,
     };
     if p.validate().is_err() {
         return;
