@@ -52,6 +52,24 @@ pub(crate) unsafe fn output<'a, T>(
     Ok(std::slice::from_raw_parts_mut(p, needed))
 }
 
+/// Write `values` (exactly `needed` of them) into a checked caller buffer.
+///
+/// # Safety
+/// As [`output`].
+pub(crate) unsafe fn copy_out<T>(
+    p: *mut T,
+    cap: usize,
+    needed: usize,
+    what: &'static str,
+    values: impl IntoIterator<Item = T>,
+) -> Result<()> {
+    let dst = output(p, cap, needed, what)?;
+    for (d, v) in dst.iter_mut().zip(values) {
+        *d = v;
+    }
+    Ok(())
+}
+
 /// Check an out-pointer before doing any work.
 pub(crate) fn out_ptr<T>(p: *mut T, what: &'static str) -> Result<()> {
     aligned(p, what)

@@ -1,6 +1,6 @@
 //! The mesh handle.
 
-use super::buf::{elements, input, out_ptr, output};
+use super::buf::{copy_out, elements, input, out_ptr};
 use super::error::guard;
 use super::handle::{self, handle, into_raw};
 use super::{MESHSEAL_PRECISION_F32, MESHSEAL_PRECISION_F64};
@@ -216,11 +216,8 @@ pub unsafe extern "C" fn meshseal_mesh_positions_f32(
 ) -> i32 {
     guard(|| {
         let m = &handle::get(mesh)?.inner;
-        let dst = output(xyz, capacity, m.vertex_count() * 3, "xyz")?;
-        for (d, s) in dst.iter_mut().zip(m.positions().iter().flatten()) {
-            *d = *s as f32;
-        }
-        Ok(())
+        let values = m.positions().iter().flatten().map(|&c| c as f32);
+        copy_out(xyz, capacity, m.vertex_count() * 3, "xyz", values)
     })
 }
 
@@ -238,11 +235,13 @@ pub unsafe extern "C" fn meshseal_mesh_positions_f64(
 ) -> i32 {
     guard(|| {
         let m = &handle::get(mesh)?.inner;
-        let dst = output(xyz, capacity, m.vertex_count() * 3, "xyz")?;
-        for (d, s) in dst.iter_mut().zip(m.positions().iter().flatten()) {
-            *d = *s;
-        }
-        Ok(())
+        copy_out(
+            xyz,
+            capacity,
+            m.vertex_count() * 3,
+            "xyz",
+            m.positions().iter().flatten().copied(),
+        )
     })
 }
 
@@ -260,10 +259,12 @@ pub unsafe extern "C" fn meshseal_mesh_triangles(
 ) -> i32 {
     guard(|| {
         let m = &handle::get(mesh)?.inner;
-        let dst = output(indices, capacity, m.face_count() * 3, "indices")?;
-        for (d, s) in dst.iter_mut().zip(m.triangles().iter().flatten()) {
-            *d = *s;
-        }
-        Ok(())
+        copy_out(
+            indices,
+            capacity,
+            m.face_count() * 3,
+            "indices",
+            m.triangles().iter().flatten().copied(),
+        )
     })
 }

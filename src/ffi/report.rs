@@ -1,6 +1,6 @@
 //! The verification-report handle.
 
-use super::buf::{out_ptr, output};
+use super::buf::{copy_out, out_ptr, output};
 use super::error::guard;
 use super::handle::{self, handle};
 use super::mesh::precision_code;
@@ -143,11 +143,13 @@ pub unsafe extern "C" fn meshseal_report_vertex_validity(
 ) -> i32 {
     guard(|| {
         let r = with(report)?;
-        let dst = output(valid, capacity, r.vertex_valid.len(), "valid")?;
-        for (d, v) in dst.iter_mut().zip(&r.vertex_valid) {
-            *d = u8::from(*v);
-        }
-        Ok(())
+        copy_out(
+            valid,
+            capacity,
+            r.vertex_valid.len(),
+            "valid",
+            r.vertex_valid.iter().map(|&v| u8::from(v)),
+        )
     })
 }
 
@@ -186,11 +188,13 @@ pub unsafe extern "C" fn meshseal_report_edge_validity(
 ) -> i32 {
     guard(|| {
         let r = with(report)?;
-        let dst = output(valid, capacity, r.edge_valid.len(), "valid")?;
-        for (d, v) in dst.iter_mut().zip(&r.edge_valid) {
-            *d = u8::from(*v);
-        }
-        Ok(())
+        copy_out(
+            valid,
+            capacity,
+            r.edge_valid.len(),
+            "valid",
+            r.edge_valid.iter().map(|&v| u8::from(v)),
+        )
     })
 }
 
