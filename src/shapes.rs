@@ -322,3 +322,38 @@ pub fn union(a: &Mesh, b: &Mesh, offset: [f64; 3]) -> Mesh {
     tris.extend(b.triangles().iter().map(|t| [t[0] + n, t[1] + n, t[2] + n]));
     Mesh::new(pos, tris, Precision::F64).expect("union of valid meshes is valid")
 }
+
+/// The rotation matrix of a unit quaternion (x, y, z, w).
+pub fn rotation_from_quaternion(q: [f64; 4]) -> [[f64; 3]; 3] {
+    let [x, y, z, w] = q;
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
+/// A rotation drawn uniformly from SO(3), given three uniforms in [0, 1)
+/// (Shoemake's method), for tests and evaluations of rotation invariance.
+pub fn uniform_rotation(u: [f64; 3]) -> [[f64; 3]; 3] {
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u[0]).sqrt(), u[0].sqrt());
+    rotation_from_quaternion([
+        a * (tau * u[1]).sin(),
+        a * (tau * u[1]).cos(),
+        b * (tau * u[2]).sin(),
+        b * (tau * u[2]).cos(),
+    ])
+}

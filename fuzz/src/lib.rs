@@ -196,23 +196,7 @@ pub fn similarity(mesh: &Mesh, q: [f64; 4], s: f64, t: [f64; 3], prec: Precision
     } else {
         [0.0, 0.0, 0.0, 1.0]
     };
-    let r = [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - z * w),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + z * w),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - x * w),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + x * w),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ];
+    let r = meshseal::shapes::rotation_from_quaternion([x, y, z, w]);
     let pos = mesh
         .positions()
         .iter()

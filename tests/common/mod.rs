@@ -131,32 +131,7 @@ pub fn shuffle(mesh: &Mesh, seed: u64) -> (Mesh, Vec<u32>) {
 
 /// A uniformly random rotation matrix (from a random unit quaternion).
 pub fn random_rotation(r: &mut ChaCha8Rng) -> [[f64; 3]; 3] {
-    let (u1, u2, u3) = (unit(r), unit(r), unit(r));
-    let tau = std::f64::consts::TAU;
-    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    let (x, y, z, w) = (
-        a * (tau * u2).sin(),
-        a * (tau * u2).cos(),
-        b * (tau * u3).sin(),
-        b * (tau * u3).cos(),
-    );
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - z * w),
-            2.0 * (x * z + y * w),
-        ],
-        [
-            2.0 * (x * y + z * w),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - x * w),
-        ],
-        [
-            2.0 * (x * z - y * w),
-            2.0 * (y * z + x * w),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
+    meshseal::shapes::uniform_rotation([unit(r), unit(r), unit(r)])
 }
 
 /// p -> s * R p + t, computed in f64, stored at `prec`.
