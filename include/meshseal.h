@@ -52,6 +52,11 @@
 #define MESHSEAL_PRECISION_F64 1
 
 /**
+ * Text with N significant decimal digits: `MESHSEAL_PRECISION_DIGITS_BASE + N`, 6 <= N <= 17.
+ */
+#define MESHSEAL_PRECISION_DIGITS_BASE 100
+
+/**
  * r = |c| / |e_i| (the paper).
  */
 #define MESHSEAL_NORMALIZATION_EDGE_LENGTH 0
@@ -764,7 +769,8 @@ int32_t meshseal_params_set_primitives(struct meshseal_params *params, int32_t v
 
 /**
  * Set the precision the sealed positions are rounded to and re-verified at:
- * ::MESHSEAL_PRECISION_F32 or ::MESHSEAL_PRECISION_F64 (paper).
+ * ::MESHSEAL_PRECISION_F32 (default), ::MESHSEAL_PRECISION_F64, or
+ * ::MESHSEAL_PRECISION_DIGITS_BASE + N for text with N significant digits (6..17).
  */
 int32_t meshseal_params_set_target_precision(struct meshseal_params *params, int32_t value);
 

@@ -15,6 +15,7 @@
 //! | 5 | K_r | r dither table |
 //! | 6 | K_s2 | r bin scramble |
 //! | 7, 8, 9 | - | the same three for phi (three-primitive mode) |
+//! | 16 | - | the keyed code book: ten u64 words (`next_u64`, i.e. two u32 words, low first), the SipHash-2-4 keys (k0, k1) of the descriptor, dither, cell, slot and MAC functions in that order (see `codebook`) |
 //!
 //! * `uniform(n)`: draw words w until `w < floor(2^32 / n) * n`; return `w % n`.
 //! * permutation of n items: start from the identity `p[k] = k`; for i from n-1
@@ -130,6 +131,12 @@ impl KeySet {
         rng
     }
 
+    /// `n` little-endian u64 words of stream `id` (the keyed code book's sub-keys).
+    pub(crate) fn stream_words(&self, id: u64, n: usize) -> Vec<u64> {
+        let mut rng = self.stream(id);
+        (0..n).map(|_| rng.next_u64()).collect()
+    }
+
     /// Derive the per-primitive tables for these parameters.
     pub fn derive(&self, params: &Params) -> DerivedKeys {
         let m = params.symbols as usize;
@@ -152,7 +159,7 @@ fn hex_digit(c: u8) -> Option<u8> {
     }
 }
 
-fn os_random(buf: &mut [u8]) -> Result<()> {
+pub(crate) fn os_random(buf: &mut [u8]) -> Result<()> {
     let mut filled = 0;
     while filled < buf.len() {
         // SAFETY: the pointer and length describe the unfilled tail of `buf`.

@@ -27,8 +27,11 @@
 // Loops over the three coordinates index several arrays at once; iterators hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod codebook;
 pub mod error;
 pub mod ffi;
+pub mod frame;
+pub mod identity;
 pub mod keys;
 pub mod mesh;
 mod parallel;
@@ -38,6 +41,7 @@ pub mod quantizer;
 pub mod report;
 pub mod seal;
 pub mod shapes;
+pub mod siphash;
 pub mod subdivision;
 pub mod topology;
 pub mod verify;
@@ -46,9 +50,11 @@ pub mod wavelet;
 pub use error::{Error, ErrorCode, Result};
 pub use keys::KeySet;
 pub use mesh::Mesh;
-pub use params::{Normalization, Params, Precision, Primitives};
-pub use report::{Region, Report, SealStats, Steps};
-pub use seal::seal;
+pub use params::{Normalization, Params, Precision, Primitives, Scheme};
+pub use report::{
+    EdgeState, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
+};
+pub use seal::{seal, seal_with, seal_with_payload, SealOptions};
 pub use subdivision::{decompose, CoarseEdge, Decomposition};
 pub use topology::ShapeInfo;
 pub use verify::verify;

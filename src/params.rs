@@ -11,13 +11,15 @@
 use crate::error::{Error, Result};
 
 /// Storage precision of positions.
-#[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Precision {
     /// IEEE binary32 (what OpenMesh and MeshLab store).
-    F32 = 0,
+    F32,
     /// IEEE binary64.
-    F64 = 1,
+    F64,
+    /// Text with this many significant decimal digits (6..=17), e.g. OpenMesh's
+    /// default `write_mesh` (6) or vcglib/MeshLab's (7).
+    Digits(u8),
 }
 
 impl Precision {
@@ -26,6 +28,7 @@ impl Precision {
         match self {
             Precision::F32 => f64::powi(2.0, -24),
             Precision::F64 => f64::powi(2.0, -53),
+            Precision::Digits(n) => 0.5 * f64::powi(10.0, 1 - n as i32),
         }
     }
 
@@ -35,8 +38,44 @@ impl Precision {
         match self {
             Precision::F32 => x as f32 as f64,
             Precision::F64 => x,
+            Precision::Digits(n) => round_digits(x, n),
         }
     }
+
+    /// Short name: "f32", "f64", "digits:N".
+    pub fn name(self) -> String {
+        match self {
+            Precision::F32 => "f32".into(),
+            Precision::F64 => "f64".into(),
+            Precision::Digits(n) => format!("digits:{n}"),
+        }
+    }
+}
+
+/// x with `n` significant decimal digits, exactly as a text writer printing
+/// `%.{n-1}e` and a correct reader give it back.
+pub fn round_digits(x: f64, n: u8) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    format!("{:.*e}", n.saturating_sub(1) as usize, x)
+        .parse()
+        .unwrap_or(x)
+}
+
+/// Which code book the seal uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Scheme {
+    /// Wang et al. 2008 as published: scalar Costa scheme per primitive,
+    /// symbols that must agree, dithers by a public bin of gr. Kept so that the
+    /// paper's figures stay reproducible; forgeable by a keyless attacker (see
+    /// SECURITY.md).
+    Paper,
+    /// The default: a keyed pseudo-random valid set of density 1/M^2 over the
+    /// joint cells of the coefficient's coordinates in a canonical frame, keyed
+    /// by the edge's local shape and bound to the seal's identity
+    /// ([`crate::codebook`], [`crate::identity`]).
+    Keyed,
 }
 
 /// The length r = |c| / L is normalised by.
@@ -65,8 +104,17 @@ pub enum Primitives {
 /// values as the sealer (they are part of the secret's context, not of the mesh).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
-    /// M, the number of symbols (2..=256).
+    /// The code book (keyed by default, or the paper's).
+    pub scheme: Scheme,
+    /// M, the number of symbols (2..=256). Keyed scheme: the valid density is
+    /// 1/M^2, and M must be a power of two.
     pub symbols: u32,
+    /// Keyed scheme: translation budget T in bounding-box diagonals. Stored
+    /// copies stay decidable (authentic when unchanged) for every similarity
+    /// that keeps every vertex within |p_sealed| + T diagonals of the origin.
+    pub translation_budget: f64,
+    /// Keyed scheme: quantisation step of the descriptor angles, in degrees.
+    pub descriptor_step_deg: f64,
     /// D_theta in degrees: distance between two code words of one symbol (0, 90].
     pub step_theta_deg: f64,
     /// D_r: distance between two code words of one symbol, in units of L (0, 1].
@@ -124,6 +172,9 @@ impl Params {
     /// The float32-safe defaults (see the module docs and README's table).
     pub fn calibrated() -> Params {
         Params {
+            scheme: Scheme::Keyed,
+            translation_budget: 2.0,
+            descriptor_step_deg: 0.5,
             symbols: 32,
             step_theta_deg: 15.0,
             step_r: 0.006,
@@ -140,7 +191,7 @@ impl Params {
             primitives: Primitives::Three,
             target_precision: Precision::F32,
             precision_aware: true,
-            tolerance_factor: 8.0,
+            tolerance_factor: 4.0,
             threads: 1,
         }
     }
@@ -148,6 +199,9 @@ impl Params {
     /// Exactly the paper's parameters (not float32-safe; see the docs).
     pub fn paper() -> Params {
         Params {
+            scheme: Scheme::Paper,
+            translation_budget: 0.0,
+            descriptor_step_deg: 0.5,
             symbols: 32,
             step_theta_deg: 60.0,
             step_r: 0.004,
@@ -185,6 +239,34 @@ impl Params {
         }
         if !(2..=256).contains(&self.symbols) {
             return bad("symbols", format!("{} is outside [2, 256]", self.symbols));
+        }
+        if self.scheme == Scheme::Keyed && !self.symbols.is_power_of_two() {
+            return bad(
+                "symbols",
+                format!("{} is not a power of two (keyed scheme)", self.symbols),
+            );
+        }
+        in_range(
+            "translation_budget",
+            self.translation_budget,
+            0.0,
+            63.0,
+            false,
+        )?;
+        in_range(
+            "descriptor_step_deg",
+            self.descriptor_step_deg,
+            1e-3,
+            30.0,
+            false,
+        )?;
+        if let Precision::Digits(n) = self.target_precision {
+            if !(6..=17).contains(&n) {
+                return bad(
+                    "target_precision",
+                    format!("digits:{n} is outside digits:6 .. digits:17"),
+                );
+            }
         }
         in_range("step_theta_deg", self.step_theta_deg, 1e-3, 90.0, false)?;
         in_range("step_r", self.step_r, 1e-7, 1.0, false)?;

@@ -1,22 +1,94 @@
 //! What verification returns, and what sealing returns.
 
-use crate::params::{Precision, Primitives};
+use crate::params::{Precision, Primitives, Scheme};
 use crate::subdivision::CoarseEdge;
 
-/// A connected set of invalid vertices on the fine mesh.
+/// The three verdicts. Verification fails closed: `Authentic` only when every
+/// coarse edge is decided valid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Verdict {
+    /// Every edge decided valid, the seal's identity and structure recovered and matching.
+    Authentic,
+    /// Some edge decided invalid, or the structure recorded by the seal does not match.
+    Tampered,
+    /// No edge invalid, but some edge undecidable: the stored precision cannot
+    /// carry the seal here (see [`Report::reason`]).
+    Indeterminate,
+}
+
+/// The state of one coarse edge (and, by the dilation rule, of one vertex).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EdgeState {
+    Valid,
+    Invalid,
+    /// Its tolerance box meets both valid and invalid cells, or too many cells.
+    Undecidable,
+}
+
+/// What the seal recorded about the mesh that the verifier compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StructureChange {
+    /// Fewer connected components than sealed (a part deleted).
+    ComponentsRemoved,
+    /// More connected components than sealed (a part added or duplicated).
+    ComponentsAdded,
+    /// As many components, but another number of coarse edges (faces deleted or added).
+    EdgesChanged,
+}
+
+/// The settings a seal recorded (recovered blindly by the verifier).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SealedMode {
+    pub precision: Precision,
+    pub translation_budget: u32,
+    pub level: u32,
+    pub components: u32,
+    pub coarse_edges: u32,
+}
+
+/// A connected set of invalid (or undecidable) vertices on the fine mesh.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {
     /// Vertex indices (caller's order), ascending.
     pub vertices: Vec<u32>,
     pub bbox_min: [f64; 3],
     pub bbox_max: [f64; 3],
+    /// True when no vertex of the region is invalid, only undecidable.
+    pub undecidable: bool,
 }
 
 /// The result of [`crate::verify`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
-    /// True when every vertex is valid.
+    /// `verdict == Verdict::Authentic`.
     pub authentic: bool,
+    pub verdict: Verdict,
+    /// Why the verdict is not authentic when no single region says it: an
+    /// indeterminate mesh's precision problem, a structure change, a wrong key.
+    pub reason: Option<String>,
+    /// The scheme the parameters asked for.
+    pub scheme: Scheme,
+    /// Per coarse edge (parallel to `edges`) and per vertex.
+    pub edge_state: Vec<EdgeState>,
+    pub vertex_state: Vec<EdgeState>,
+    pub undecidable_edges: usize,
+    /// Edges whose frame had two candidates (the two coarse triangles have the
+    /// same area within the error bound): a symmetric configuration where a
+    /// mirror of c cannot be told from c (keyed scheme).
+    pub symmetric_edges: usize,
+    /// The seal's identity, when recovered (keyed scheme).
+    pub identity: Option<u64>,
+    /// What the seal recorded about itself, when recovered.
+    pub sealed: Option<SealedMode>,
+    /// The payload, when one was sealed and it was recovered intact.
+    pub payload: Option<Vec<u8>>,
+    /// A payload was sealed but could not be recovered intact.
+    pub payload_damaged: bool,
+    /// Structure changes against what the seal recorded.
+    pub structure_changes: Vec<StructureChange>,
+    /// Most edges fail with no spatial structure: not sealed with this key, or
+    /// sealed with other settings.
+    pub likely_wrong_key: bool,
     /// The primitives the parameters asked for.
     pub primitives: Primitives,
     /// The storage precision the tolerance assumed (see [`crate::Mesh::effective_precision`]).
@@ -25,6 +97,7 @@ pub struct Report {
     pub vertex_valid: Vec<bool>,
     /// Coarse edges (sorted by odd vertex), parallel to `edge_valid`.
     pub edges: Vec<CoarseEdge>,
+    /// `edge_state == Valid`.
     pub edge_valid: Vec<bool>,
     /// The step-ladder level found (0 with a fixed-step preset) and its steps.
     pub step_level: u32,
@@ -79,6 +152,24 @@ impl Steps {
 /// The result of [`crate::seal`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SealStats {
+    pub scheme: Scheme,
+    /// The seal's random identity (keyed scheme; 0 for the paper scheme and
+    /// for an anonymous seal).
+    pub identity: u64,
+    /// A keyed seal without identity, payload or structure record: the mesh is
+    /// too small or too symmetric for the header to be recovered reliably.
+    pub anonymous: bool,
+    /// Translation budget sealed for, in diagonals (keyed scheme).
+    pub translation_budget: f64,
+    /// Side of a keyed cell, in units of an edge's local length (keyed scheme).
+    pub cell_size: f64,
+    /// Estimated sensitivity: the smallest patch-noise amplitude (over the
+    /// bounding-box diagonal) that moves a typical coefficient out of its cell.
+    pub sensitivity: f64,
+    /// Payload bytes embedded.
+    pub payload_len: usize,
+    /// Edges with two candidate frames (see [`Report::symmetric_edges`]).
+    pub symmetric_edges: usize,
     /// Coarse edges that carry the seal (one per odd vertex).
     pub edges_sealed: usize,
     /// Edges that needed more than the first placement to verify after rounding.

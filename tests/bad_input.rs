@@ -352,7 +352,7 @@ fn catalogue(seen: &mut BTreeSet<i32>) {
     expect_err(
         seal(&mut m, &keys(), &Params::default()),
         ErrorCode::SealFailed,
-        &["F32", "too large"],
+        &["f32", "too large"],
         seen,
     );
     assert_eq!(m, far, "a failed seal changed the mesh");

@@ -89,16 +89,21 @@ fn seal_from_many_threads_gives_identical_meshes() {
     let params = Params::calibrated();
     let base = shapes::torus(12, 8, 2, 0.05, 3, true);
     let mut expect = base.clone();
-    let expect_stats = seal(&mut expect, &keys, &params).unwrap();
+    // A fixed identity: every seal of the same input is then the same mesh.
+    let opts = SealOptions {
+        payload: vec![],
+        identity: Some(42),
+    };
+    let expect_stats = seal_with(&mut expect, &keys, &params, &opts).unwrap();
     let barrier = Barrier::new(THREADS);
     std::thread::scope(|s| {
         let handles: Vec<_> = (0..THREADS)
             .map(|_| {
-                let (keys, params, base, barrier) = (&keys, &params, &base, &barrier);
+                let (keys, params, base, barrier, opts) = (&keys, &params, &base, &barrier, &opts);
                 s.spawn(move || {
                     barrier.wait();
                     let mut m = base.clone();
-                    let stats = seal(&mut m, keys, params).unwrap();
+                    let stats = seal_with(&mut m, keys, params, opts).unwrap();
                     let report = verify(&m, keys, params).unwrap();
                     (m, stats, report.authentic)
                 })

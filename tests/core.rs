@@ -5,7 +5,8 @@
 mod common;
 use common::*;
 use meshseal::{
-    decompose, seal, shapes, verify, Error, KeySet, Mesh, Params, Precision, Primitives,
+    decompose, seal, seal_with, shapes, verify, Error, KeySet, Mesh, Params, Precision, Primitives,
+    SealOptions,
 };
 
 fn key() -> KeySet {
@@ -243,10 +244,11 @@ fn one_odd_vertex_moved_by_1e3_of_its_edge_is_flagged_with_its_ends() {
 
 #[test]
 fn miss_rate_of_single_odd_vertex_changes_is_about_1_over_m() {
-    // Two primitives (the paper): escape probability ~ 1/M. Three: ~ 1/M^2.
+    // The paper's scheme (two primitives): escape probability ~ 1/M. The keyed
+    // code book: ~ 1/M^2.
     let mesh = shapes::icosphere(3, 0.05, 22);
     let trials = 1500;
-    let mut p = Params::calibrated();
+    let mut p = Params::paper();
     p.primitives = Primitives::Two;
     let m = p.symbols as f64;
     let esc2 = odd_vertex_trials(&mesh, &p, trials, (1e-2, 1e-1), 7) as f64;
@@ -258,18 +260,18 @@ fn miss_rate_of_single_odd_vertex_changes_is_about_1_over_m() {
         "two primitives: {esc2} escapes of {trials}, expected about {mean:.1}"
     );
     eprintln!("two primitives: {esc2} of {trials} single odd-vertex changes escaped ({:.2}%, 1/M = {:.2}%)", 100.0 * esc2 / trials as f64, 100.0 / m);
-    p.primitives = Primitives::Three;
-    // Issue 9: at least 5000 changes, escape <= 0.3% (1/M^2 = 0.1%).
+    let p = Params::calibrated();
+    // At least 5000 changes, escape <= 0.3% (1/M^2 = 0.1%).
     let trials3 = 5000;
     let esc3 = odd_vertex_trials(&mesh, &p, trials3, (1e-2, 1e-1), 7) as f64;
     eprintln!(
-        "three primitives: {esc3} of {trials3} escaped ({:.3}%, 1/M^2 = {:.3}%)",
+        "keyed code book: {esc3} of {trials3} escaped ({:.3}%, 1/M^2 = {:.3}%)",
         100.0 * esc3 / trials3 as f64,
         100.0 / m / m
     );
     assert!(
         esc3 <= 0.003 * trials3 as f64,
-        "three primitives: {esc3} escapes of {trials3}"
+        "keyed code book: {esc3} escapes of {trials3}"
     );
 }
 
@@ -478,8 +480,12 @@ fn parallel_path_gives_identical_results() {
     let mut par = seq.clone();
     par.threads = 0;
     let (mut a, mut b) = (mesh.clone(), mesh.clone());
-    let sa = seal(&mut a, &key(), &seq).unwrap();
-    let sb = seal(&mut b, &key(), &par).unwrap();
+    let opts = SealOptions {
+        payload: vec![],
+        identity: Some(7),
+    };
+    let sa = seal_with(&mut a, &key(), &seq, &opts).unwrap();
+    let sb = seal_with(&mut b, &key(), &par, &opts).unwrap();
     assert_eq!(a, b, "sealed positions differ between 1 and all threads");
     assert_eq!(sa, sb);
     let attacked = noise(

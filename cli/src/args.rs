@@ -26,6 +26,8 @@ pub struct SealArgs {
     pub params: Params,
     pub json: bool,
     pub write: WriteOptions,
+    /// Bytes to embed (--payload-hex or --payload-file).
+    pub payload: Vec<u8>,
 }
 
 pub struct VerifyArgs {
@@ -53,14 +55,18 @@ usage:
 
 Mesh files: .off (OFF/COFF), .obj, .ply (ascii or binary). Exit status: 0 ok
 (verify: authentic), 1 tampered (verify) / not semi-regular (info) / a demo
-row not as expected, 2 bad input or usage.";
+row not as expected, 2 bad input or usage, 3 indeterminate (verify: the stored
+precision cannot carry the seal where the mesh now is).";
 
 const PARAMS_HELP: &str = "\
 parameters (the verifier must use the sealer's):
-  --preset calibrated|paper   starting values (default calibrated; paper = Wang et al. 2008,
-                              not float32-safe)
-  --precision f32|f64         precision of the sealed file (default f32, what OpenMesh and
-                              MeshLab store)
+  --preset calibrated|paper   starting values (default calibrated: the keyed code book;
+                              paper = Wang et al. 2008 as published, forgeable, not
+                              float32-safe)
+  --precision f32|f64|digits:N  precision of the sealed file (default f32, what OpenMesh
+                              and MeshLab store; digits:N for text with N significant
+                              digits, 6..17: digits:6 survives OpenMesh's default write)
+  --translation-budget T      keyed: stay decidable when moved up to T diagonals (default 2)
   --primitives 2|3            theta and r (the paper), or also the azimuth phi
   --symbols M                 number of symbols, 2..=256
   --step-theta DEG            D_theta in degrees
@@ -89,11 +95,15 @@ meshseal keygen --out KEY [--force]
             .into(),
         Some("seal") => format!(
             "\
-meshseal seal --key KEY [PARAMS] [--json] [--ply-ascii] IN OUT
+meshseal seal --key KEY [PARAMS] [--payload-hex H | --payload-file F] [--json]
+              [--ply-ascii] IN OUT
   Seal the semi-regular mesh IN and write OUT (format from its extension:
-  .off, .obj or .ply) at --precision. Prints the coarse edges sealed and the
-  distortion (displacement over the bounding-box diagonal); --json prints the
-  same as JSON. --ply-ascii writes an ascii PLY (default binary little endian).
+  .off, .obj or .ply) at --precision. Prints the coarse edges sealed, the
+  distortion (displacement over the bounding-box diagonal), the precision and
+  translation budget sealed for, the cell size and the estimated sensitivity,
+  and the seal's identity; --json prints the same as JSON. --payload-hex or
+  --payload-file embeds up to 256 bytes that verify returns. --ply-ascii writes
+  an ascii PLY (default binary little endian).
 
 {PARAMS_HELP}"
         ),
@@ -101,11 +111,14 @@ meshseal seal --key KEY [PARAMS] [--json] [--ply-ascii] IN OUT
             "\
 meshseal verify --key KEY [PARAMS] [--json] [--report R.json] [--map MAP.ply]
                 [--png IMG.png] [--png-size PX] [--ply-ascii] IN
-  Verify IN blindly. Exit status 0 when every vertex is valid, 1 when
-  tampering was found, 2 on bad input. --report writes the JSON report,
-  --json prints it; --map writes the mesh with vertex colours (white valid,
-  red invalid); --png draws that map from four viewpoints, PX pixels each
-  (default 400).
+  Verify IN blindly. Exit status 0 when every coarse edge is decided valid
+  (authentic), 1 when tampering was found, 3 when nothing is invalid but some
+  edges are undecidable (indeterminate: the stored precision cannot carry the
+  seal where the mesh now is), 2 on bad input. The mode the mesh was sealed
+  with (precision, budget, identity, payload) is read from the mesh itself.
+  --report writes the JSON report, --json prints it; --map writes the mesh with
+  vertex colours (white valid, red invalid, yellow undecidable); --png draws
+  that map from four viewpoints, PX pixels each (default 400).
 
 {PARAMS_HELP}"
         ),
@@ -189,6 +202,7 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
     let mut params = ParamArgs::default();
     let mut pos: Vec<PathBuf> = Vec::new();
     let (mut json, mut write) = (false, WriteOptions::default());
+    let mut payload: Option<Vec<u8>> = None;
     while let Some(arg) = p.next().map_err(lex)? {
         match arg {
             Long(n) if ParamArgs::is_param(n) => {
@@ -198,6 +212,22 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
             Long("key") | Short('k') => key = Some(p.value().map_err(lex)?.into()),
             Long("json") => json = true,
             Long("ply-ascii") => write.ply_ascii = true,
+            Long(opt @ ("payload-hex" | "payload-file")) => {
+                if payload.is_some() {
+                    return bad("seal", "give one of --payload-hex and --payload-file");
+                }
+                let is_hex = opt == "payload-hex";
+                let v = p.value().map_err(lex)?;
+                payload = Some(if is_hex {
+                    let h = v.string().map_err(lex)?;
+                    parse_hex(&h).or_else(|m| bad("seal", format!("--payload-hex: {m}")))?
+                } else {
+                    let path = PathBuf::from(v);
+                    std::fs::read(&path).or_else(|e| {
+                        bad("seal", format!("--payload-file: {}: {e}", path.display()))
+                    })?
+                });
+            }
             Long("help") | Short('h') => return Ok(Command::Help(Some("seal".into()))),
             Value(v) => pos.push(v.into()),
             other => return bad("seal", other.unexpected()),
@@ -213,6 +243,17 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
         )
     })?;
     let params = params.build().or_else(|m| bad("seal", m))?;
+    let payload = payload.unwrap_or_default();
+    if payload.len() > meshseal::identity::MAX_PAYLOAD {
+        return bad(
+            "seal",
+            format!(
+                "the payload is {} bytes; at most {}",
+                payload.len(),
+                meshseal::identity::MAX_PAYLOAD
+            ),
+        );
+    }
     Ok(Command::Seal(SealArgs {
         key,
         input,
@@ -220,7 +261,21 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
         params,
         json,
         write,
+        payload,
     }))
+}
+
+fn parse_hex(h: &str) -> Result<Vec<u8>, String> {
+    let h = h.trim();
+    if h.len() % 2 != 0 {
+        return Err(format!("'{h}' has an odd number of digits"));
+    }
+    (0..h.len() / 2)
+        .map(|i| {
+            u8::from_str_radix(h.get(2 * i..2 * i + 2).unwrap_or("zz"), 16)
+                .map_err(|_| format!("'{h}' is not hexadecimal"))
+        })
+        .collect()
 }
 
 fn verify(p: &mut lexopt::Parser) -> Res<Command> {
@@ -313,7 +368,8 @@ struct ParamArgs {
     sets: Vec<(&'static str, String)>,
 }
 
-const PARAM_OPTIONS: [&str; 18] = [
+const PARAM_OPTIONS: [&str; 19] = [
+    "translation-budget",
     "threads",
     "step-levels",
     "precision",
@@ -385,7 +441,14 @@ impl ParamArgs {
                     params.target_precision = match v.as_str() {
                         "f32" | "float" | "float32" => Precision::F32,
                         "f64" | "double" | "float64" => Precision::F64,
-                        _ => return Err(format!("--precision: '{v}' is not 'f32' or 'f64'")),
+                        d => match d.strip_prefix("digits:").map(str::parse::<u8>) {
+                            Some(Ok(n)) if (6..=17).contains(&n) => Precision::Digits(n),
+                            _ => {
+                                return Err(format!(
+                            "--precision: '{v}' is not 'f32', 'f64' or 'digits:N' (6 <= N <= 17)"
+                        ))
+                            }
+                        },
                     }
                 }
                 "primitives" => {
@@ -418,6 +481,7 @@ impl ParamArgs {
                 "gr-max" => params.gr_max = num()?,
                 "r-floor" => params.r_floor = num()?,
                 "tolerance-factor" => params.tolerance_factor = num()?,
+                "translation-budget" => params.translation_budget = num()?,
                 "strict" => params.precision_aware = false,
                 _ => unreachable!("every PARAM_OPTIONS entry is handled"),
             }

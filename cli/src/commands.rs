@@ -6,25 +6,47 @@ use crate::fail::{Fail, Res};
 use crate::io::{self, Format, MeshOut, RawMesh, Stored, WriteOptions};
 use crate::json::Json;
 use crate::render;
-use meshseal::{Error, KeySet, Mesh, Precision, Primitives, Report, SealStats};
+use meshseal::{EdgeState, Error, KeySet, Mesh, Precision, Primitives, Report, SealStats, Verdict};
 use std::io::Write as _;
 use std::path::Path;
 
 pub const VALID_COLOR: [u8; 3] = [255, 255, 255];
 pub const INVALID_COLOR: [u8; 3] = [230, 25, 25];
+/// Undecidable vertices: the stored precision cannot carry the seal there.
+pub const UNDECIDABLE_COLOR: [u8; 3] = [240, 200, 40];
+
+/// Exit status of a verdict: 0 authentic, 1 tampered, 3 indeterminate.
+pub fn verdict_status(v: Verdict) -> u8 {
+    match v {
+        Verdict::Authentic => 0,
+        Verdict::Tampered => 1,
+        Verdict::Indeterminate => 3,
+    }
+}
+
+pub fn verdict_name(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Authentic => "authentic",
+        Verdict::Tampered => "tampered",
+        Verdict::Indeterminate => "indeterminate",
+    }
+}
 
 pub fn stored_of(p: Precision) -> Stored {
     match p {
         Precision::F32 => Stored::F32,
-        Precision::F64 => Stored::F64,
+        // Text precisions: the shortest round-trip float of an N-digit value
+        // has at most N digits.
+        Precision::F64 | Precision::Digits(_) => Stored::F64,
     }
 }
 
-pub fn precision_name(p: Precision) -> &'static str {
-    match p {
-        Precision::F32 => "f32",
-        Precision::F64 => "f64",
-    }
+pub fn precision_name(p: Precision) -> String {
+    p.name()
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 pub fn primitives_count(p: Primitives) -> i64 {
@@ -169,7 +191,12 @@ pub fn seal(a: &SealArgs) -> Res<u8> {
     let keys = load_key(&a.key)?;
     let name = a.input.display().to_string();
     let mut mesh = load_mesh(&a.input)?;
-    let stats = meshseal::seal(&mut mesh, &keys, &a.params).map_err(|e| format!("{name}: {e}"))?;
+    let options = meshseal::SealOptions {
+        payload: a.payload.clone(),
+        identity: None,
+    };
+    let stats = meshseal::seal_with(&mut mesh, &keys, &a.params, &options)
+        .map_err(|e| format!("{name}: {e}"))?;
     let out = MeshOut {
         positions: mesh.positions(),
         triangles: mesh.triangles(),
@@ -202,13 +229,42 @@ pub fn print_seal_stats(s: &SealStats) {
         "  rms displacement     {:.3e} of the bounding-box diagonal",
         s.rms_displacement
     );
-    println!(
-        "  precision {}, {} primitives, steps theta {} deg, r {}",
-        precision_name(s.precision),
-        primitives_count(s.primitives),
-        s.steps.theta_deg,
-        s.steps.r
-    );
+    match s.scheme {
+        meshseal::Scheme::Keyed => {
+            println!(
+                "  sealed for {}, translation budget {} diagonal(s); cell {:.3e} of an edge's length (level {})",
+                precision_name(s.precision),
+                s.translation_budget,
+                s.cell_size,
+                s.step_level
+            );
+            println!(
+                "  sensitivity          about {:.1e} of the diagonal (patch noise that moves a typical coefficient out of its cell)",
+                s.sensitivity
+            );
+            if s.anonymous {
+                println!("  identity             none (anonymous seal: the mesh is too small or too symmetric to carry one)");
+            } else {
+                println!("  identity             {:016x}", s.identity);
+            }
+            if s.payload_len > 0 {
+                println!("  payload              {} bytes", s.payload_len);
+            }
+            if s.symmetric_edges > 0 {
+                println!(
+                    "  symmetric edges      {} (two candidate frames: a mirror of c is not told from c there)",
+                    s.symmetric_edges
+                );
+            }
+        }
+        meshseal::Scheme::Paper => println!(
+            "  paper scheme, precision {}, {} primitives, steps theta {} deg, r {}",
+            precision_name(s.precision),
+            primitives_count(s.primitives),
+            s.steps.theta_deg,
+            s.steps.r
+        ),
+    }
 }
 
 pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
@@ -223,6 +279,21 @@ pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
         ("diagonal", Json::Num(s.diagonal)),
         ("precision", Json::str(precision_name(s.precision))),
         ("primitives", Json::Int(primitives_count(s.primitives))),
+        (
+            "scheme",
+            Json::str(match s.scheme {
+                meshseal::Scheme::Keyed => "keyed",
+                meshseal::Scheme::Paper => "paper",
+            }),
+        ),
+        ("identity", Json::str(format!("{:016x}", s.identity))),
+        ("anonymous", Json::Bool(s.anonymous)),
+        ("translation_budget", Json::Num(s.translation_budget)),
+        ("cell_size", Json::Num(s.cell_size)),
+        ("level", Json::uint(s.step_level as usize)),
+        ("sensitivity", Json::Num(s.sensitivity)),
+        ("payload_len", Json::uint(s.payload_len)),
+        ("symmetric_edges", Json::uint(s.symmetric_edges)),
         (
             "steps",
             Json::obj(vec![
@@ -243,12 +314,52 @@ pub fn report_json(r: &Report, file: &str) -> Json {
                 ("vertex_count", Json::uint(g.vertices.len())),
                 ("bbox_min", Json::nums(&g.bbox_min)),
                 ("bbox_max", Json::nums(&g.bbox_max)),
+                ("undecidable", Json::Bool(g.undecidable)),
             ])
+        })
+        .collect();
+    let undecidable_vertices = (0..r.vertex_count() as u32)
+        .filter(|&v| r.vertex_state[v as usize] == EdgeState::Undecidable)
+        .map(|v| Json::Int(v as i64))
+        .collect();
+    let structure = r
+        .structure_changes
+        .iter()
+        .map(|c| {
+            Json::str(match c {
+                meshseal::StructureChange::ComponentsRemoved => "components_removed",
+                meshseal::StructureChange::ComponentsAdded => "components_added",
+                meshseal::StructureChange::EdgesChanged => "edges_changed",
+            })
         })
         .collect();
     Json::obj(vec![
         ("file", Json::str(file)),
         ("authentic", Json::Bool(r.authentic)),
+        ("verdict", Json::str(verdict_name(r.verdict))),
+        ("reason", r.reason.as_deref().map_or(Json::Null, Json::str)),
+        ("likely_wrong_key", Json::Bool(r.likely_wrong_key)),
+        (
+            "identity",
+            r.identity
+                .map_or(Json::Null, |i| Json::str(format!("{i:016x}"))),
+        ),
+        (
+            "sealed_precision",
+            r.sealed
+                .map_or(Json::Null, |s| Json::str(precision_name(s.precision))),
+        ),
+        (
+            "payload_hex",
+            r.payload
+                .as_deref()
+                .map_or(Json::Null, |p| Json::str(hex(p))),
+        ),
+        ("payload_damaged", Json::Bool(r.payload_damaged)),
+        ("structure_changes", Json::Arr(structure)),
+        ("undecidable_edge_count", Json::uint(r.undecidable_edges)),
+        ("symmetric_edge_count", Json::uint(r.symmetric_edges)),
+        ("undecidable_vertices", Json::Arr(undecidable_vertices)),
         ("vertex_count", Json::uint(r.vertex_count())),
         ("invalid_vertex_count", Json::uint(r.invalid_vertex_count())),
         ("coarse_edge_count", Json::uint(r.coarse_edge_count())),
@@ -274,9 +385,13 @@ pub fn report_json(r: &Report, file: &str) -> Json {
 
 /// Vertex colours of the tamper map (the paper's Figure 4).
 pub fn map_colors(r: &Report) -> Vec<[u8; 3]> {
-    r.vertex_valid
+    r.vertex_state
         .iter()
-        .map(|&ok| if ok { VALID_COLOR } else { INVALID_COLOR })
+        .map(|s| match s {
+            EdgeState::Valid => VALID_COLOR,
+            EdgeState::Invalid => INVALID_COLOR,
+            EdgeState::Undecidable => UNDECIDABLE_COLOR,
+        })
         .collect()
 }
 
@@ -331,15 +446,24 @@ pub fn verify(a: &VerifyArgs) -> Res<u8> {
     } else {
         print_report(&r, &name);
     }
-    Ok(if r.authentic { 0 } else { 1 })
+    Ok(verdict_status(r.verdict))
 }
 
 fn print_report(r: &Report, name: &str) {
     let n = r.vertex_count().max(1) as f64;
-    println!(
-        "{name}: {}",
-        if r.authentic { "AUTHENTIC" } else { "TAMPERED" }
-    );
+    println!("{name}: {}", verdict_name(r.verdict).to_uppercase());
+    if let Some(why) = &r.reason {
+        println!("  {why}");
+    }
+    if let Some(id) = r.identity {
+        println!("  seal identity {id:016x}");
+    }
+    if let Some(p) = &r.payload {
+        println!("  payload       {} bytes: {}", p.len(), hex(p));
+    }
+    if r.undecidable_edges > 0 {
+        println!("  undecidable coarse edges {}", r.undecidable_edges);
+    }
     println!(
         "  vertices      {}, invalid {} ({:.2}%)",
         r.vertex_count(),
@@ -347,25 +471,20 @@ fn print_report(r: &Report, name: &str) {
         100.0 * r.invalid_vertex_count() as f64 / n
     );
     println!(
-        "  coarse edges  {}, invalid {} ({} valid within the {} rounding tolerance)",
+        "  coarse edges  {}, invalid {}, stored as {}",
         r.coarse_edge_count(),
         r.invalid_edge_count(),
-        r.edges_needing_tolerance,
         precision_name(r.precision)
     );
-    println!(
-        "  precision {}, {} primitives",
-        precision_name(r.precision),
-        primitives_count(r.primitives)
-    );
     if !r.regions.is_empty() {
-        println!("  {} tampered region(s):", r.regions.len());
+        println!("  {} region(s) not valid:", r.regions.len());
         const SHOWN: usize = 10;
         for (i, g) in r.regions.iter().take(SHOWN).enumerate() {
             println!(
-                "    {:>3}: {} vertices, bbox [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
+                "    {:>3}: {} vertices{}, bbox [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
                 i + 1,
                 g.vertices.len(),
+                if g.undecidable { " (undecidable)" } else { "" },
                 g.bbox_min[0],
                 g.bbox_min[1],
                 g.bbox_min[2],
@@ -386,7 +505,7 @@ fn print_report(r: &Report, name: &str) {
 pub fn info(input: &Path, json: bool) -> Res<u8> {
     let name = input.display().to_string();
     let mesh = load_mesh(input)?;
-    let precision = precision_name(mesh.precision());
+    let precision = &precision_name(mesh.precision())[..];
     let info = match meshseal::info(&mesh) {
         Ok(i) => i,
         Err(e) => {

@@ -21,15 +21,25 @@ const SHAPE_SEED: u64 = 2008;
 type Case = (
     &'static str,
     &'static str,
-    bool,
+    Expect,
     Vec<[f64; 3]>,
     Vec<[u32; 3]>,
 );
 
+/// What a case must give.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Expect {
+    Authentic,
+    /// Tampered and located.
+    Tampered,
+    /// Anything but authentic (tampered or indeterminate), location not asked.
+    NotAuthentic,
+}
+
 /// A case's expectation and what the verifier found.
 struct Row {
     name: &'static str,
-    expect_authentic: bool,
+    expect: Expect,
     report: Report,
     /// Vertices whose stored position differs from the sealed one.
     modified: HashSet<u32>,
@@ -55,12 +65,14 @@ impl Row {
     /// escapes with probability about 1/M, so a few may be missed), and no
     /// flagged vertex far from the attack.
     fn as_expected(&self) -> bool {
-        if self.expect_authentic {
-            self.report.authentic
-        } else {
-            !self.report.authentic
-                && self.flagged_modified() * 10 >= self.modified.len() * 9
-                && self.far == 0
+        match self.expect {
+            Expect::Authentic => self.report.authentic,
+            Expect::NotAuthentic => !self.report.authentic,
+            Expect::Tampered => {
+                self.report.verdict == meshseal::Verdict::Tampered
+                    && self.flagged_modified() * 10 >= self.modified.len() * 9
+                    && self.far == 0
+            }
         }
     }
 }
@@ -107,7 +119,7 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
     cases.push((
         "1-sealed",
         "sealed, stored as f32",
-        true,
+        Expect::Authentic,
         base.clone(),
         tris.clone(),
     ));
@@ -115,34 +127,49 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
     cases.push((
         "2-similarity-shuffle",
         "rotate+scale+move, shuffle, f32",
-        true,
+        Expect::Authentic,
         p,
         t,
     ));
     cases.push((
         "3-noise",
         "noise patch (0.1 edge length)",
-        false,
+        Expect::Tampered,
         noise(&base, &region, 0.1 * edge),
         tris.clone(),
     ));
     cases.push((
         "4-deformation",
         "local deformation (bump)",
-        false,
+        Expect::Tampered,
         bump(&base, &region, 2.0 * edge),
         tris.clone(),
     ));
     cases.push((
         "5-smoothing",
         "local smoothing (1 Laplacian step)",
-        false,
+        Expect::Tampered,
         smooth(&base, &tris, &region),
+        tris.clone(),
+    ));
+    cases.push((
+        "6-forgery",
+        "keyless forgery: mirror c (odd vertices)",
+        Expect::Tampered,
+        mirror_coefficients(&sealed, &region)?,
+        tris.clone(),
+    ));
+    let far = moved_away(original.positions(), 100.0 * sealed.diagonal());
+    cases.push((
+        "7-unsealed-far",
+        "never sealed, moved 100 diagonals, f32",
+        Expect::NotAuthentic,
+        far,
         tris.clone(),
     ));
 
     let mut rows = Vec::new();
-    for (stem, name, expect_authentic, pos, tri) in cases {
+    for (stem, name, expect, pos, tri) in cases {
         let file = dir.join(format!("{stem}.ply"));
         let out = MeshOut {
             positions: &pos,
@@ -184,7 +211,7 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         };
         rows.push(Row {
             name,
-            expect_authentic,
+            expect,
             report,
             modified,
             far,
@@ -208,16 +235,12 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         println!(
             "{:<36} {:>9} {:>9} {:>8} {:>8} {:>17} {:>8} {:>4}",
             r.name,
-            if r.expect_authentic {
-                "authentic"
-            } else {
-                "tampered"
+            match r.expect {
+                Expect::Authentic => "authentic",
+                Expect::Tampered => "tampered",
+                Expect::NotAuthentic => "not auth.",
             },
-            if r.report.authentic {
-                "authentic"
-            } else {
-                "tampered"
-            },
+            commands::verdict_name(r.report.verdict),
             r.report.invalid_vertex_count(),
             r.modified.len(),
             located,
@@ -371,6 +394,49 @@ fn similarity_and_shuffle(pos: &[[f64; 3]], tris: &[[u32; 3]]) -> (Vec<[f64; 3]>
         t.swap(i, rng.below(i + 1));
     }
     (p, t)
+}
+
+/// What a keyless attacker can do from public facts: in the region, mirror
+/// each odd vertex's wavelet coefficient across the plane through its coarse
+/// edge's midpoint normal to the edge (c -> c - 2 (c.e) e), which the paper's
+/// primitives (acute angle, norm ratio) cannot see.
+fn mirror_coefficients(sealed: &Mesh, region: &Region) -> Res<Vec<[f64; 3]>> {
+    let dec = meshseal::decompose(sealed).map_err(|e| format!("demo: {e}"))?;
+    let mut pos = sealed.positions().to_vec();
+    for e in &dec.edges {
+        let (a, b, o) = (pos[e.a as usize], pos[e.b as usize], pos[e.odd as usize]);
+        if region.falloff(o) <= 0.0 {
+            continue;
+        }
+        let m = [
+            0.5 * (a[0] + b[0]),
+            0.5 * (a[1] + b[1]),
+            0.5 * (a[2] + b[2]),
+        ];
+        let ed = unit([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
+        let c = [o[0] - m[0], o[1] - m[1], o[2] - m[2]];
+        let d = dot(c, ed);
+        pos[e.odd as usize] = [
+            m[0] + c[0] - 2.0 * d * ed[0],
+            m[1] + c[1] - 2.0 * d * ed[1],
+            m[2] + c[2] - 2.0 * d * ed[2],
+        ];
+    }
+    Ok(pos)
+}
+
+/// Every vertex moved by `distance` along a fixed direction.
+fn moved_away(pos: &[[f64; 3]], distance: f64) -> Vec<[f64; 3]> {
+    let d = unit([1.0, 0.6, 0.3]);
+    pos.iter()
+        .map(|p| {
+            [
+                p[0] + distance * d[0],
+                p[1] + distance * d[1],
+                p[2] + distance * d[2],
+            ]
+        })
+        .collect()
 }
 
 fn noise(pos: &[[f64; 3]], region: &Region, amplitude: f64) -> Vec<[f64; 3]> {

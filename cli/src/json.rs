@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 
 pub enum Json {
+    Null,
     Bool(bool),
     Int(i64),
     Num(f64),
@@ -39,6 +40,7 @@ impl Json {
 
     fn write(&self, s: &mut String, indent: usize) {
         match self {
+            Json::Null => s.push_str("null"),
             Json::Bool(b) => s.push_str(if *b { "true" } else { "false" }),
             Json::Int(i) => {
                 let _ = write!(s, "{i}");

@@ -3,7 +3,7 @@
 use super::buf::{copy_out, elements, input, out_ptr};
 use super::error::guard;
 use super::handle::{self, handle, into_raw};
-use super::{MESHSEAL_PRECISION_F32, MESHSEAL_PRECISION_F64};
+use super::{MESHSEAL_PRECISION_DIGITS_BASE, MESHSEAL_PRECISION_F32, MESHSEAL_PRECISION_F64};
 use crate::mesh::Mesh;
 use crate::params::Precision;
 
@@ -25,6 +25,7 @@ pub(crate) fn precision_code(p: Precision) -> i32 {
     match p {
         Precision::F32 => MESHSEAL_PRECISION_F32,
         Precision::F64 => MESHSEAL_PRECISION_F64,
+        Precision::Digits(n) => MESHSEAL_PRECISION_DIGITS_BASE + n as i32,
     }
 }
 

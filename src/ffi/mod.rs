@@ -33,6 +33,8 @@ use std::ffi::c_char;
 pub const MESHSEAL_PRECISION_F32: i32 = 0;
 /// Positions stored as IEEE binary64.
 pub const MESHSEAL_PRECISION_F64: i32 = 1;
+/// Text with N significant decimal digits: `MESHSEAL_PRECISION_DIGITS_BASE + N`, 6 <= N <= 17.
+pub const MESHSEAL_PRECISION_DIGITS_BASE: i32 = 100;
 /// r = |c| / |e_i| (the paper).
 pub const MESHSEAL_NORMALIZATION_EDGE_LENGTH: i32 = 0;
 /// r = |c| / mean length of the coarse edges of e_i's incident coarse triangles (calibrated).

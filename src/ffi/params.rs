@@ -293,7 +293,8 @@ pub unsafe extern "C" fn meshseal_params_set_primitives(
 }
 
 /// Set the precision the sealed positions are rounded to and re-verified at:
-/// ::MESHSEAL_PRECISION_F32 or ::MESHSEAL_PRECISION_F64 (paper).
+/// ::MESHSEAL_PRECISION_F32 (default), ::MESHSEAL_PRECISION_F64, or
+/// ::MESHSEAL_PRECISION_DIGITS_BASE + N for text with N significant digits (6..17).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_params_set_target_precision(
     params: *mut meshseal_params,
@@ -303,6 +304,11 @@ pub unsafe extern "C" fn meshseal_params_set_target_precision(
         p.target_precision = match value {
             MESHSEAL_PRECISION_F32 => Precision::F32,
             MESHSEAL_PRECISION_F64 => Precision::F64,
+            v if (MESHSEAL_PRECISION_DIGITS_BASE + 6..=MESHSEAL_PRECISION_DIGITS_BASE + 17)
+                .contains(&v) =>
+            {
+                Precision::Digits((v - MESHSEAL_PRECISION_DIGITS_BASE) as u8)
+            }
             v => {
                 return Err(bad(
                     "target_precision",

@@ -1,4 +1,4 @@
-//! Blind verification: decompose, re-derive the code books, extract the symbols
+//! Paper scheme verification: decompose, re-derive the code books, extract the symbols
 //! of every primitive; an edge is valid when they agree. Odd vertices take their
 //! edge's validity; an even vertex is invalid when any incident coarse edge is.
 //!
@@ -6,29 +6,30 @@
 //! `tolerance_factor * u * |p|` (u the unit round-off of the mesh's effective
 //! storage precision). Each primitive then gives an interval, each interval a
 //! set of candidate symbols, and the edge is valid when the sets intersect for
-//! some dither bin the gr interval reaches. At the sealed placement the
-//! intervals are about 1% of a cell, so fragility is kept; far from the origin
-//! they grow exactly as the float grid does.
+//! some dither bin the gr interval reaches. Fail closed: where the tolerance
+//! reaches every symbol (an interval of M cells or more, or more than
+//! [`MAX_BINS`] dither bins), or phi cannot be measured in three-primitive
+//! mode, the edge is undecidable, never valid.
 
+use crate::codebook::{lattices, R_MAX};
 use crate::error::Result;
 use crate::keys::{DerivedKeys, KeySet};
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives};
 use crate::primitives::{bin_of, frame, measure};
 use crate::quantizer::{symbols_of, ClassRange, SymbolSet};
-use crate::report::{Region, Report};
-use crate::seal::{ladder_position, lattices};
+use crate::report::{EdgeState, Report};
+use crate::seal::ladder_position;
 use crate::subdivision::{decompose_with, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
-/// Beyond this many dither bins in a gr interval the edge cannot be judged and
-/// counts as valid (only reachable on degenerate coarse triangles).
+/// Beyond this many dither bins in a gr interval the edge cannot be judged:
+/// undecidable (only reachable on degenerate coarse triangles).
 const MAX_BINS: usize = 64;
 
-/// Verify `mesh` against `keys` and `params` (the seal's).
-pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
-    params.validate()?;
+/// Verify with the paper's code book (parameters already checked).
+pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
     let mut dec = decompose_with(mesh, &topo)?;
     let precision = mesh.effective_precision();
@@ -108,22 +109,19 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
 const LEVEL_SLACK: f64 = 0.02;
 
 struct EdgeResults {
-    valid: Vec<bool>,
+    state: Vec<EdgeState>,
     needing_tolerance: usize,
     without_phi: usize,
 }
 
 impl EdgeResults {
     fn valid_count(&self) -> usize {
-        self.valid.iter().filter(|&&v| v).count()
+        self.state
+            .iter()
+            .filter(|&&v| v == EdgeState::Valid)
+            .count()
     }
 }
-
-/// The seal never makes r larger than this (it takes the exact code word
-/// instead of compensating when r is above it), so a larger r is a change: an
-/// odd vertex thrown far away cannot hide in the tolerance that its own large
-/// coordinates buy it.
-pub const R_MAX: f64 = 8.0;
 
 fn edge_validity(
     pos: &[[f64; 3]],
@@ -138,8 +136,8 @@ fn edge_validity(
     // word at or above the floor), so an r that cannot reach that is invalid:
     // this keeps unsealed flat regions (c = 0) from passing on the tolerance.
     let r_min = params.alpha_r * params.r_floor * (1.0 - 1e-9);
-    // Per edge: (valid, valid only thanks to the tolerance, phi skipped).
-    let judge = |edge: &crate::subdivision::CoarseEdge| -> (bool, bool, bool) {
+    // Per edge: (state, valid only thanks to the tolerance, phi skipped).
+    let judge = |edge: &crate::subdivision::CoarseEdge| -> (EdgeState, bool, bool) {
         let f = frame(pos, edge, params, want_phi, delta);
         let c = v3(pos[edge.odd as usize]) - f.mid;
         let ms = measure(c, delta(edge.odd), &f, params);
@@ -148,49 +146,55 @@ fn edge_validity(
         // Whether an interval met more than one cell or bin (else the tolerant
         // decision is the strict one and needs no second look).
         let mut widened = b_hi > b_lo;
+        // An interval that reaches every symbol decides nothing.
+        let mut covers_all = false;
         let ok = if ms.r_hi < r_min || ms.r_lo > R_MAX {
             false
         } else if b_hi - b_lo >= MAX_BINS {
-            true
+            covers_all = true;
+            false
         } else {
             (b_lo..=b_hi).any(|b| {
                 let lat = lattices(b, derived, params);
                 let t = &lat.theta;
-                let st = symbols_of(
-                    t.classes_in(ms.theta_lo, ms.theta_hi),
-                    t,
-                    &derived.theta.symbol_of_class,
-                );
-                let sr = symbols_of(
-                    lat.r.classes_in(ms.r_lo, ms.r_hi),
-                    &lat.r,
-                    &derived.r.symbol_of_class,
-                );
+                let rt = t.classes_in(ms.theta_lo, ms.theta_hi);
+                let rr = lat.r.classes_in(ms.r_lo, ms.r_hi);
+                covers_all |= rt == ClassRange::All || rr == ClassRange::All;
+                let st = symbols_of(rt, t, &derived.theta.symbol_of_class);
+                let sr = symbols_of(rr, &lat.r, &derived.r.symbol_of_class);
                 let mut set = st.intersect(&sr);
                 widened |= st.len() > 1 || sr.len() > 1;
                 if let Some((_, lo, hi)) = ms.phi {
-                    let sp = symbols_of(
-                        lat.phi.classes_in(lo, hi),
-                        &lat.phi,
-                        &derived.phi.symbol_of_class,
-                    );
+                    let rp = lat.phi.classes_in(lo, hi);
+                    covers_all |= rp == ClassRange::All;
+                    let sp = symbols_of(rp, &lat.phi, &derived.phi.symbol_of_class);
                     widened |= sp.len() > 1;
                     set = set.intersect(&sp);
                 }
                 !set.is_empty()
             })
         };
-        let needing =
-            ok && tolerant && widened && !strictly_valid(pos, edge, params, want_phi, derived);
-        (ok, needing, no_phi)
+        let strict = !tolerant || !widened || strictly_valid(pos, edge, params, want_phi, derived);
+        let needing = ok && !strict;
+        // Fail closed: accepted only when decided. A tolerant acceptance that
+        // the strict reading does not share, an interval over every symbol, or
+        // a skipped phi (three primitives) leaves the edge undecidable.
+        let state = if ok && strict && !covers_all && !no_phi {
+            EdgeState::Valid
+        } else if ok || covers_all {
+            EdgeState::Undecidable
+        } else {
+            EdgeState::Invalid
+        };
+        (state, needing, no_phi)
     };
     let threads = crate::parallel::thread_count(params.threads);
     let judged = crate::parallel::map(&dec.edges, threads, judge);
-    let valid = judged.iter().map(|j| j.0).collect();
+    let state = judged.iter().map(|j| j.0).collect();
     let needing_tolerance = judged.iter().filter(|j| j.1).count();
     let without_phi = judged.iter().filter(|j| j.2).count();
     EdgeResults {
-        valid,
+        state,
         needing_tolerance,
         without_phi,
     }
@@ -227,85 +231,60 @@ fn build_report(
     step_level: u32,
 ) -> Report {
     let EdgeResults {
-        valid: edge_valid,
+        state: edge_state,
         needing_tolerance: edges_needing_tolerance,
         without_phi: edges_without_phi,
-        ..
     } = result;
-    let n = mesh.vertex_count();
-    let mut vertex_valid = vec![true; n];
-    for (e, &ok) in dec.edges.iter().zip(&edge_valid) {
-        if !ok {
-            vertex_valid[e.odd as usize] = false;
-            vertex_valid[e.a as usize] = false;
-            vertex_valid[e.b as usize] = false;
-        }
-    }
-    let regions = regions(mesh, &vertex_valid);
+    let vertex_state = super::vertex_states(mesh.vertex_count(), &dec.edges, &edge_state);
+    let verdict = super::verdict_of(&edge_state);
+    let regions = super::regions(mesh, &vertex_state);
+    let undecidable_edges = edge_state
+        .iter()
+        .filter(|&&s| s == EdgeState::Undecidable)
+        .count();
+    let invalid = edge_state
+        .iter()
+        .filter(|&&s| s == EdgeState::Invalid)
+        .count();
+    // Most edges invalid, all over the mesh: another key or other settings.
+    let likely_wrong_key = invalid * 2 > edge_state.len() && regions.len() * 20 > invalid.max(1);
+    let reason = if likely_wrong_key {
+        Some("not sealed with this key, or sealed with other settings".to_string())
+    } else if verdict == crate::report::Verdict::Indeterminate {
+        Some(format!(
+            "{undecidable_edges} coarse edge(s) are undecidable: the tolerance of this copy's \
+             coordinates reaches more than one symbol"
+        ))
+    } else {
+        None
+    };
     Report {
-        authentic: vertex_valid.iter().all(|&v| v),
+        authentic: verdict == crate::report::Verdict::Authentic,
+        verdict,
+        reason,
+        scheme: params.scheme,
         primitives: params.primitives,
         step_level,
         steps: crate::report::Steps::of(params),
         precision,
-        vertex_valid,
+        vertex_valid: vertex_state
+            .iter()
+            .map(|&s| s == EdgeState::Valid)
+            .collect(),
+        edge_valid: edge_state.iter().map(|&s| s == EdgeState::Valid).collect(),
+        vertex_state,
+        edge_state,
         edges: dec.edges,
-        edge_valid,
+        undecidable_edges,
+        symmetric_edges: 0,
+        identity: None,
+        sealed: None,
+        payload: None,
+        payload_damaged: false,
+        structure_changes: Vec::new(),
+        likely_wrong_key,
         edges_needing_tolerance,
         edges_without_phi,
         regions,
     }
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let p = parent[x as usize];
-        parent[x as usize] = parent[p as usize];
-        x = p;
-    }
-    x
-}
-
-/// Connected components of invalid vertices along fine-mesh edges.
-fn regions(mesh: &Mesh, valid: &[bool]) -> Vec<Region> {
-    if valid.iter().all(|&v| v) {
-        return Vec::new();
-    }
-    let mut parent: Vec<u32> = (0..valid.len() as u32).collect();
-    for t in mesh.triangles() {
-        for k in 0..3 {
-            let (u, v) = (t[k], t[(k + 1) % 3]);
-            if !valid[u as usize] && !valid[v as usize] {
-                let (ru, rv) = (find(&mut parent, u), find(&mut parent, v));
-                if ru != rv {
-                    parent[ru.max(rv) as usize] = ru.min(rv);
-                }
-            }
-        }
-    }
-    let mut index_of_root = vec![u32::MAX; valid.len()];
-    let mut out: Vec<Region> = Vec::new();
-    let pos = mesh.positions();
-    for v in 0..valid.len() as u32 {
-        if valid[v as usize] {
-            continue;
-        }
-        let root = find(&mut parent, v);
-        if index_of_root[root as usize] == u32::MAX {
-            index_of_root[root as usize] = out.len() as u32;
-            out.push(Region {
-                vertices: Vec::new(),
-                bbox_min: [f64::INFINITY; 3],
-                bbox_max: [f64::NEG_INFINITY; 3],
-            });
-        }
-        let r = &mut out[index_of_root[root as usize] as usize];
-        r.vertices.push(v);
-        let p = pos[v as usize];
-        for k in 0..3 {
-            r.bbox_min[k] = r.bbox_min[k].min(p[k]);
-            r.bbox_max[k] = r.bbox_max[k].max(p[k]);
-        }
-    }
-    out
 }

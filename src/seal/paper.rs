@@ -1,59 +1,35 @@
-//! Embedding: theta first (its nearest code word fixes the symbol s_i), then r
+//! Paper scheme embedding: theta first (its nearest code word fixes the symbol s_i), then r
 //! (and phi) constrained to s_i. The coefficient c_i is rotated about the
 //! midpoint of e_i in the plane of (c_i, e_i) and rescaled; only odd vertices
 //! move. Each new position is rounded to the target precision and decoded again
 //! exactly as [`crate::verify`] would; an edge that fails gets another placement
 //! (exact code word, a neighbouring code word, a neighbouring grid point).
 
+use super::{displacement, grid_neighbours, round3, stored_input};
+use crate::codebook::{lattices, EdgeLattices, R_MAX};
 use crate::error::{Error, Result};
 use crate::keys::{DerivedKeys, KeySet};
 use crate::mesh::Mesh;
-use crate::params::{Params, Precision, Primitives};
+use crate::params::{Params, Precision, Primitives, Scheme};
 use crate::primitives::{acute_angle, bin_of, frame, measure, EdgeFrame};
-use crate::quantizer::{compensate, Lattice};
+use crate::quantizer::compensate;
 use crate::report::{SealStats, Steps};
 use crate::subdivision::decompose_parts;
 use crate::topology::Topology;
-use crate::verify::R_MAX;
 use crate::wavelet::v3;
 use glam::DVec3;
-use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Largest r the seal targets, safely below the verifier's [`R_MAX`].
 const R_CAP: f64 = 0.9 * R_MAX;
 
-/// Largest move, over the bounding-box diagonal, that rounding the input to the
-/// target precision may cause before sealing refuses.
-const MAX_STORAGE_ROUNDING: f64 = 1e-5;
-
 /// A decoded value must sit at least this fraction of half a cell inside its cell.
 const SEAL_MARGIN: f64 = 0.02;
 
-/// Seal `mesh` in place. On error the mesh is left exactly as it was.
-///
-/// Positions are rounded to `params.target_precision` (even vertices included,
-/// by at most half a unit in the last place) so that the result is exactly what
-/// a float32 (or float64) store keeps, and the seal verifies from that store.
-pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats> {
-    params.validate()?;
+/// Seal `mesh` in place with the paper's code book (parameters already checked).
+pub(super) fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats> {
     let target = params.target_precision;
     let input = mesh.positions();
-    let pos: Vec<[f64; 3]> = input.iter().map(|p| round3(*p, target)).collect();
-    // Storing at the target precision must not itself be a visible change.
-    let diag = mesh.diagonal();
-    let rounding = input
-        .iter()
-        .zip(&pos)
-        .map(|(p, q)| (v3(*p) - v3(*q)).length())
-        .fold(0.0, f64::max);
-    if rounding > MAX_STORAGE_ROUNDING * diag {
-        return Err(Error::SealFailed(format!(
-            "storing the mesh at {target:?} moves a vertex by {:.1e} of the bounding-box diagonal: \
-             the coordinates are too large for the mesh's size at this precision (seal at F64, \
-             or move the mesh near the origin first)",
-            rounding / diag
-        )));
-    }
+    let pos = stored_input(mesh, target)?;
     let tris = mesh.triangles();
     let topo = Topology::build(pos.len(), tris)?;
     let dec = decompose_parts(&pos, tris, &topo)?;
@@ -94,22 +70,22 @@ pub fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats
     }
 
     let diagonal = mesh.diagonal();
-    let (mut max, mut sum, mut sum2) = (0.0f64, 0.0, 0.0);
-    for (p, q) in input.iter().zip(&out) {
-        let d = (v3(*p) - v3(*q)).length();
-        max = max.max(d);
-        sum += d;
-        sum2 += d * d;
-    }
-    let n = out.len() as f64;
-    let scale = if diagonal > 0.0 { 1.0 / diagonal } else { 0.0 };
+    let (max, rms, mean) = displacement(input, &out, diagonal);
     let stats = SealStats {
+        scheme: Scheme::Paper,
+        identity: 0,
+        anonymous: false,
+        translation_budget: 0.0,
+        cell_size: params.step_r / params.symbols as f64,
+        sensitivity: 0.0,
+        payload_len: 0,
+        symmetric_edges: 0,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,
         edges_with_phi: with_phi,
-        max_displacement: max * scale,
-        rms_displacement: (sum2 / n).sqrt() * scale,
-        mean_displacement: sum / n * scale,
+        max_displacement: max,
+        rms_displacement: rms,
+        mean_displacement: mean,
         diagonal,
         precision: target,
         primitives: params.primitives,
@@ -178,81 +154,10 @@ fn choose_level(pos: &[[f64; 3]], dec: &crate::Decomposition, params: &Params) -
     ladder_position(pos, dec, params).floor() as u32
 }
 
-#[inline]
-pub(crate) fn round3(p: [f64; 3], prec: Precision) -> [f64; 3] {
-    [prec.round(p[0]), prec.round(p[1]), prec.round(p[2])]
-}
-
-/// The next representable value after x toward +inf (dir 1) or -inf (dir -1).
-fn grid_step(x: f64, dir: i32, prec: Precision) -> f64 {
-    match prec {
-        Precision::F32 => {
-            let y = x as f32;
-            let up = dir > 0;
-            let bits = y.to_bits();
-            let next = if y == 0.0 {
-                if up {
-                    f32::from_bits(1)
-                } else {
-                    -f32::from_bits(1)
-                }
-            } else if (y > 0.0) == up {
-                f32::from_bits(bits + 1)
-            } else {
-                f32::from_bits(bits - 1)
-            };
-            next as f64
-        }
-        Precision::F64 => {
-            let up = dir > 0;
-            let bits = x.to_bits();
-            if x == 0.0 {
-                if up {
-                    f64::from_bits(1)
-                } else {
-                    -f64::from_bits(1)
-                }
-            } else if (x > 0.0) == up {
-                f64::from_bits(bits + 1)
-            } else {
-                f64::from_bits(bits - 1)
-            }
-        }
-    }
-}
-
 struct Placed {
     position: [f64; 3],
     retried: bool,
     phi: bool,
-}
-
-/// Lattices of the three primitives for one edge's bin.
-pub(crate) struct EdgeLattices {
-    pub theta: Lattice,
-    pub r: Lattice,
-    pub phi: Lattice,
-}
-
-pub(crate) fn lattices(bin: usize, keys: &DerivedKeys, params: &Params) -> EdgeLattices {
-    let m = params.symbols;
-    EdgeLattices {
-        theta: Lattice::new(
-            params.step_theta(),
-            m,
-            keys.theta.dither_of_bin(bin),
-            0.0,
-            FRAC_PI_2,
-        ),
-        r: Lattice::new(
-            params.step_r,
-            m,
-            keys.r.dither_of_bin(bin),
-            0.0,
-            f64::INFINITY,
-        ),
-        phi: Lattice::new(params.step_phi(), m, keys.phi.dither_of_bin(bin), 0.0, PI),
-    }
 }
 
 /// A unit vector orthogonal to unit `ehat`, for coefficients with no plane of their own.
@@ -360,27 +265,12 @@ fn place_edge(c: DVec3, f: &EdgeFrame, keys: &DerivedKeys, params: &Params) -> O
             });
         }
         // Neighbouring grid points.
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if dx == 0 && dy == 0 && dz == 0 {
-                        continue;
-                    }
-                    let mut q = p;
-                    for (k, d) in [dx, dy, dz].into_iter().enumerate() {
-                        if d != 0 {
-                            q[k] = grid_step(q[k], d, prec);
-                        }
-                    }
-                    if ok(q) {
-                        return Some(Placed {
-                            position: q,
-                            retried: true,
-                            phi: use_phi,
-                        });
-                    }
-                }
-            }
+        if let Some(q) = grid_neighbours(p, prec).find(|&q| ok(q)) {
+            return Some(Placed {
+                position: q,
+                retried: true,
+                phi: use_phi,
+            });
         }
     }
     None

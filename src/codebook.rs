@@ -1,0 +1,563 @@
+//! The per-edge code books, derived from the key in one place for both seal
+//! and verify.
+//!
+//! # Keyed code book (the default, [`crate::Scheme::Keyed`])
+//! An edge's coefficient, in its canonical frame ([`crate::frame`]) and in
+//! units of its normalisation length, is a point u in R^3. Space is cut into
+//! cubic cells of side `cell_size(level)` whose lattice is shifted by a keyed
+//! dither per edge and level. Every cell has a keyed `bits`-bit value
+//!
+//! ```text
+//! value(cell) = SipHash(k_cell; desc_key, level, cell_x, cell_y, cell_z) mod 2^bits
+//! ```
+//!
+//! with `bits = log2(M^2)`, and the edge is valid when the value of the cell
+//! that holds u equals the code-word chunk its slot must carry ([`crate::identity`]):
+//! a keyed pseudo-random valid set of density 1/M^2 over the joint cells, with no
+//! period and no symmetry an attacker could use. `desc_key` is a keyed hash of
+//! the edge's quantised local descriptor (shape of its two coarse triangles), so
+//! edges of different shape have unrelated code books, and the slot (which
+//! chunk an edge carries) is a keyed hash of `desc_key`, so the chunks of the
+//! seal's identity and payload are spread over the surface.
+//!
+//! # Paper code book ([`crate::Scheme::Paper`])
+//! The scalar Costa scheme lattices of Wang et al. 2008, indexed by a bin of gr
+//! ([`lattices`]), kept so that the published scheme stays reproducible.
+
+use crate::keys::{DerivedKeys, KeySet};
+use crate::params::Params;
+use crate::quantizer::Lattice;
+use crate::siphash::Sip;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// The seal never makes r larger than this (it takes the exact code word
+/// instead of compensating when r is above it), so a larger r is a change: an
+/// odd vertex thrown far away cannot hide in the tolerance that its own large
+/// coordinates buy it. Paper scheme only.
+pub const R_MAX: f64 = 8.0;
+
+/// Side of a cell at level 0, in units of the edge's normalisation length.
+pub const CELL_BASE: f64 = 1.0 / 65536.0;
+/// Levels are half octaves: cell_size(k) = CELL_BASE * 2^(k/2).
+pub const LEVELS: u32 = 40;
+
+/// Smallest edge scale with cells above the mesh's level (see [`scale_steps`]).
+pub const SCALE_BASE: f64 = 0.25;
+/// At most this many half octaves above the mesh's level.
+pub const SCALE_STEPS: u32 = 48;
+
+/// Half octaves by which an edge scales its cells above the mesh's level, from
+/// its scale `q = kappa * lambda / L`: its conditioning `kappa` (how far
+/// rounding moves its coefficient, [`crate::frame::EdgeFrame::kappa`]) times
+/// its component's median coarse edge length over its own length (rounding is
+/// absolute, cells are in units of L). So neither a sliver nor a short edge
+/// sets the cell size of the whole mesh. Both readings within a relative
+/// `window` of a step: q is a smooth function of M1 (the seal and the verifier
+/// read it alike up to rounding), and one vertex moves the median by at most a
+/// few ranks.
+pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
+    let j = |k: f64| {
+        let x = (2.0 * (k / SCALE_BASE).log2()).floor();
+        if x.is_nan() {
+            SCALE_STEPS
+        } else {
+            x.clamp(0.0, SCALE_STEPS as f64) as u32
+        }
+    };
+    j(q * (1.0 - window))..=j(q * (1.0 + window))
+}
+
+/// The relative window of [`scale_steps`] for a component of `edges` coarse edges.
+pub fn scale_window(edges: usize) -> f64 {
+    (30.0 / edges.max(1) as f64).clamp(3e-3, 0.2)
+}
+
+/// Side of a keyed cell at `level`.
+#[inline]
+pub fn cell_size(level: u32) -> f64 {
+    CELL_BASE * f64::powf(2.0, level as f64 * 0.5)
+}
+
+/// The keyed functions of the keyed code book (SipHash-2-4 keys, wiped on drop).
+pub struct KeyedBook {
+    desc: (u64, u64),
+    dither: (u64, u64),
+    cell: (u64, u64),
+    slot: (u64, u64),
+    mac: (u64, u64),
+    /// Bits of a cell value: log2(M^2).
+    pub bits: u32,
+}
+
+impl Drop for KeyedBook {
+    fn drop(&mut self) {
+        let mut w = [
+            self.desc.0,
+            self.desc.1,
+            self.dither.0,
+            self.dither.1,
+            self.cell.0,
+            self.cell.1,
+            self.slot.0,
+            self.slot.1,
+            self.mac.0,
+            self.mac.1,
+        ];
+        crate::keys::wipe(&mut w);
+        self.desc = (0, 0);
+        self.dither = (0, 0);
+        self.cell = (0, 0);
+        self.slot = (0, 0);
+        self.mac = (0, 0);
+    }
+}
+
+impl KeyedBook {
+    /// Stream 16 of the key derivation (see [`crate::keys`]).
+    pub fn new(keys: &KeySet, params: &Params) -> KeyedBook {
+        let w = keys.stream_words(16, 10);
+        KeyedBook {
+            desc: (w[0], w[1]),
+            dither: (w[2], w[3]),
+            cell: (w[4], w[5]),
+            slot: (w[6], w[7]),
+            mac: (w[8], w[9]),
+            bits: value_bits(params.symbols),
+        }
+    }
+
+    /// The keyed identity of a quantised descriptor.
+    pub fn desc_key(&self, cells: &[i64]) -> u64 {
+        let s = cells
+            .iter()
+            .fold(Sip::new(self.desc.0, self.desc.1), |s, &c| {
+                s.absorb(c as u64)
+            });
+        s.finish()
+    }
+
+    /// Keyed offsets of the quantisation grid of descriptor feature `j`, in [0, 1).
+    pub fn feature_offset(&self, j: usize) -> f64 {
+        let h = Sip::new(self.dither.0, self.dither.1)
+            .absorb(u64::MAX - j as u64)
+            .finish();
+        unit(h)
+    }
+
+    /// The dither of the cell lattice of one edge at one level, fractions of a cell.
+    pub fn dither(&self, desc_key: u64, level: u32) -> [f64; 3] {
+        let s = Sip::new(self.dither.0, self.dither.1)
+            .absorb(desc_key)
+            .absorb(level as u64);
+        [
+            unit(s.absorb(0).finish()),
+            unit(s.absorb(1).finish()),
+            unit(s.absorb(2).finish()),
+        ]
+    }
+
+    /// The state that `cell_value` continues for one edge and level.
+    #[inline]
+    pub fn edge_state(&self, desc_key: u64, level: u32) -> Sip {
+        Sip::new(self.cell.0, self.cell.1)
+            .absorb(desc_key)
+            .absorb(level as u64)
+    }
+
+    /// The keyed value of a cell, `bits` bits.
+    #[inline]
+    pub fn cell_value(&self, state: &Sip, cell: [i64; 3]) -> u32 {
+        let h = state
+            .absorb(cell[0] as u64)
+            .absorb(cell[1] as u64)
+            .absorb(cell[2] as u64)
+            .finish();
+        (h & ((1u64 << self.bits) - 1)) as u32
+    }
+
+    /// Which chunk an edge carries (see [`crate::identity::Layout`]).
+    pub fn slot_hash(&self, desc_key: u64) -> u64 {
+        Sip::new(self.slot.0, self.slot.1).absorb(desc_key).finish()
+    }
+
+    /// The value an edge carries in an anonymous seal (no identity).
+    pub fn anonymous_value(&self, desc_key: u64) -> u32 {
+        let h = Sip::new(self.slot.0, self.slot.1)
+            .absorb(desc_key)
+            .absorb(0x616e_6f6e)
+            .finish();
+        (h & ((1u64 << self.bits) - 1)) as u32
+    }
+
+    /// Keyed 32-bit tag of a bit string (the header's and payload's MAC).
+    pub fn mac(&self, domain: u64, bytes: &[u8]) -> u32 {
+        let mut s = Sip::new(self.mac.0, self.mac.1).absorb(domain);
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            s = s.absorb(u64::from_le_bytes(c.try_into().unwrap()));
+        }
+        (s.finish_with(chunks.remainder()) & 0xffff_ffff) as u32
+    }
+}
+
+/// Coefficients of sealed edges stay within this norm of u (in units of L); a
+/// box wholly beyond it is invalid, so an odd vertex thrown far away cannot
+/// hide in the tolerance its own large coordinates buy it.
+pub const U_MAX: f64 = 8.0;
+/// The seal keeps |u| below this.
+pub const U_CAP: f64 = 0.9 * U_MAX;
+/// A tolerance box may meet at most this many cells; a larger one is undecidable.
+pub const MAX_BOX_CELLS: usize = 8;
+/// At most this many descriptor/frame combinations per edge; more is undecidable.
+pub const MAX_COMBOS: usize = 16;
+
+/// How one box of possible coefficients relates to an edge's valid cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Judgement {
+    Valid,
+    Invalid,
+    Undecidable,
+}
+
+/// The code book of one edge at one level.
+#[derive(Clone, Copy, Debug)]
+pub struct EdgeBook {
+    state: Sip,
+    dither: [f64; 3],
+    pub cell: f64,
+    /// Bits of the value that must match: all of them, or half on a flat frame.
+    mask: u32,
+}
+
+impl EdgeBook {
+    /// Cell index of a coordinate on axis k.
+    #[inline]
+    pub fn index(&self, x: f64, k: usize) -> i64 {
+        let t = (x / self.cell - self.dither[k]).floor();
+        t.clamp(-(1i64 << 52) as f64, (1i64 << 52) as f64) as i64
+    }
+
+    /// Bounds of cell `i` on axis k.
+    #[inline]
+    pub fn bounds(&self, i: i64, k: usize) -> (f64, f64) {
+        (
+            (i as f64 + self.dither[k]) * self.cell,
+            (i as f64 + 1.0 + self.dither[k]) * self.cell,
+        )
+    }
+
+    /// The seal never uses a cell that holds a coordinate plane (index -1 on
+    /// some axis): so negating c, or mirroring it across a plane of the frame,
+    /// always leaves its cell.
+    #[inline]
+    pub fn usable(cell: [i64; 3]) -> bool {
+        cell.iter().all(|&i| i != -1)
+    }
+
+    /// The keyed value of a cell.
+    #[inline]
+    pub fn value(&self, book: &KeyedBook, cell: [i64; 3]) -> u32 {
+        book.cell_value(&self.state, cell) & self.mask
+    }
+
+    /// The part of a chunk value this edge can carry.
+    #[inline]
+    pub fn carried(&self, chunk: u32) -> u32 {
+        chunk & self.mask
+    }
+
+    /// Whether every, no, or some of the coefficients in the box u +- err
+    /// sit in a valid cell for `expected` (None: every cell is invalid).
+    pub fn judge(
+        &self,
+        book: &KeyedBook,
+        u: [f64; 3],
+        err: [f64; 3],
+        expected: Option<u32>,
+    ) -> Judgement {
+        // Wholly beyond the sealed range.
+        let lo_norm: f64 = (0..3)
+            .map(|k| (u[k].abs() - err[k]).max(0.0).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if lo_norm > U_MAX {
+            return Judgement::Invalid;
+        }
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        let mut cells = 1usize;
+        for k in 0..3 {
+            if !err[k].is_finite() {
+                return Judgement::Undecidable;
+            }
+            lo[k] = self.index(u[k] - err[k], k);
+            hi[k] = self.index(u[k] + err[k], k);
+            cells = cells.saturating_mul((hi[k] - lo[k] + 1) as usize);
+            if cells > MAX_BOX_CELLS {
+                return Judgement::Undecidable;
+            }
+        }
+        let (mut any_valid, mut any_invalid) = (false, false);
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    let cell = [x, y, z];
+                    let ok = EdgeBook::usable(cell)
+                        && expected.is_some_and(|e| self.value(book, cell) == self.carried(e));
+                    any_valid |= ok;
+                    any_invalid |= !ok;
+                }
+            }
+        }
+        match (any_valid, any_invalid) {
+            (true, false) => Judgement::Valid,
+            (false, true) => Judgement::Invalid,
+            _ => Judgement::Undecidable,
+        }
+    }
+
+    /// The value of the one usable cell holding the box, if it is one cell.
+    pub fn value_of_box(&self, book: &KeyedBook, u: [f64; 3], err: [f64; 3]) -> Option<u32> {
+        let mut cell = [0i64; 3];
+        for k in 0..3 {
+            if !err[k].is_finite() {
+                return None;
+            }
+            let (a, b) = (self.index(u[k] - err[k], k), self.index(u[k] + err[k], k));
+            if a != b {
+                return None;
+            }
+            cell[k] = a;
+        }
+        EdgeBook::usable(cell).then(|| self.value(book, cell))
+    }
+
+    /// The point of a valid cell nearest to `u`, at least `margin` cells inside
+    /// it, within the ball |u| <= U_CAP; `skip` cells are passed over (a cell
+    /// whose placement failed after rounding). Cells are visited by increasing
+    /// distance, so the first hit of each distance shell is the nearest.
+    pub fn nearest_valid(
+        &self,
+        book: &KeyedBook,
+        u: [f64; 3],
+        expected: u32,
+        margin: f64,
+        skip: &[[i64; 3]],
+        fixed_z: bool,
+    ) -> Option<([f64; 3], [i64; 3])> {
+        // Start from u pulled inside the cap.
+        let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        let u = if norm > U_CAP * 0.95 {
+            let s = U_CAP * 0.95 / norm;
+            [u[0] * s, u[1] * s, u[2] * s]
+        } else {
+            u
+        };
+        let home = [
+            self.index(u[0], 0),
+            self.index(u[1], 1),
+            self.index(u[2], 2),
+        ];
+        let m = margin * self.cell;
+        // The point of cell `c` (shrunk by the margin) nearest to u.
+        let clamp = |c: [i64; 3]| -> [f64; 3] {
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                let (a, b) = self.bounds(c[k], k);
+                p[k] = u[k].clamp(a + m, b - m);
+            }
+            p
+        };
+        let dist2 = |p: [f64; 3]| -> f64 { (0..3).map(|k| (p[k] - u[k]).powi(2)).sum() };
+        let mut best: Option<(f64, [f64; 3], [i64; 3])> = None;
+        for radius in 0..=MAX_SEARCH_RADIUS {
+            // Every cell of this shell is at least (radius - 1) cells away.
+            let shell_min = (radius as f64 - 1.0).max(0.0) * self.cell;
+            if let Some((d2, _, _)) = best {
+                if shell_min * shell_min > d2 {
+                    break;
+                }
+            }
+            for dx in -radius..=radius {
+                let _ = fixed_z;
+                for dy in -radius..=radius {
+                    let edge_xy = dx.abs() == radius || dy.abs() == radius;
+                    let zs: &mut dyn Iterator<Item = i64> = if fixed_z {
+                        if !edge_xy {
+                            continue;
+                        }
+                        &mut (0..=0)
+                    } else if edge_xy {
+                        &mut (-radius..=radius)
+                    } else {
+                        &mut [-radius, radius].into_iter()
+                    };
+                    for dz in zs {
+                        let c = [home[0] + dx, home[1] + dy, home[2] + dz];
+                        // A flat frame's second coordinate is a length.
+                        let negative = fixed_z && c[1] < 0;
+                        if negative || !EdgeBook::usable(c) || skip.contains(&c) {
+                            continue;
+                        }
+                        let p = clamp(c);
+                        let d2 = dist2(p);
+                        if best.is_some_and(|b| d2 >= b.0) {
+                            continue;
+                        }
+                        let norm2: f64 = p.iter().map(|x| x * x).sum();
+                        if norm2 > U_CAP * U_CAP {
+                            continue;
+                        }
+                        if self.value(book, c) == self.carried(expected) {
+                            best = Some((d2, p, c));
+                        }
+                    }
+                }
+            }
+        }
+        best.map(|(_, p, c)| (p, c))
+    }
+}
+
+/// Cells searched in each direction before the seal gives up on an edge
+/// (the nearest of 1024 equally likely cells is about 6 away).
+pub const MAX_SEARCH_RADIUS: i64 = 24;
+
+impl KeyedBook {
+    /// The code book of an edge with descriptor key `desc_key` at `level`. A
+    /// flat frame has two free coordinates, so its valid density is 1/M (half
+    /// the bits must match), not 1/M^2: its nearest valid cell stays near.
+    pub fn edge_book(&self, desc_key: u64, level: u32, flat: bool) -> EdgeBook {
+        let bits = if flat { self.bits / 2 } else { self.bits };
+        EdgeBook {
+            state: self.edge_state(desc_key, level),
+            dither: self.dither(desc_key, level),
+            cell: cell_size(level),
+            mask: ((1u64 << bits) - 1) as u32,
+        }
+    }
+
+    /// The descriptor keys the features may quantise to, given their error
+    /// bounds: one when every feature is clear of its grid lines, more near
+    /// them. Appends to `out`; false when there would be more than `max`.
+    pub fn desc_keys(
+        &self,
+        features: &[f64],
+        err: &[f64],
+        step: f64,
+        max: usize,
+        out: &mut Vec<u64>,
+    ) -> bool {
+        let n = features.len();
+        let mut lo = [0i64; 8];
+        let mut hi = [0i64; 8];
+        let mut combos = 1usize;
+        for j in 0..n {
+            let off = self.feature_offset(j);
+            let q = |x: f64| (x / step + off).floor() as i64;
+            if !err[j].is_finite() {
+                return false;
+            }
+            lo[j] = q(features[j] - err[j]);
+            hi[j] = q(features[j] + err[j]);
+            combos = combos.saturating_mul((hi[j] - lo[j] + 1) as usize);
+            if combos > max {
+                return false;
+            }
+        }
+        let mut cur = [0i64; 8];
+        cur[..n].copy_from_slice(&lo[..n]);
+        // Tag the feature count so boundary and inner edges never share keys.
+        loop {
+            let mut words = [0i64; 9];
+            words[0] = n as i64;
+            words[1..=n].copy_from_slice(&cur[..n]);
+            out.push(self.desc_key(&words[..=n]));
+            let mut j = 0;
+            loop {
+                if j == n {
+                    return true;
+                }
+                if cur[j] < hi[j] {
+                    cur[j] += 1;
+                    break;
+                }
+                cur[j] = lo[j];
+                j += 1;
+            }
+        }
+    }
+}
+
+/// A 64-bit hash as a fraction in [0, 1).
+#[inline]
+fn unit(h: u64) -> f64 {
+    (h >> 11) as f64 * f64::powi(2.0, -53)
+}
+
+/// Bits of a cell value for M symbols: the valid density is 1/M^2 = 2^-bits.
+pub fn value_bits(symbols: u32) -> u32 {
+    (2 * (32 - (symbols.max(2) - 1).leading_zeros())).min(24)
+}
+
+/// Lattices of the three paper primitives for one edge's bin.
+pub struct EdgeLattices {
+    pub theta: Lattice,
+    pub r: Lattice,
+    pub phi: Lattice,
+}
+
+/// The scalar Costa scheme lattices of a gr bin (paper scheme).
+pub fn lattices(bin: usize, keys: &DerivedKeys, params: &Params) -> EdgeLattices {
+    let m = params.symbols;
+    EdgeLattices {
+        theta: Lattice::new(
+            params.step_theta(),
+            m,
+            keys.theta.dither_of_bin(bin),
+            0.0,
+            FRAC_PI_2,
+        ),
+        r: Lattice::new(
+            params.step_r,
+            m,
+            keys.r.dither_of_bin(bin),
+            0.0,
+            f64::INFINITY,
+        ),
+        phi: Lattice::new(params.step_phi(), m, keys.phi.dither_of_bin(bin), 0.0, PI),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_bits_give_density_one_over_m_squared() {
+        assert_eq!(value_bits(32), 10);
+        assert_eq!(value_bits(2), 2);
+        assert_eq!(value_bits(16), 8);
+        assert_eq!(value_bits(256), 16);
+    }
+
+    #[test]
+    fn cell_values_are_uniform_and_key_dependent() {
+        let p = Params::default();
+        let a = KeyedBook::new(&KeySet::from_secret([1; 32]), &p);
+        let b = KeyedBook::new(&KeySet::from_secret([2; 32]), &p);
+        let (sa, sb) = (a.edge_state(7, 3), b.edge_state(7, 3));
+        let mut zero = 0;
+        let mut same = 0;
+        let n = 200_000;
+        for i in 0..n as i64 {
+            let cell = [i % 97, i / 97 % 89, i / 8633];
+            let va = a.cell_value(&sa, cell);
+            zero += (va == 0) as u32;
+            same += (va == b.cell_value(&sb, cell)) as u32;
+        }
+        // Density 1/1024: about 195 of 200000; far from any structure.
+        assert!((120..280).contains(&zero), "{zero}");
+        assert!((120..280).contains(&same), "{same}");
+    }
+}

@@ -1,0 +1,480 @@
+//! The canonical frame of a coarse edge, from the coarse mesh M1 alone, the
+//! coordinates of its wavelet coefficient in that frame, its local shape
+//! descriptor, and error bounds for all of them (keyed scheme).
+//!
+//! # Orientation from geometry, not from face winding
+//! Each component of M1 gets a sign sigma from the signed volume of its coarse
+//! triangles about the centroid of its even vertices: the *canonical winding* is
+//! the mesh's winding times sigma. Reversing every face flips both, so the
+//! canonical winding (and everything below) does not change; a mirror image
+//! flips the volume but not the winding, so its frames come out mirrored and its
+//! coefficients land in other cells. Where the volume is too small to be sure
+//! (a flat open patch), the verifier tries both signs for the component.
+//!
+//! # The frame
+//! Of the (one or two) coarse triangles of the edge, T* is the larger one (a
+//! geometric choice, so no vertex or face order enters). e is the edge as T*
+//! traverses it in canonical winding, n the canonical unit normal of T*, and
+//! b = e x n. The coefficient c = p_odd - (p_a + p_b)/2 has coordinates
+//! u = (c.e, c.n, c.b) / L, L the local mean length of the edge. Signed
+//! coordinates in a full frame leave no symmetry: negating c, mirroring it
+//! across any plane through or normal to e, or turning it about e changes u.
+//! When the two triangles have the same area within the error bound, both
+//! frames are candidates.
+//!
+//! # The descriptor
+//! The angles of T* at its two ends, those of the other triangle, and the
+//! ratio |e| / (|e| + |o* - o'|) of the edge to the distance of its two
+//! opposite vertices (the fold of the edge, better conditioned than a dihedral
+//! angle on slivers and short edges): similarity- and mirror-invariant, from
+//! even vertices only (sealing never changes them). The code book hashes their
+//! keyed quantisation, so edges of different shape get unrelated code books.
+
+use crate::subdivision::{CoarseEdge, Decomposition};
+use crate::topology::NONE;
+use crate::wavelet::v3;
+use glam::DVec3;
+
+/// The vertex error, over L, at which `kappa` is evaluated (small: first order).
+const KAPPA_PROBE: f64 = 1e-6;
+
+/// The reference coefficient norm, over L, of `kappa`.
+const KAPPA_C: f64 = 0.1;
+
+/// Descriptor features: 5 inside, 2 on a boundary.
+pub const FEATURES: usize = 5;
+
+/// One candidate frame of an edge and the coefficient in it.
+#[derive(Clone, Copy, Debug)]
+pub struct EdgeFrame {
+    /// e, n, b.
+    pub axes: [DVec3; 3],
+    pub mid: DVec3,
+    /// Normalisation length.
+    pub l: f64,
+    /// Coefficient coordinates over L.
+    pub u: [f64; 3],
+    /// Half-widths of the box that holds the exact coordinates.
+    pub err: [f64; 3],
+    /// Conditioning: the largest half-width of the box, in units of L, when
+    /// every vertex may be off by L (first order). Similarity-invariant, so
+    /// the seal and the verifier agree on it; it scales the edge's cells.
+    pub kappa: f64,
+    /// Descriptor features (angles in radians, a length ratio) and their error bounds.
+    pub features: [f64; FEATURES],
+    pub feature_err: [f64; FEATURES],
+    pub feature_count: usize,
+    /// A degenerate (needle-thin) edge: no normal, so the frame is e and the
+    /// direction of c's part orthogonal to e; u = (c.e, |c_perp|, FLAT_Z).
+    /// Turning c about e is not seen on such an edge (counted in reports).
+    pub flat: bool,
+}
+
+/// The third coordinate of a flat frame (a constant away from every frame plane).
+pub const FLAT_Z: f64 = 3.3;
+/// A triangle whose normal direction error exceeds this many times the relative
+/// vertex error has no usable normal: its edges get a flat frame.
+pub const FLAT_CONDITION: f64 = 1e3;
+
+impl EdgeFrame {
+    /// The position of the odd vertex whose coordinates are `u`.
+    pub fn position(&self, u: [f64; 3]) -> DVec3 {
+        let z = if self.flat { 0.0 } else { u[2] };
+        self.mid + (self.axes[0] * u[0] + self.axes[1] * u[1] + self.axes[2] * z) * self.l
+    }
+
+    /// Coordinates of an odd-vertex position (no error bound).
+    pub fn coords(&self, p: DVec3) -> [f64; 3] {
+        let c = p - self.mid;
+        if self.flat {
+            let x = c.dot(self.axes[0]);
+            return [x / self.l, (c - self.axes[0] * x).length() / self.l, FLAT_Z];
+        }
+        [
+            c.dot(self.axes[0]) / self.l,
+            c.dot(self.axes[1]) / self.l,
+            c.dot(self.axes[2]) / self.l,
+        ]
+    }
+}
+
+/// Direction error (radians, bounded) of a vector of length `len` whose ends are off by `d`.
+#[inline]
+fn dir_err(len: f64, d: f64) -> f64 {
+    if len > 2.0 * d {
+        d / (len - d)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Angle at p between the rays to q and r, and its error bound.
+#[inline]
+fn angle_at(p: DVec3, q: DVec3, r: DVec3, dp: f64, dq: f64, dr: f64) -> (f64, f64) {
+    let (x, y) = (q - p, r - p);
+    let a = x.cross(y).length().atan2(x.dot(y));
+    (
+        a,
+        dir_err(x.length(), dp + dq) + dir_err(y.length(), dp + dr),
+    )
+}
+
+/// The local mean length: mean of the distinct coarse edges of the edge's
+/// incident coarse triangles (five inside, three on a boundary), and its error.
+pub fn local_length(
+    pos: &[[f64; 3]],
+    edge: &CoarseEdge,
+    delta: &impl Fn(u32) -> f64,
+) -> (f64, f64) {
+    let (pa, pb) = (v3(pos[edge.a as usize]), v3(pos[edge.b as usize]));
+    let (da, db) = (delta(edge.a), delta(edge.b));
+    let mut lens = [0.0f64; 5];
+    let mut errs = [0.0f64; 5];
+    lens[0] = (pb - pa).length();
+    errs[0] = da + db;
+    let mut n = 1;
+    for &o in edge.opp.iter().filter(|&&o| o != NONE) {
+        let po = v3(pos[o as usize]);
+        let dx = delta(o);
+        lens[n] = (po - pa).length();
+        errs[n] = dx + da;
+        lens[n + 1] = (po - pb).length();
+        errs[n + 1] = dx + db;
+        n += 2;
+    }
+    // Sorted sums: the float result does not depend on which triangle came first.
+    let (ls, es) = (&mut lens[..n], &mut errs[..n]);
+    ls.sort_unstable_by(f64::total_cmp);
+    es.sort_unstable_by(f64::total_cmp);
+    (
+        ls.iter().sum::<f64>() / n as f64,
+        es.iter().sum::<f64>() / n as f64,
+    )
+}
+
+struct Tri {
+    /// Canonical traversal of the edge (s0 -> s1) and the opposite vertex.
+    s0: (DVec3, f64),
+    s1: (DVec3, f64),
+    o: (DVec3, f64),
+    /// Canonical unit normal and its direction error.
+    n: DVec3,
+    n_err: f64,
+    area: f64,
+    area_err: f64,
+}
+
+fn triangle(
+    pos: &[[f64; 3]],
+    edge: &CoarseEdge,
+    k: usize,
+    sigma: f64,
+    delta: &impl Fn(u32) -> f64,
+) -> Tri {
+    let (a, b, o) = (edge.a, edge.b, edge.opp[k]);
+    // Mesh winding: tris[0] traverses a -> b, tris[1] traverses b -> a.
+    let (u, w) = if k == 0 { (a, b) } else { (b, a) };
+    let pu = (v3(pos[u as usize]), delta(u));
+    let pw = (v3(pos[w as usize]), delta(w));
+    let po = (v3(pos[o as usize]), delta(o));
+    let nm = (pw.0 - pu.0).cross(po.0 - pu.0);
+    let len = nm.length();
+    let (du, dw, dx) = (pu.1, pw.1, po.1);
+    let dn = (du + dw) * (po.0 - pu.0).length()
+        + (pw.0 - pu.0).length() * (dx + du)
+        + (du + dw) * (dx + du);
+    let (s0, s1) = if sigma > 0.0 { (pu, pw) } else { (pw, pu) };
+    Tri {
+        s0,
+        s1,
+        o: po,
+        n: if len > 0.0 {
+            nm * (sigma / len)
+        } else {
+            DVec3::ZERO
+        },
+        n_err: dir_err(len, dn),
+        area: 0.5 * len,
+        area_err: 0.5 * dn,
+    }
+}
+
+/// The candidate frames of `edge` in a component of sign `sigma` (+1 or -1),
+/// with every vertex off its exact position by at most `delta(v)`. Pushes one
+/// frame, or two when the triangles' areas tie within the error bound.
+pub fn edge_frames(
+    pos: &[[f64; 3]],
+    edge: &CoarseEdge,
+    sigma: f64,
+    delta: &impl Fn(u32) -> f64,
+    out: &mut Vec<EdgeFrame>,
+) {
+    let (l, dl) = local_length(pos, edge, delta);
+    let l0 = local_length(pos, edge, &|_| 0.0).0;
+    let unit = |_: u32| KAPPA_PROBE * l0;
+    let t0 = triangle(pos, edge, 0, sigma, delta);
+    let t1 = (edge.tris[1] != NONE).then(|| triangle(pos, edge, 1, sigma, delta));
+    let u0 = triangle(pos, edge, 0, sigma, &unit);
+    let u1 = (edge.tris[1] != NONE).then(|| triangle(pos, edge, 1, sigma, &unit));
+    let (pa, pb) = (v3(pos[edge.a as usize]), v3(pos[edge.b as usize]));
+    let mid = (pa + pb) * 0.5;
+    let c = v3(pos[edge.odd as usize]) - mid;
+    let dc = delta(edge.odd) + 0.5 * (delta(edge.a) + delta(edge.b));
+    // `c_len`: None for the coefficient itself, Some(r) for a reference
+    // coefficient of norm r on every axis (kappa must not depend on the odd
+    // vertex, which sealing moves).
+    let box_err = |main: &Tri,
+                   dc: f64,
+                   l: f64,
+                   dl: f64,
+                   axes: &[DVec3; 3],
+                   c_len: Option<f64>,
+                   flat: bool|
+     -> [f64; 3] {
+        let elen = (main.s1.0 - main.s0.0).length();
+        let e_err = dir_err(elen, main.s0.1 + main.s1.1);
+        let axis_err = if flat {
+            [e_err, e_err, 0.0]
+        } else {
+            [e_err, main.n_err, e_err + main.n_err]
+        };
+        let l_lo = l - dl;
+        let mut err = [0.0; 3];
+        for k in 0..3 {
+            let (cl, x) = match c_len {
+                None => (c.length(), c.dot(axes[k]).abs()),
+                Some(r) => (r, r),
+            };
+            err[k] = if flat && k == 2 {
+                0.0
+            } else if l_lo > 0.0 && axis_err[k].is_finite() {
+                (dc + cl * axis_err[k].min(2.0) + x * dl / l) / l_lo
+            } else {
+                f64::INFINITY
+            };
+        }
+        err
+    };
+    let push =
+        |main: &Tri, other: Option<&Tri>, main_u: &Tri, flat: bool, out: &mut Vec<EdgeFrame>| {
+            let ev = main.s1.0 - main.s0.0;
+            let elen = ev.length();
+            let e = if elen > 0.0 { ev / elen } else { DVec3::ZERO };
+            let axes = if flat {
+                let perp = c - e * c.dot(e);
+                let n = if perp.length() > 1e-12 * l {
+                    perp.normalize()
+                } else {
+                    e.any_orthonormal_vector()
+                };
+                [e, n, e.cross(n)]
+            } else {
+                [e, main.n, e.cross(main.n)]
+            };
+            let err = box_err(main, dc, l, dl, &axes, None, flat);
+            let kappa = box_err(
+                main_u,
+                2.0 * KAPPA_PROBE * l0,
+                l0,
+                0.0,
+                &axes,
+                Some(KAPPA_C * l0),
+                flat,
+            )
+            .into_iter()
+            .fold(0.0, f64::max)
+                / KAPPA_PROBE;
+            let u = if flat {
+                let x = c.dot(e);
+                [x / l, (c - e * x).length() / l, FLAT_Z]
+            } else {
+                [c.dot(axes[0]) / l, c.dot(axes[1]) / l, c.dot(axes[2]) / l]
+            };
+            let mut features = [0.0; FEATURES];
+            let mut feature_err = [0.0; FEATURES];
+            let (f0, e0) = angle_at(
+                main.s0.0, main.s1.0, main.o.0, main.s0.1, main.s1.1, main.o.1,
+            );
+            let (f1, e1) = angle_at(
+                main.s1.0, main.s0.0, main.o.0, main.s1.1, main.s0.1, main.o.1,
+            );
+            features[0] = f0;
+            features[1] = f1;
+            feature_err[0] = e0;
+            feature_err[1] = e1;
+            let mut count = 2;
+            if let Some(t) = other {
+                // The other triangle traverses the edge the other way: its s1 is main's s0.
+                let (f2, e2) = angle_at(t.s1.0, t.s0.0, t.o.0, t.s1.1, t.s0.1, t.o.1);
+                let (f3, e3) = angle_at(t.s0.0, t.s1.0, t.o.0, t.s0.1, t.s1.1, t.o.1);
+                // |e| / (|e| + |o* - o'|): the fold of the edge, bounded and well
+                // conditioned for short edges too.
+                let span = (main.o.0 - t.o.0).length();
+                let d_span = main.o.1 + t.o.1;
+                let d_e = main.s0.1 + main.s1.1;
+                features[2] = f2;
+                features[3] = f3;
+                features[4] = elen / (elen + span);
+                feature_err[2] = e2;
+                feature_err[3] = e3;
+                feature_err[4] =
+                    (d_e + d_span) / (elen + span - d_e - d_span).max(f64::MIN_POSITIVE);
+                count = 5;
+            }
+            out.push(EdgeFrame {
+                axes,
+                mid,
+                l,
+                u,
+                err,
+                kappa,
+                features,
+                feature_err,
+                feature_count: count,
+                flat,
+            });
+        };
+    // Flat when the normal of the frame's triangle is ill-conditioned (its
+    // direction error over the relative vertex error): both readings near the
+    // threshold.
+    let flats_of = |u: &Tri| -> &'static [bool] {
+        let cond = u.n_err / KAPPA_PROBE;
+        if cond > FLAT_CONDITION * 1.01 {
+            &[true]
+        } else if cond < FLAT_CONDITION / 1.01 {
+            &[false]
+        } else {
+            &[false, true]
+        }
+    };
+    match (&t1, &u1) {
+        (Some(t1), Some(u1)) => {
+            let tie = (t0.area - t1.area).abs() <= t0.area_err + t1.area_err;
+            if tie || t0.area > t1.area {
+                for &flat in flats_of(&u0) {
+                    push(&t0, Some(t1), &u0, flat, out);
+                }
+            }
+            if tie || t1.area > t0.area {
+                for &flat in flats_of(u1) {
+                    push(t1, Some(&t0), u1, flat, out);
+                }
+            }
+        }
+        _ => {
+            for &flat in flats_of(&u0) {
+                push(&t0, None, &u0, flat, out);
+            }
+        }
+    }
+}
+
+/// Median coarse edge length of each component (indexed like `orientations`'s
+/// components), and each component's coarse edge count.
+pub fn component_scales(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    tri_comp: &[u32],
+    count: usize,
+) -> (Vec<f64>, Vec<usize>) {
+    let mut lens: Vec<Vec<f64>> = vec![Vec::new(); count];
+    for e in &dec.edges {
+        let l = (v3(pos[e.a as usize]) - v3(pos[e.b as usize])).length();
+        lens[tri_comp[e.tris[0] as usize] as usize].push(l);
+    }
+    let n = lens.iter().map(|l| l.len()).collect();
+    let med = lens
+        .into_iter()
+        .map(|mut l| {
+            if l.is_empty() {
+                return 1.0;
+            }
+            let m = l.len() / 2;
+            *l.select_nth_unstable_by(m, f64::total_cmp).1
+        })
+        .collect();
+    (med, n)
+}
+
+/// Sign of each coarse-triangle component: +1, -1, or 0 where the signed volume
+/// cannot be told from zero under the error bound. Also returns the component of
+/// each coarse triangle.
+pub fn orientations(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    delta: &impl Fn(u32) -> f64,
+) -> (Vec<u32>, Vec<i8>) {
+    let nt = dec.coarse_triangles.len();
+    // Components of coarse triangles through shared coarse edges (union-find).
+    let mut parent: Vec<u32> = (0..nt as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            let q = p[x as usize];
+            p[x as usize] = p[q as usize];
+            x = q;
+        }
+        x
+    }
+    for e in &dec.edges {
+        if e.tris[1] != NONE {
+            let (x, y) = (find(&mut parent, e.tris[0]), find(&mut parent, e.tris[1]));
+            if x != y {
+                parent[x.max(y) as usize] = x.min(y);
+            }
+        }
+    }
+    let mut comp = vec![0u32; nt];
+    let mut index = vec![u32::MAX; nt];
+    let mut count = 0u32;
+    for t in 0..nt {
+        let r = find(&mut parent, t as u32) as usize;
+        if index[r] == u32::MAX {
+            index[r] = count;
+            count += 1;
+        }
+        comp[t] = index[r];
+    }
+    let k = count as usize;
+    // Centroid of each component's corners (each corner once per triangle: a
+    // weighted centroid, still translation- and rotation-covariant).
+    let mut g = vec![DVec3::ZERO; k];
+    let mut w = vec![0.0f64; k];
+    let mut dg = vec![0.0f64; k];
+    for (t, tri) in dec.coarse_triangles.iter().enumerate() {
+        for &v in tri {
+            g[comp[t] as usize] += v3(pos[v as usize]);
+            dg[comp[t] as usize] = dg[comp[t] as usize].max(delta(v));
+        }
+        w[comp[t] as usize] += 3.0;
+    }
+    for c in 0..k {
+        g[c] /= w[c];
+    }
+    let mut vol = vec![0.0f64; k];
+    let mut bound = vec![0.0f64; k];
+    for (t, tri) in dec.coarse_triangles.iter().enumerate() {
+        let c = comp[t] as usize;
+        let [a, b, d] = tri.map(|v| v3(pos[v as usize]) - g[c]);
+        vol[c] += a.dot(b.cross(d));
+        let [da, db, dd] = tri.map(|v| delta(v) + dg[c]);
+        let (la, lb, ld) = (a.length(), b.length(), d.length());
+        bound[c] += da * lb * ld
+            + db * la * ld
+            + dd * la * lb
+            + (da * db * ld + da * dd * lb + db * dd * la)
+            + da * db * dd;
+    }
+    let sign = (0..k)
+        .map(|c| {
+            // A factor 2 for the summation's own rounding.
+            if vol[c].abs() <= 2.0 * bound[c] + 1e-12 * bound[c].max(f64::MIN_POSITIVE) {
+                0
+            } else if vol[c] > 0.0 {
+                1
+            } else {
+                -1
+            }
+        })
+        .collect();
+    (comp, sign)
+}

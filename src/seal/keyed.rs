@@ -1,0 +1,293 @@
+//! Keyed scheme embedding.
+//!
+//! 1. Round the input to the target precision; decompose; orient each component.
+//! 2. The cell level: the finest at which every edge's tolerance box, for a copy
+//!    stored at the target precision anywhere within the translation budget,
+//!    stays [`DECIDE`] of the margin the seal leaves inside its cell.
+//! 3. A fresh identity; the code word (header + payload) ([`crate::identity`]).
+//! 4. Per edge: the nearest point, at least [`SEAL_MARGIN`] cells inside a
+//!    cell whose keyed value is the edge's chunk (and which holds no frame
+//!    plane), becomes the coefficient; the odd vertex is rounded and decoded
+//!    again; on failure a neighbouring grid point, then the next cell.
+
+use super::{displacement, grid_neighbours, round3, stored_input};
+use crate::codebook::{cell_size, scale_steps, EdgeBook, KeyedBook, LEVELS};
+use crate::error::{Error, Result};
+use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
+use crate::identity::{encode, Layout, SealHeader};
+use crate::keys::KeySet;
+use crate::mesh::Mesh;
+use crate::params::{Params, Primitives, Scheme};
+use crate::report::{SealStats, Steps};
+use crate::subdivision::{decompose_parts, CoarseEdge};
+use crate::topology::{Topology, NONE};
+use crate::wavelet::v3;
+use glam::DVec3;
+
+/// The seal aims this many cells inside its cell.
+const SEAL_MARGIN: f64 = 0.3;
+/// After rounding, the coefficient must still be this many cells inside.
+const ROUNDED_MARGIN: f64 = 0.25;
+/// The verifier's box at the budget may use this share of the rounded margin.
+const DECIDE: f64 = 0.8;
+/// What the seal reads of one edge before placing it.
+struct EdgeRead {
+    /// The exact frame it is placed in.
+    frame: EdgeFrame,
+    desc: u64,
+    /// Half octaves of its cells above the level.
+    steps: u32,
+    /// It has two candidate frames.
+    symmetric: bool,
+}
+
+/// Fewest edges with distinct descriptors that must carry each header chunk.
+const MIN_CARRIERS: usize = 3;
+
+/// Per chunk of `layout`, the number of distinct descriptor keys carrying it.
+fn carriers_per_chunk(
+    descs: impl Iterator<Item = u64>,
+    book: &KeyedBook,
+    layout: &Layout,
+) -> Vec<usize> {
+    let mut pairs: Vec<(usize, u64)> = descs
+        .map(|d| (layout.chunk_of(book.slot_hash(d)), d))
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut n = vec![0usize; layout.chunks()];
+    for (c, _) in pairs {
+        n[c] += 1;
+    }
+    n
+}
+
+/// Cells tried per edge before giving up.
+const MAX_CELL_TRIES: usize = 6;
+
+/// Seal with the keyed code book (parameters already checked).
+pub(super) fn seal(
+    mesh: &mut Mesh,
+    keys: &KeySet,
+    params: &Params,
+    payload: &[u8],
+    identity: Option<u64>,
+) -> Result<SealStats> {
+    let target = params.target_precision;
+    let input = mesh.positions();
+    let pos = stored_input(mesh, target)?;
+    let tris = mesh.triangles();
+    let topo = Topology::build(pos.len(), tris)?;
+    let dec = decompose_parts(&pos, tris, &topo)?;
+    let book = KeyedBook::new(keys, params);
+    let diagonal = mesh.diagonal();
+    let step = params.descriptor_step_deg.to_radians();
+
+    let (tri_comp, signs) = orientations(&pos, &dec, &|_| 0.0);
+    let sigma = |e: &CoarseEdge| {
+        if signs[tri_comp[e.tris[0] as usize] as usize] < 0 {
+            -1.0
+        } else {
+            1.0
+        }
+    };
+
+    let (lambda, _) = component_scales(&pos, &dec, &tri_comp, signs.len());
+    // Half octaves of an edge's cells above the level (exact: one value).
+    let steps_of = |e: &CoarseEdge, f: &EdgeFrame| {
+        let lam = lambda[tri_comp[e.tris[0] as usize] as usize];
+        *scale_steps(f.kappa * lam / f.l, 0.0).start()
+    };
+    // The level: every edge decidable anywhere within the budget.
+    let far = params.translation_budget * diagonal;
+    let factor = params.tolerance_factor * target.unit_roundoff();
+    let budget_delta = |v: u32| factor * (v3(pos[v as usize]).length() + far);
+    let threads = crate::parallel::thread_count(params.threads);
+    let need = crate::parallel::map(&dec.edges, threads, |e| {
+        let mut frames = Vec::with_capacity(2);
+        edge_frames(&pos, e, sigma(e), &budget_delta, &mut frames);
+        // Worst over the frames the seal may place in, in cells of this edge's own scale.
+        placeable(&frames)
+            .map(|f| {
+                let j = steps_of(e, f);
+                f.err.into_iter().fold(0.0f64, f64::max) / f64::powf(2.0, j as f64 * 0.5)
+            })
+            .fold(0.0f64, f64::max)
+    });
+    let need = need.into_iter().fold(0.0f64, f64::max);
+    let need_cell = need / (DECIDE * ROUNDED_MARGIN);
+    let level = (0..LEVELS)
+        .find(|&k| cell_size(k) >= need_cell)
+        .ok_or_else(|| {
+            Error::SealFailed(format!(
+                "the storage grid of {} at this placement is too coarse for any useful seal (a \
+             coefficient's tolerance is {need:.1e} of its edge length): seal at f64, lower the \
+             translation budget, or move the mesh near the origin first",
+                target.name()
+            ))
+        })?;
+
+    let id = match identity {
+        Some(id) => id,
+        None => {
+            let mut b = [0u8; 8];
+            crate::keys::os_random(&mut b)?;
+            u64::from_le_bytes(b)
+        }
+    };
+    let header = SealHeader {
+        id,
+        precision: target,
+        budget_diagonals: params.translation_budget.ceil() as u32,
+        level,
+        components: dec.components.min(0xffff) as u32,
+        coarse_edges: dec.edges.len() as u32,
+        payload_len: payload.len() as u32,
+    };
+    // Each edge's exact frame (the one it is placed in) and descriptor key.
+    let read = |e: &CoarseEdge| -> EdgeRead {
+        let mut frames = Vec::with_capacity(2);
+        edge_frames(&pos, e, sigma(e), &|_| 0.0, &mut frames);
+        let f = *placeable(&frames).next().expect("every edge has a frame");
+        let mut keys = Vec::with_capacity(1);
+        let n = f.feature_count;
+        let zero = [0.0; crate::frame::FEATURES];
+        book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
+        EdgeRead {
+            frame: f,
+            desc: keys[0],
+            steps: steps_of(e, &f),
+            symmetric: frames.len() > 1,
+        }
+    };
+    let edges = crate::parallel::map(&dec.edges, threads, read);
+    let layout = Layout::new(header.payload_len, book.bits);
+    // The header needs enough independent carriers per chunk; a mesh too small
+    // or too symmetric (congruent edges share descriptors) gets an anonymous seal.
+    let carried = carriers_per_chunk(edges.iter().map(|x| x.desc), &book, &layout);
+    let anonymous = carried.iter().any(|&n| n < MIN_CARRIERS);
+    if anonymous && !payload.is_empty() {
+        return Err(Error::SealFailed(format!(
+            "a {}-byte payload needs at least {MIN_CARRIERS} distinct carriers for each of its {} \
+             chunks; this mesh ({} coarse edges) has too few (too small or too symmetric)",
+            payload.len(),
+            layout.chunks(),
+            dec.edges.len()
+        )));
+    }
+    let code = encode(&header, payload, &book);
+    let expected = |desc: u64| {
+        if anonymous {
+            book.anonymous_value(desc)
+        } else {
+            code[layout.chunk_of(book.slot_hash(desc))]
+        }
+    };
+
+    let place = |i: &usize| -> Result<([f64; 3], bool)> {
+        let (e, r) = (&dec.edges[*i], &edges[*i]);
+        let eb = book.edge_book(r.desc, level + r.steps, r.frame.flat);
+        place_edge(&r.frame, &eb, &book, expected(r.desc), target).ok_or_else(|| {
+            Error::SealFailed(format!(
+                "no placement of odd vertex {} (coarse edge {}-{}) decodes after rounding to {}",
+                e.odd,
+                e.a,
+                e.b,
+                target.name()
+            ))
+        })
+    };
+    let order: Vec<usize> = (0..dec.edges.len()).collect();
+    let placed = crate::parallel::map(&order, threads, place);
+    let mut out = pos.clone();
+    let (mut resealed, mut symmetric) = (0, 0);
+    let mut cell_abs = Vec::with_capacity(dec.edges.len());
+    for ((e, r), p) in dec.edges.iter().zip(&edges).zip(placed) {
+        let (p, retried) = p?;
+        let j = r.steps;
+        out[e.odd as usize] = p;
+        resealed += retried as usize;
+        symmetric += r.symmetric as usize;
+        cell_abs.push(crate::frame::local_length(&pos, e, &|_| 0.0).0 * cell_size(level + j));
+    }
+    let (max, rms, mean) = displacement(input, &out, diagonal);
+    // A typical coefficient leaves its cell when noise moves it by about a cell.
+    let mid = cell_abs.len() / 2;
+    let sensitivity = if cell_abs.is_empty() || diagonal == 0.0 {
+        0.0
+    } else {
+        *cell_abs.select_nth_unstable_by(mid, f64::total_cmp).1 / diagonal
+    };
+    let stats = SealStats {
+        scheme: Scheme::Keyed,
+        identity: if anonymous { 0 } else { header.id },
+        anonymous,
+        translation_budget: params.translation_budget,
+        cell_size: cell_size(level),
+        sensitivity,
+        payload_len: payload.len(),
+        symmetric_edges: symmetric,
+        edges_sealed: dec.edges.len(),
+        edges_resealed: resealed,
+        edges_with_phi: 0,
+        max_displacement: max,
+        rms_displacement: rms,
+        mean_displacement: mean,
+        diagonal,
+        precision: target,
+        primitives: Primitives::Three,
+        step_level: level,
+        steps: Steps {
+            theta_deg: 0.0,
+            r: cell_size(level),
+            phi_deg: 0.0,
+        },
+        tie_broken_components: dec.tie_broken_components,
+    };
+    let _ = NONE;
+    mesh.set_positions(out, target)?;
+    Ok(stats)
+}
+
+/// The frames the seal places in: the flat reading where an edge may be read
+/// flat (it is the one that stays decidable), else every candidate.
+fn placeable(frames: &[EdgeFrame]) -> impl Iterator<Item = &EdgeFrame> {
+    let any_flat = frames.iter().any(|f| f.flat);
+    frames.iter().filter(move |f| f.flat || !any_flat)
+}
+
+/// Whether a stored odd-vertex position decodes to `cell` with the rounded margin.
+fn decodes(f: &EdgeFrame, eb: &EdgeBook, p: [f64; 3], cell: [i64; 3]) -> bool {
+    let u = f.coords(DVec3::from_array(p));
+    // A flat frame's third coordinate is a constant, read exactly.
+    let axes = if f.flat { 2 } else { 3 };
+    cell[2] == eb.index(u[2], 2)
+        && (0..axes).all(|k| {
+            let (a, b) = eb.bounds(cell[k], k);
+            let m = ROUNDED_MARGIN * eb.cell;
+            u[k] >= a + m && u[k] <= b - m
+        })
+}
+
+/// The new odd-vertex position, and whether it needed more than the first try.
+fn place_edge(
+    f: &EdgeFrame,
+    eb: &EdgeBook,
+    book: &KeyedBook,
+    expected: u32,
+    target: crate::params::Precision,
+) -> Option<([f64; 3], bool)> {
+    let mut skip: Vec<[i64; 3]> = Vec::new();
+    for attempt in 0..MAX_CELL_TRIES {
+        let (u, cell) = eb.nearest_valid(book, f.u, expected, SEAL_MARGIN, &skip, f.flat)?;
+        let p = round3(f.position(u).to_array(), target);
+        if decodes(f, eb, p, cell) {
+            return Some((p, attempt > 0));
+        }
+        if let Some(q) = grid_neighbours(p, target).find(|&q| decodes(f, eb, q, cell)) {
+            return Some((q, true));
+        }
+        skip.push(cell);
+    }
+    None
+}

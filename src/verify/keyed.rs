@@ -1,0 +1,576 @@
+//! Verification with the keyed code book.
+//!
+//! 1. Decompose; orient each component from geometry ([`crate::frame`]).
+//! 2. Per edge, the candidate frames and descriptor keys, each with the box
+//!    that holds the exact coefficient under the precision tolerance
+//!    (`tolerance_factor * u * |p|` per vertex, u from the stored precision).
+//! 3. The cell level: on a keyed sample of edges, the level under which the
+//!    cell values agree best per slot (an unsealed level looks random).
+//! 4. The header: plurality per slot, checked by its keyed MAC; then the payload.
+//! 5. Each edge: valid when every cell of its box carries its slot's chunk,
+//!    invalid when none does, undecidable otherwise (or when the box is too
+//!    large, or the edge has too many candidates). Any candidate valid: valid.
+
+use crate::codebook::{scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS};
+use crate::error::Result;
+use crate::frame::{component_scales, edge_frames, orientations};
+use crate::identity::{decode, Layout, Recovered, Tally};
+use crate::keys::KeySet;
+use crate::mesh::Mesh;
+use crate::params::{Params, Precision};
+use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
+use crate::subdivision::{decompose_with, CoarseEdge, Decomposition};
+use crate::topology::Topology;
+use crate::wavelet::v3;
+
+/// One way the verifier may read an edge.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    u: [f64; 3],
+    err: [f64; 3],
+    desc_key: u64,
+    slot: u64,
+    /// Half octaves added to the mesh's level for this edge's conditioning.
+    kappa_steps: u32,
+    /// A flat frame (valid density 1/M; no vote).
+    flat: bool,
+}
+
+/// The candidates of every edge (CSR), for one orientation per component.
+struct Candidates {
+    start: Vec<u32>,
+    list: Vec<Candidate>,
+    /// Too many combinations: undecidable.
+    overflow: Vec<bool>,
+    /// Edges with two candidate frames.
+    symmetric: usize,
+}
+
+impl Candidates {
+    fn of(&self, i: usize) -> &[Candidate] {
+        &self.list[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+}
+
+fn candidates(
+    pos: &[[f64; 3]],
+    edges: &[CoarseEdge],
+    sigma: &(dyn Fn(&CoarseEdge) -> f64 + Sync),
+    scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
+    book: &KeyedBook,
+    params: &Params,
+    delta: &(impl Fn(u32) -> f64 + Sync),
+) -> Candidates {
+    let step = params.descriptor_step_deg.to_radians();
+    let per_edge = |e: &CoarseEdge| -> (Vec<Candidate>, bool, bool) {
+        let mut frames = Vec::with_capacity(2);
+        edge_frames(pos, e, sigma(e), delta, &mut frames);
+        let mut out = Vec::with_capacity(2);
+        let mut keys = Vec::with_capacity(4);
+        let mut overflow = false;
+        for f in &frames {
+            keys.clear();
+            let n = f.feature_count;
+            if !book.desc_keys(
+                &f.features[..n],
+                &f.feature_err[..n],
+                step,
+                MAX_COMBOS,
+                &mut keys,
+            ) {
+                overflow = true;
+                continue;
+            }
+            let (lambda, window) = scale(e);
+            for j in scale_steps(f.kappa * lambda / f.l, window) {
+                for &k in &keys {
+                    out.push(Candidate {
+                        u: f.u,
+                        err: f.err,
+                        desc_key: k,
+                        slot: book.slot_hash(k),
+                        kappa_steps: j,
+                        flat: f.flat,
+                    });
+                }
+            }
+        }
+        overflow |= out.len() > 2 * MAX_COMBOS;
+        (out, overflow, frames.len() > 1)
+    };
+    let threads = crate::parallel::thread_count(params.threads);
+    let all = crate::parallel::map(edges, threads, per_edge);
+    let mut start = Vec::with_capacity(edges.len() + 1);
+    let mut list = Vec::with_capacity(edges.len());
+    let mut overflow = Vec::with_capacity(edges.len());
+    let mut symmetric = 0;
+    start.push(0u32);
+    for (c, o, s) in all {
+        list.extend(c);
+        start.push(list.len() as u32);
+        overflow.push(o);
+        symmetric += s as usize;
+    }
+    Candidates {
+        start,
+        list,
+        overflow,
+        symmetric,
+    }
+}
+
+/// Levels (best agreement first) whose votes are decoded before giving up.
+const LEVEL_TRIES: usize = 8;
+
+/// Up to this many edges decide the level.
+const LEVEL_SAMPLE: usize = 4096;
+
+/// (slot, value) votes of every candidate whose box sits in one cell (the
+/// wrong candidates of an edge add random values, which a plurality ignores).
+fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> Vec<(u64, u32)> {
+    let mut out = Vec::new();
+    for c in cands {
+        let n = c.start.len() - 1;
+        let stride = (n / sample.max(1)).max(1) as u64;
+        for i in 0..n {
+            if c.overflow[i] {
+                continue;
+            }
+            for k in c.of(i) {
+                if k.flat || (stride > 1 && (k.slot >> 40) % stride != 0) {
+                    continue;
+                }
+                let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+                if let Some(v) = eb.value_of_box(book, k.u, k.err) {
+                    out.push((k.slot, v));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// How well the votes of a level agree: the better of "every edge carries the
+/// header" and "a quarter does".
+fn level_score(v: &[(u64, u32)], bits: u32) -> u32 {
+    let plain = Tally::new(v, &Layout::new(0, bits)).agreement();
+    let probe = Layout::new(1, bits);
+    let header: Vec<(u64, u32)> = v.iter().copied().filter(|x| probe.is_header(x.0)).collect();
+    plain.max(Tally::new(&header, &probe).agreement())
+}
+
+struct Judged {
+    state: Vec<EdgeState>,
+}
+
+/// What each edge is judged against.
+enum Expect<'a> {
+    /// The recovered code word.
+    Header(&'a Recovered),
+    /// An anonymous seal: a keyed value per descriptor.
+    Anonymous,
+}
+
+impl Expect<'_> {
+    /// None: this candidate's chunk is not established (undecidable).
+    fn of(&self, book: &KeyedBook, k: &Candidate) -> Option<Option<u32>> {
+        match self {
+            Expect::Anonymous => Some(Some(book.anonymous_value(k.desc_key))),
+            Expect::Header(rec) => {
+                let chunk = rec.layout.chunk_of(k.slot);
+                if rec.weak.get(chunk).copied().unwrap_or(false) {
+                    return None;
+                }
+                Some(rec.chunks.get(chunk).copied().filter(|&v| v != u32::MAX))
+            }
+        }
+    }
+}
+
+/// Edges (of a sample) with a candidate in one cell carrying its anonymous value.
+fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> usize {
+    let mut hits = 0;
+    for c in cands {
+        let n = c.start.len() - 1;
+        let stride = (n / sample.max(1)).max(1) as u64;
+        for i in 0..n {
+            let list = c.of(i);
+            if c.overflow[i]
+                || list.is_empty()
+                || (stride > 1 && (list[0].slot >> 40) % stride != 0)
+            {
+                continue;
+            }
+            hits += list.iter().any(|k| {
+                let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+                eb.value_of_box(book, k.u, k.err)
+                    == Some(eb.carried(book.anonymous_value(k.desc_key)))
+            }) as usize;
+        }
+    }
+    hits
+}
+
+fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> Judged {
+    let n = cands.start.len() - 1;
+    let state = (0..n)
+        .map(|i| {
+            if cands.overflow[i] {
+                return EdgeState::Undecidable;
+            }
+            let mut seen_undecidable = false;
+            for k in cands.of(i) {
+                let Some(expected) = expect.of(book, k) else {
+                    seen_undecidable = true;
+                    continue;
+                };
+                match book
+                    .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
+                    .judge(book, k.u, k.err, expected)
+                {
+                    Judgement::Valid => return EdgeState::Valid,
+                    Judgement::Undecidable => seen_undecidable = true,
+                    Judgement::Invalid => {}
+                }
+            }
+            if seen_undecidable || cands.of(i).is_empty() {
+                EdgeState::Undecidable
+            } else {
+                EdgeState::Invalid
+            }
+        })
+        .collect();
+    Judged { state }
+}
+
+pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+    let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    let dec = decompose_with(mesh, &topo)?;
+    let precision = mesh.effective_precision();
+    let pos = mesh.positions();
+    let factor = params.tolerance_factor * precision.unit_roundoff();
+    let delta = |v: u32| factor * v3(pos[v as usize]).length();
+    let book = KeyedBook::new(keys, params);
+
+    let mut best = judge_decomposition(pos, &dec, &book, params, &delta);
+    let mut dec = dec;
+    if !dec.alternatives.is_empty() {
+        // Tie rule with the key: per ambiguous component, the labeling under
+        // which the most edges are valid.
+        let mut choice = vec![0usize; dec.alternatives.len()];
+        for i in 0..choice.len() {
+            let mut pick = 0;
+            for o in 1..dec.alternatives[i].options.len() {
+                choice[i] = o;
+                let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
+                    continue;
+                };
+                let r = judge_decomposition(pos, &d, &book, params, &delta);
+                if r.valid() > best.valid() {
+                    best = r;
+                    pick = o;
+                }
+            }
+            choice[i] = pick;
+        }
+        if choice.iter().any(|&c| c != 0) {
+            dec = dec.with_choice(pos, mesh.triangles(), &topo, &choice)?;
+            best = judge_decomposition(pos, &dec, &book, params, &delta);
+        }
+    }
+    Ok(report(mesh, dec, best, precision, params))
+}
+
+struct Outcome {
+    state: Vec<EdgeState>,
+    level: u32,
+    recovered: Option<Recovered>,
+    /// Judged as an anonymous seal.
+    anonymous: bool,
+    symmetric: usize,
+    /// No header at the best level although most boxes were decidable.
+    wrong_key: bool,
+    /// Share of edges whose box fits one cell at the best level.
+    decidable_share: f64,
+}
+
+impl Outcome {
+    fn valid(&self) -> usize {
+        self.state
+            .iter()
+            .filter(|&&s| s == EdgeState::Valid)
+            .count()
+    }
+}
+
+fn judge_decomposition(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    book: &KeyedBook,
+    params: &Params,
+    delta: &(impl Fn(u32) -> f64 + Sync),
+) -> Outcome {
+    let (tri_comp, signs) = orientations(pos, dec, delta);
+    let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
+    let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
+    let scale = |e: &CoarseEdge| {
+        let c = tri_comp[e.tris[0] as usize] as usize;
+        (lambda[c], scale_window(counts[c]))
+    };
+    let plus = candidates(
+        pos,
+        &dec.edges,
+        &|e| if sign_of(e) < 0 { -1.0 } else { 1.0 },
+        &scale,
+        book,
+        params,
+        delta,
+    );
+    // Components whose orientation is not decided: the other sign too.
+    let ambiguous = signs.contains(&0);
+    let minus = ambiguous.then(|| {
+        candidates(
+            pos,
+            &dec.edges,
+            &|e| if sign_of(e) > 0 { 1.0 } else { -1.0 },
+            &scale,
+            book,
+            params,
+            delta,
+        )
+    });
+    let sets: Vec<&Candidates> = std::iter::once(&plus).chain(minus.as_ref()).collect();
+
+    // The level: among those under which a keyed sample of cell values agrees
+    // best, the first whose votes decode to a header with a valid MAC that
+    // names that level (symmetric meshes agree at every level: congruent edges
+    // share code books, so agreement alone cannot tell).
+    let mut scored: Vec<(u32, u32)> = (0..LEVELS)
+        .map(|k| {
+            (
+                level_score(&votes(&sets, book, k, LEVEL_SAMPLE), book.bits),
+                k,
+            )
+        })
+        .filter(|s| s.0 > 0)
+        .collect();
+    scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    let n = dec.edges.len();
+    let mut level = scored.first().map_or(0, |s| s.1);
+    let mut found = None;
+    let mut decidable_share = 0.0;
+    for &(_, k) in scored.iter().take(LEVEL_TRIES) {
+        let all_votes = votes(&sets, book, k, usize::MAX);
+        if k == level {
+            decidable_share = all_votes.len() as f64 / (sets.len() * n).max(1) as f64;
+        }
+        if let Some(rec) = decode(&all_votes, book).filter(|r| r.header.level == k) {
+            level = k;
+            found = Some(rec);
+            break;
+        }
+    }
+    let anonymous = found.is_none();
+    if anonymous {
+        // No header at any level: an anonymous seal (small or symmetric mesh)?
+        let (hits, k) = (0..LEVELS)
+            .map(|k| (anonymous_hits(&sets, book, k, LEVEL_SAMPLE), k))
+            .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
+            .unwrap_or((0, 0));
+        let sampled = (n / (n / LEVEL_SAMPLE).max(1)).max(1);
+        if hits * 4 < sampled {
+            // Nothing to judge against: every edge undecidable when the boxes
+            // are too large to read, otherwise this key never sealed this mesh.
+            let wrong_key = decidable_share >= 0.5;
+            let s = if wrong_key {
+                EdgeState::Invalid
+            } else {
+                EdgeState::Undecidable
+            };
+            return Outcome {
+                state: vec![s; n],
+                level,
+                recovered: None,
+                anonymous: false,
+                symmetric: plus.symmetric,
+                wrong_key,
+                decidable_share,
+            };
+        }
+        level = k;
+    }
+    let expect = match &found {
+        Some(rec) => Expect::Header(rec),
+        None => Expect::Anonymous,
+    };
+    let mut state = judge(&plus, book, level, &expect).state;
+    if let Some(minus) = &minus {
+        // Per undecided component, the orientation with more valid edges.
+        let other = judge(minus, book, level, &expect).state;
+        let k = signs.len();
+        let mut score = vec![(0i64, 0i64); k];
+        for (i, e) in dec.edges.iter().enumerate() {
+            let c = tri_comp[e.tris[0] as usize] as usize;
+            score[c].0 += (state[i] == EdgeState::Valid) as i64;
+            score[c].1 += (other[i] == EdgeState::Valid) as i64;
+        }
+        for (i, e) in dec.edges.iter().enumerate() {
+            let c = tri_comp[e.tris[0] as usize] as usize;
+            if signs[c] == 0 && score[c].1 > score[c].0 {
+                state[i] = other[i];
+            }
+        }
+    }
+    Outcome {
+        state,
+        level,
+        recovered: found,
+        anonymous,
+        symmetric: plus.symmetric,
+        wrong_key: false,
+        decidable_share,
+    }
+}
+
+fn report(
+    mesh: &Mesh,
+    dec: Decomposition,
+    out: Outcome,
+    precision: Precision,
+    params: &Params,
+) -> Report {
+    let mut structure_changes = Vec::new();
+    let mut sealed = None;
+    let mut identity = None;
+    let mut payload = None;
+    let mut payload_damaged = false;
+    let mut reasons: Vec<String> = Vec::new();
+    if let Some(rec) = &out.recovered {
+        let h = &rec.header;
+        identity = Some(h.id);
+        sealed = Some(SealedMode {
+            precision: h.precision,
+            translation_budget: h.budget_diagonals,
+            level: h.level,
+            components: h.components,
+            coarse_edges: h.coarse_edges,
+        });
+        let comps = dec.components.min(0xffff) as u32;
+        if comps < h.components {
+            structure_changes.push(StructureChange::ComponentsRemoved);
+        } else if comps > h.components {
+            structure_changes.push(StructureChange::ComponentsAdded);
+        } else if dec.edges.len() as u32 != h.coarse_edges {
+            structure_changes.push(StructureChange::EdgesChanged);
+        }
+        if h.level != out.level {
+            reasons.push(format!(
+                "the seal records cell level {} but its cells read at level {}",
+                h.level, out.level
+            ));
+        }
+        if h.payload_len > 0 {
+            payload = rec.payload.clone();
+            payload_damaged = payload.is_none();
+        }
+        if !structure_changes.is_empty() {
+            reasons.push(format!(
+                "the seal recorded {} component(s) and {} coarse edges, the mesh has {} and {}",
+                h.components,
+                h.coarse_edges,
+                dec.components,
+                dec.edges.len()
+            ));
+        }
+        if payload_damaged {
+            reasons.push("the payload could not be recovered intact".into());
+        }
+    }
+    let edge_state = out.state;
+    let vertex_state = super::vertex_states(mesh.vertex_count(), &dec.edges, &edge_state);
+    let mut verdict = super::verdict_of(&edge_state);
+    let undecidable_edges = edge_state
+        .iter()
+        .filter(|&&s| s == EdgeState::Undecidable)
+        .count();
+    if out.wrong_key {
+        reasons.push("not sealed with this key, or sealed with other settings".into());
+    }
+    if verdict == Verdict::Indeterminate {
+        let sealed_for = sealed.map(|s| s.precision);
+        reasons.push(indeterminate_reason(
+            undecidable_edges,
+            precision,
+            sealed_for,
+        ));
+    }
+    if out.anonymous {
+        reasons.push(
+            "anonymous seal (the mesh is too small or too symmetric to carry an identity): no \
+             identity, payload or structure record to compare"
+                .into(),
+        );
+    }
+    if verdict == Verdict::Authentic
+        && (!structure_changes.is_empty()
+            || payload_damaged
+            || (out.recovered.is_none() && !out.anonymous))
+    {
+        verdict = Verdict::Tampered;
+    }
+    let regions = super::regions(mesh, &vertex_state);
+    let _ = out.decidable_share;
+    Report {
+        authentic: verdict == Verdict::Authentic,
+        verdict,
+        reason: (!reasons.is_empty()).then(|| reasons.join("; ")),
+        scheme: params.scheme,
+        primitives: params.primitives,
+        precision,
+        vertex_valid: vertex_state
+            .iter()
+            .map(|&s| s == EdgeState::Valid)
+            .collect(),
+        edge_valid: edge_state.iter().map(|&s| s == EdgeState::Valid).collect(),
+        edges: dec.edges,
+        edge_state,
+        vertex_state,
+        undecidable_edges,
+        symmetric_edges: out.symmetric,
+        step_level: out.level,
+        steps: crate::report::Steps {
+            theta_deg: 0.0,
+            r: crate::codebook::cell_size(out.level),
+            phi_deg: 0.0,
+        },
+        edges_needing_tolerance: 0,
+        edges_without_phi: 0,
+        regions,
+        identity,
+        sealed,
+        payload,
+        payload_damaged,
+        structure_changes,
+        likely_wrong_key: out.wrong_key,
+    }
+}
+
+fn indeterminate_reason(n: usize, stored: Precision, sealed_for: Option<Precision>) -> String {
+    let mut s = format!(
+        "{n} coarse edge(s) are undecidable: this copy's coordinates (stored as {}) are too coarse \
+         at this position to carry the seal",
+        stored.name()
+    );
+    match (stored, sealed_for) {
+        (Precision::Digits(d), Some(p)) if p != stored => s.push_str(&format!(
+            "; the mesh looks rounded to {d} significant digits but was sealed for {}: re-save it \
+             with 9 digits or binary, or seal for digits:{d}",
+            p.name()
+        )),
+        _ => s.push_str(
+            " (it may have been moved beyond the seal's translation budget, or stored at a lower \
+             precision than it was sealed for)",
+        ),
+    }
+    s
+}

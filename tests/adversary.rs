@@ -1,0 +1,478 @@
+//! The keyless adversary: the algorithm and every parameter public, sealed
+//! meshes in hand (the same key), no key, no verification oracle. Each attack
+//! class is applied to a sparse keyed-independent random subset of coarse
+//! edges of every test mesh (so the seal's header still decodes from the
+//! rest), and the share of attacked edges that stay *valid* is the escape
+//! rate. Required (the forgery issue): at most 2/M^2 per class, M = 32.
+//!
+//! `cargo test --release --test adversary -- --nocapture` prints the figures.
+
+mod common;
+use common::*;
+use glam::DVec3;
+use meshseal::frame::{edge_frames, orientations, EdgeFrame};
+use meshseal::*;
+
+const M2: f64 = 1024.0;
+
+fn keys() -> KeySet {
+    KeySet::from_secret([0x5e; 32])
+}
+
+fn sealed_meshes() -> Vec<(String, Mesh)> {
+    let mut out = Vec::new();
+    let mut all = shared_meshes();
+    all.push(("icosphere_6".into(), shapes::icosphere(6, 0.05, 11)));
+    for (name, mesh) in all {
+        let mut s = mesh.clone();
+        let opts = SealOptions {
+            payload: vec![],
+            identity: Some(0xadc0_ffee),
+        };
+        seal_with(&mut s, &keys(), &Params::default(), &opts).unwrap();
+        out.push((name, s));
+    }
+    out
+}
+
+/// The canonical frame of each coarse edge of a sealed mesh, as any verifier
+/// (and so any attacker) computes it from public facts.
+fn frames(mesh: &Mesh) -> (Decomposition, Vec<EdgeFrame>) {
+    let dec = decompose(mesh).unwrap();
+    let pos = mesh.positions();
+    let (comp, sign) = orientations(pos, &dec, &|_| 0.0);
+    let f = dec
+        .edges
+        .iter()
+        .map(|e| {
+            let s = if sign[comp[e.tris[0] as usize] as usize] < 0 {
+                -1.0
+            } else {
+                1.0
+            };
+            let mut v = Vec::new();
+            edge_frames(pos, e, s, &|_| 0.0, &mut v);
+            v[0]
+        })
+        .collect();
+    (dec, f)
+}
+
+fn with_positions(mesh: &Mesh, pos: Vec<[f64; 3]>) -> Mesh {
+    let mut m = mesh.clone();
+    let stored = pos.iter().map(|p| p.map(|x| x as f32 as f64)).collect();
+    m.set_positions(stored, Precision::F32).unwrap();
+    m
+}
+
+/// Apply `attack` to about `share` of the coarse edges (random, fixed seed):
+/// it returns the new odd-vertex position, or None to leave the edge alone.
+/// Returns (attacked edges, attacked edges still valid).
+fn odd_attack(
+    mesh: &Mesh,
+    seed: u64,
+    share: f64,
+    attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
+) -> (usize, usize) {
+    let (dec, fr) = frames(mesh);
+    let mut r = rng(seed);
+    let mut pos = mesh.positions().to_vec();
+    let mut attacked = Vec::new();
+    for (e, f) in dec.edges.iter().zip(&fr) {
+        if unit(&mut r) >= share {
+            continue;
+        }
+        if let Some(p) = attack(e, f, &mut r) {
+            let q = p.to_array().map(|x| x as f32 as f64);
+            if q != pos[e.odd as usize] {
+                pos[e.odd as usize] = q;
+                attacked.push(e.odd);
+            }
+        }
+    }
+    let report = verify(&with_positions(mesh, pos), &keys(), &Params::default()).unwrap();
+    assert!(!report.authentic || attacked.is_empty());
+    let state_of_odd: std::collections::HashMap<u32, EdgeState> = report
+        .edges
+        .iter()
+        .zip(&report.edge_state)
+        .map(|(e, &s)| (e.odd, s))
+        .collect();
+    let escaped = attacked
+        .iter()
+        .filter(|o| state_of_odd[o] == EdgeState::Valid)
+        .count();
+    (attacked.len(), escaped)
+}
+
+fn coefficient(f: &EdgeFrame, mesh: &Mesh, e: &CoarseEdge) -> DVec3 {
+    DVec3::from_array(mesh.positions()[e.odd as usize]) - f.mid
+}
+
+/// Rotation of v about unit axis k by angle t (Rodrigues).
+fn rotate(v: DVec3, k: DVec3, t: f64) -> DVec3 {
+    v * t.cos() + k.cross(v) * t.sin() + k * k.dot(v) * (1.0 - t.cos())
+}
+
+/// The mean of the incident coarse triangles' winding normals (what the
+/// paper's phi used), orthogonalised to e.
+fn mean_normal(mesh: &Mesh, e: &CoarseEdge, ehat: DVec3) -> DVec3 {
+    let p = |v: u32| DVec3::from_array(mesh.positions()[v as usize]);
+    let mut n = DVec3::ZERO;
+    for k in 0..2 {
+        if e.opp[k] == u32::MAX {
+            continue;
+        }
+        let (u, w) = if k == 0 { (e.a, e.b) } else { (e.b, e.a) };
+        n += (p(w) - p(u)).cross(p(e.opp[k]) - p(u)).normalize_or_zero();
+    }
+    (n - ehat * n.dot(ehat)).normalize_or_zero()
+}
+
+type Attack =
+    Box<dyn Fn(&Mesh, &CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>>;
+
+fn attack_classes() -> Vec<(&'static str, Attack)> {
+    let ehat = |m: &Mesh, e: &CoarseEdge| {
+        let p = |v: u32| DVec3::from_array(m.positions()[v as usize]);
+        (p(e.b) - p(e.a)).normalize()
+    };
+    vec![
+        (
+            "negate c",
+            Box::new(move |m, e, f, _| Some(f.mid - coefficient(f, m, e))),
+        ),
+        (
+            "mirror c across the plane normal to e",
+            Box::new(move |m, e, f, _| {
+                let c = coefficient(f, m, e);
+                let d = ehat(m, e);
+                Some(f.mid + c - d * (2.0 * c.dot(d)))
+            }),
+        ),
+        (
+            "mirror c across the plane of e and the mean coarse normal",
+            Box::new(move |m, e, f, _| {
+                let c = coefficient(f, m, e);
+                let d = ehat(m, e);
+                let n = mean_normal(m, e, d);
+                let b = d.cross(n);
+                Some(f.mid + c - b * (2.0 * c.dot(b)))
+            }),
+        ),
+        (
+            "mirror c across a random plane through e",
+            Box::new(move |m, e, f, r| {
+                let c = coefficient(f, m, e);
+                let d = ehat(m, e);
+                let n = rotate(mean_normal(m, e, d), d, unit(r) * std::f64::consts::PI);
+                let b = d.cross(n);
+                Some(f.mid + c - b * (2.0 * c.dot(b)))
+            }),
+        ),
+        (
+            "rotate c about e by 90 deg",
+            Box::new(move |m, e, f, _| {
+                Some(
+                    f.mid
+                        + rotate(
+                            coefficient(f, m, e),
+                            ehat(m, e),
+                            std::f64::consts::FRAC_PI_2,
+                        ),
+                )
+            }),
+        ),
+        (
+            "rotate c about e by a random angle",
+            Box::new(move |m, e, f, r| {
+                let t = 0.1 + unit(r) * (2.0 * std::f64::consts::PI - 0.2);
+                Some(f.mid + rotate(coefficient(f, m, e), ehat(m, e), t))
+            }),
+        ),
+        (
+            "rotate c about the frame normal by 180 deg",
+            Box::new(move |m, e, f, _| {
+                Some(f.mid + rotate(coefficient(f, m, e), f.axes[1], std::f64::consts::PI))
+            }),
+        ),
+        (
+            "shift one coordinate by 1..4 public cells",
+            Box::new(move |m, e, f, r| {
+                // Every cell size a level can have is public: try one of the
+                // sizes near this mesh's (the attacker does not know which).
+                let level = below(r, 40) as u32;
+                let step = meshseal::codebook::cell_size(level) * (1 + below(r, 4)) as f64;
+                let mut u = f.coords(DVec3::from_array(m.positions()[e.odd as usize]));
+                let k = below(r, 3);
+                u[k] += if unit(r) < 0.5 { step } else { -step };
+                Some(f.position(u))
+            }),
+        ),
+        (
+            "scale c by a public ratio (r one paper step)",
+            Box::new(move |m, e, f, _| {
+                let c = coefficient(f, m, e);
+                let r = c.length() / f.l;
+                Some(f.mid + c * ((r + Params::paper().step_r) / r))
+            }),
+        ),
+        (
+            "turn c in its (c, e) plane by the paper's theta step",
+            Box::new(move |m, e, f, _| {
+                let c = coefficient(f, m, e);
+                let d = ehat(m, e);
+                let axis = c.cross(d).normalize_or_zero();
+                Some(f.mid + rotate(c, axis, Params::paper().step_theta()))
+            }),
+        ),
+        (
+            "flatten c onto e (switch the frame's normal part off)",
+            Box::new(move |m, e, f, _| {
+                let c = coefficient(f, m, e);
+                let d = ehat(m, e);
+                Some(f.mid + d * c.dot(d))
+            }),
+        ),
+        (
+            "random move of 1e-2..1e-1 L",
+            Box::new(move |m, e, f, r| {
+                let dir = DVec3::new(unit(r) - 0.5, unit(r) - 0.5, unit(r) - 0.5).normalize();
+                let amount = f.l * 10f64.powf(-2.0 + unit(r));
+                Some(DVec3::from_array(m.positions()[e.odd as usize]) + dir * amount)
+            }),
+        ),
+    ]
+}
+
+#[test]
+fn symmetric_moves_shifts_and_random_moves_escape_at_most_2_over_m2() {
+    let meshes = sealed_meshes();
+    let mut worst = 0.0f64;
+    for (ci, (name, attack)) in attack_classes().into_iter().enumerate() {
+        let (mut n, mut esc) = (0, 0);
+        for (mi, (_, mesh)) in meshes.iter().enumerate() {
+            let (a, e) = odd_attack(mesh, 1000 * ci as u64 + mi as u64, 0.15, &|e, f, r| {
+                attack(mesh, e, f, r)
+            });
+            n += a;
+            esc += e;
+        }
+        let rate = esc as f64 / n.max(1) as f64;
+        println!(
+            "{name:<58} attacked {n:>6} escaped {esc:>4} rate {rate:.2e} ({:.2} / M^2)",
+            rate * M2
+        );
+        assert!(n >= 5000, "{name}: only {n} attacked edges");
+        worst = worst.max(rate);
+        assert!(
+            rate <= 2.0 / M2,
+            "{name}: {esc} of {n} attacked edges stay valid ({rate:.2e} > 2/M^2)"
+        );
+    }
+    println!("worst class: {:.2} / M^2", worst * M2);
+}
+
+/// Copy each attacked edge's frame-relative coefficient from another edge:
+/// the one with the nearest public descriptor in the same mesh, or the same
+/// edge of another seal of the same mesh with the same key (two versions).
+#[test]
+fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
+    let meshes = sealed_meshes();
+    let (mut n_in, mut esc_in, mut n_x, mut esc_x) = (0, 0, 0, 0);
+    for (mi, (name, mesh)) in meshes.iter().enumerate() {
+        let (dec, fr) = frames(mesh);
+        // Nearest public descriptor: sort by the features, pair neighbours.
+        let mut order: Vec<usize> = (0..fr.len()).collect();
+        let key = |i: usize| {
+            let f = &fr[i];
+            (0..f.feature_count)
+                .map(|j| (f.features[j] * 1e4).round() as i64)
+                .collect::<Vec<_>>()
+        };
+        order.sort_by_key(|&i| key(i));
+        let mut donor = vec![usize::MAX; fr.len()];
+        for w in order.windows(2) {
+            donor[w[1]] = w[0];
+        }
+        let index: std::collections::HashMap<u32, usize> = dec
+            .edges
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (e.odd, i))
+            .collect();
+        let (a, e) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
+            let i = index[&edge.odd];
+            let d = donor[i];
+            (d != usize::MAX).then(|| {
+                let u = fr[d].coords(DVec3::from_array(
+                    mesh.positions()[dec.edges[d].odd as usize],
+                ));
+                f.position(u)
+            })
+        });
+        n_in += a;
+        esc_in += e;
+        // A second seal (another identity) of the same original geometry.
+        let mut other = mesh.clone();
+        let opts = SealOptions {
+            payload: vec![],
+            identity: Some(0x0bad_f00d),
+        };
+        seal_with(&mut other, &keys(), &Params::default(), &opts).unwrap();
+        let (a, e) = odd_attack(mesh, 99 + mi as u64, 0.15, &|edge, _f, _| {
+            Some(DVec3::from_array(other.positions()[edge.odd as usize]))
+        });
+        n_x += a;
+        esc_x += e;
+        println!("{name}: nearest-descriptor donors {a} edges");
+    }
+    let (r_in, r_x) = (esc_in as f64 / n_in as f64, esc_x as f64 / n_x as f64);
+    println!(
+        "copy from the nearest-descriptor edge: {esc_in} of {n_in} ({:.2} / M^2)",
+        r_in * M2
+    );
+    println!(
+        "copy from another seal (same key): {esc_x} of {n_x} ({:.2} / M^2)",
+        r_x * M2
+    );
+    assert!(n_in >= 5000 && n_x >= 5000);
+    assert!(r_in <= 2.0 / M2 && r_x <= 2.0 / M2, "{r_in:.2e} {r_x:.2e}");
+}
+
+/// Move even vertices and fix up every coefficient whose frame they touch so
+/// that its frame-relative coordinates stay as sealed.
+#[test]
+fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
+    let meshes = sealed_meshes();
+    let (mut n, mut esc) = (0usize, 0usize);
+    for (mi, (_, mesh)) in meshes.iter().enumerate() {
+        let (dec, fr) = frames(mesh);
+        let mut r = rng(500 + mi as u64);
+        let pos0 = mesh.positions().to_vec();
+        let mut pos = pos0.clone();
+        // Edges whose frame reads each even vertex.
+        let mut touching: Vec<Vec<usize>> = vec![Vec::new(); pos.len()];
+        for (i, e) in dec.edges.iter().enumerate() {
+            for v in [e.a, e.b, e.opp[0], e.opp[1]] {
+                if v != u32::MAX {
+                    touching[v as usize].push(i);
+                }
+            }
+        }
+        // Sparse even vertices, no two sharing an edge's frame.
+        let mut used = vec![false; dec.edges.len()];
+        let mut moved = Vec::new();
+        for v in 0..pos.len() {
+            if !dec.is_even[v] || unit(&mut r) > 0.03 || touching[v].iter().any(|&i| used[i]) {
+                continue;
+            }
+            let l = fr[touching[v][0]].l;
+            let dir =
+                DVec3::new(unit(&mut r) - 0.5, unit(&mut r) - 0.5, unit(&mut r) - 0.5).normalize();
+            let amount = l * 10f64.powf(-3.0 + 2.0 * unit(&mut r));
+            pos[v] = (DVec3::from_array(pos[v]) + dir * amount).to_array();
+            for &i in &touching[v] {
+                used[i] = true;
+            }
+            moved.push(v);
+        }
+        // Fix up: the attacker recomputes the frames and puts every affected
+        // coefficient back at its sealed coordinates.
+        let moved_mesh = with_positions(mesh, pos.clone());
+        let (_, fr2) = frames(&moved_mesh);
+        let mut fixed = moved_mesh.positions().to_vec();
+        let mut attacked = Vec::new();
+        for &v in &moved {
+            for &i in &touching[v] {
+                let e = &dec.edges[i];
+                let u = fr[i].coords(DVec3::from_array(pos0[e.odd as usize]));
+                fixed[e.odd as usize] = fr2[i].position(u).to_array();
+                attacked.push(e.odd);
+            }
+        }
+        let report = verify(&with_positions(mesh, fixed), &keys(), &Params::default()).unwrap();
+        let state: std::collections::HashMap<u32, EdgeState> = report
+            .edges
+            .iter()
+            .zip(&report.edge_state)
+            .map(|(e, &s)| (e.odd, s))
+            .collect();
+        n += attacked.len();
+        esc += attacked
+            .iter()
+            .filter(|o| state[o] == EdgeState::Valid)
+            .count();
+    }
+    let rate = esc as f64 / n as f64;
+    println!("even vertices moved 1e-3..1e-1 L, odd ones fixed up: {esc} of {n} edges valid ({:.2} / M^2)", rate * M2);
+    assert!(n >= 5000, "only {n} edges");
+    assert!(rate <= 2.0 / M2, "{rate:.2e}");
+}
+
+#[test]
+fn mirror_images_and_laundering_far_away_are_never_authentic() {
+    let p = Params::default();
+    for (name, mesh) in sealed_meshes().into_iter().take(4) {
+        // A mirror image (x -> -x, faces re-wound) is another object.
+        let mirrored_pos: Vec<[f64; 3]> = mesh
+            .positions()
+            .iter()
+            .map(|p| [-p[0], p[1], p[2]])
+            .collect();
+        let rewound: Vec<[u32; 3]> = mesh
+            .triangles()
+            .iter()
+            .map(|t| [t[0], t[2], t[1]])
+            .collect();
+        let mirror = Mesh::new(mirrored_pos, rewound.clone(), Precision::F32).unwrap();
+        let r = verify(&mirror, &keys(), &p).unwrap();
+        assert!(!r.authentic, "{name}: mirror image authentic");
+        // Re-winding every face changes no position: authentic.
+        let same = Mesh::new(mesh.positions().to_vec(), rewound, Precision::F32).unwrap();
+        assert!(
+            verify(&same, &keys(), &p).unwrap().authentic,
+            "{name}: re-wound not authentic"
+        );
+        // Laundering: tampered (every odd vertex moved 5% of L) or never
+        // sealed, then moved 10, 100, 1000 diagonals away, f32 and f64.
+        let (dec, fr) = frames(&mesh);
+        let mut r0 = rng(3);
+        let mut tampered = mesh.positions().to_vec();
+        for (e, f) in dec.edges.iter().zip(&fr) {
+            let dir = DVec3::new(
+                unit(&mut r0) - 0.5,
+                unit(&mut r0) - 0.5,
+                unit(&mut r0) - 0.5,
+            )
+            .normalize();
+            tampered[e.odd as usize] =
+                (DVec3::from_array(tampered[e.odd as usize]) + dir * 0.05 * f.l).to_array();
+        }
+        let tampered = with_positions(&mesh, tampered);
+        let unsealed = shared_mesh(&name).unwrap_or_else(|| shapes::icosphere(6, 0.05, 11));
+        for (what, m) in [("tampered", &tampered), ("never sealed", &unsealed)] {
+            for d in [10.0, 100.0, 1000.0] {
+                for prec in [Precision::F32, Precision::F64] {
+                    let t = d * m.diagonal();
+                    let moved = transform(
+                        m,
+                        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                        1.0,
+                        [t * 0.6, t * 0.64, t * 0.48],
+                        prec,
+                    );
+                    let r = verify(&moved, &keys(), &p).unwrap();
+                    println!(
+                        "{name}: {what} moved {d} diagonals ({prec:?}): {:?}",
+                        r.verdict
+                    );
+                    assert!(
+                        !r.authentic,
+                        "{name}: {what} at {d} diagonals ({prec:?}) authentic"
+                    );
+                }
+            }
+        }
+    }
+}
