@@ -333,9 +333,11 @@ impl EdgeBook {
     }
 
     /// The point of a valid cell nearest to `u`, at least `margin` cells inside
-    /// it, within the ball |u| <= U_CAP; `skip` cells are passed over (a cell
-    /// whose placement failed after rounding). Cells are visited by increasing
-    /// distance, so the first hit of each distance shell is the nearest.
+    /// it, within the ball |u| <= U_CAP, for which `fits` holds; `skip` cells
+    /// are passed over (a cell whose placement failed after rounding). Cells are
+    /// visited by increasing distance, so the first hit of each distance shell
+    /// is the nearest. `fixed_z`: a flat frame (the third coordinate is fixed
+    /// and the second is a length).
     pub fn nearest_valid(
         &self,
         book: &KeyedBook,
@@ -344,6 +346,7 @@ impl EdgeBook {
         margin: f64,
         skip: &[[i64; 3]],
         fixed_z: bool,
+        fits: &dyn Fn([f64; 3]) -> bool,
     ) -> Option<([f64; 3], [i64; 3])> {
         // Start from u pulled inside the cap.
         let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
@@ -408,7 +411,8 @@ impl EdgeBook {
                         if norm2 > U_CAP * U_CAP {
                             continue;
                         }
-                        if self.value(book, c) == self.carried(expected) {
+                        // `fits`: the box of the new coefficient stays decidable.
+                        if self.value(book, c) == self.carried(expected) && fits(p) {
                             best = Some((d2, p, c));
                         }
                     }

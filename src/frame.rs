@@ -56,6 +56,11 @@ pub struct EdgeFrame {
     pub u: [f64; 3],
     /// Half-widths of the box that holds the exact coordinates.
     pub err: [f64; 3],
+    /// The same half-widths for another coefficient u in this frame:
+    /// `err_base + |u| err_axis[k] + |u_k| err_length` (see [`EdgeFrame::err_at`]).
+    pub err_base: f64,
+    pub err_axis: [f64; 3],
+    pub err_length: f64,
     /// Conditioning: the largest half-width of the box, in units of L, when
     /// every vertex may be off by L (first order). Similarity-invariant, so
     /// the seal and the verifier agree on it; it scales the edge's cells.
@@ -74,13 +79,28 @@ pub struct EdgeFrame {
 pub const FLAT_Z: f64 = 3.3;
 /// A triangle whose normal direction error exceeds this many times the relative
 /// vertex error has no usable normal: its edges get a flat frame.
-pub const FLAT_CONDITION: f64 = 1e3;
+pub const FLAT_CONDITION: f64 = 100.0;
 
 impl EdgeFrame {
     /// The position of the odd vertex whose coordinates are `u`.
     pub fn position(&self, u: [f64; 3]) -> DVec3 {
         let z = if self.flat { 0.0 } else { u[2] };
         self.mid + (self.axes[0] * u[0] + self.axes[1] * u[1] + self.axes[2] * z) * self.l
+    }
+
+    /// The half-widths of the box of coefficient `u` under this frame's vertex errors.
+    pub fn err_at(&self, u: [f64; 3]) -> [f64; 3] {
+        let z = if self.flat { 0.0 } else { u[2] };
+        let norm = (u[0] * u[0] + u[1] * u[1] + z * z).sqrt();
+        let mut e = [0.0; 3];
+        for k in 0..3 {
+            e[k] = if self.flat && k == 2 {
+                0.0
+            } else {
+                self.err_base + norm * self.err_axis[k] + u[k].abs() * self.err_length
+            };
+        }
+        e
     }
 
     /// Coordinates of an odd-vertex position (no error bound).
@@ -272,6 +292,21 @@ pub fn edge_frames(
                 [e, main.n, e.cross(main.n)]
             };
             let err = box_err(main, dc, l, dl, &axes, None, flat);
+            let (err_base, err_axis, err_length) = {
+                let elen = (main.s1.0 - main.s0.0).length();
+                let e_err = dir_err(elen, main.s0.1 + main.s1.1);
+                let ae = if flat {
+                    [e_err, e_err, 0.0]
+                } else {
+                    [e_err, main.n_err, e_err + main.n_err]
+                };
+                let l_lo = l - dl;
+                if l_lo > 0.0 {
+                    (dc / l_lo, ae.map(|a| a.min(2.0) * l / l_lo), dl / l_lo)
+                } else {
+                    (f64::INFINITY, [f64::INFINITY; 3], f64::INFINITY)
+                }
+            };
             let kappa = box_err(
                 main_u,
                 2.0 * KAPPA_PROBE * l0,
@@ -327,6 +362,9 @@ pub fn edge_frames(
                 l,
                 u,
                 err,
+                err_base,
+                err_axis,
+                err_length,
                 kappa,
                 features,
                 feature_err,

@@ -45,7 +45,14 @@ fn zero_false_alarms_under_random_similarities_stored_in_f32() {
         let mut needing = 0;
         for t in 0..trials() {
             let (shuffled, _) = shuffle(&sealed, t);
-            let moved = random_similarity(&shuffled, 1000 + t, 0.01, 100.0, 10.0, Precision::F32);
+            let moved = random_similarity(
+                &shuffled,
+                1000 + t,
+                0.01,
+                100.0,
+                p.translation_budget,
+                Precision::F32,
+            );
             let r = verify(&moved, &key(), &p).unwrap();
             assert!(
                 r.authentic,

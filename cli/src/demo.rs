@@ -200,7 +200,7 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         // A moved vertex can invalidate the coarse edges around it, up to two
         // coarse (four fine) edges away; beyond that a flag is not the attack's.
         let reach = region.radius + 5.0 * edge;
-        let far = if modified.is_empty() {
+        let far = if modified.is_empty() || expect == Expect::NotAuthentic {
             0
         } else {
             report

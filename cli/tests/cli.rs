@@ -489,13 +489,15 @@ fn demo_runs_and_every_row_is_as_expected() {
         .lines()
         .filter(|l| l.ends_with(" yes") || l.ends_with(" NO"))
         .collect();
-    assert_eq!(rows.len(), 5, "{}", r.stdout);
+    assert_eq!(rows.len(), 7, "{}", r.stdout);
     for stem in [
         "1-sealed",
         "2-similarity-shuffle",
         "3-noise",
         "4-deformation",
         "5-smoothing",
+        "6-forgery",
+        "7-unsealed-far",
     ] {
         for suffix in [".ply", "-map.ply", ".png", "-report.json"] {
             assert!(d.join(format!("{stem}{suffix}")).exists(), "{stem}{suffix}");

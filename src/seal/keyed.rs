@@ -25,15 +25,17 @@ use crate::wavelet::v3;
 use glam::DVec3;
 
 /// The seal aims this many cells inside its cell.
-const SEAL_MARGIN: f64 = 0.3;
+const SEAL_MARGIN: f64 = 0.4;
 /// After rounding, the coefficient must still be this many cells inside.
-const ROUNDED_MARGIN: f64 = 0.25;
+const ROUNDED_MARGIN: f64 = 0.35;
 /// The verifier's box at the budget may use this share of the rounded margin.
-const DECIDE: f64 = 0.8;
+const DECIDE: f64 = 0.85;
 /// What the seal reads of one edge before placing it.
 struct EdgeRead {
     /// The exact frame it is placed in.
     frame: EdgeFrame,
+    /// The same frame under the budget's vertex errors (its box model).
+    budget: EdgeFrame,
     desc: u64,
     /// Half octaves of its cells above the level.
     steps: u32,
@@ -61,6 +63,10 @@ fn carriers_per_chunk(
     }
     n
 }
+
+/// How far (in cells) the seal may move a coefficient while the level still
+/// guarantees its box at the budget.
+const REACH: f64 = 10.0;
 
 /// Cells tried per edge before giving up.
 const MAX_CELL_TRIES: usize = 6;
@@ -103,26 +109,60 @@ pub(super) fn seal(
     let factor = params.tolerance_factor * target.unit_roundoff();
     let budget_delta = |v: u32| factor * (v3(pos[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
-    let need = crate::parallel::map(&dec.edges, threads, |e| {
+    // Each edge's exact frame (the one it is placed in) and descriptor key.
+    let read = |e: &CoarseEdge| -> EdgeRead {
         let mut frames = Vec::with_capacity(2);
-        edge_frames(&pos, e, sigma(e), &budget_delta, &mut frames);
-        // Worst over the frames the seal may place in, in cells of this edge's own scale.
-        placeable(&frames)
-            .map(|f| {
-                let j = steps_of(e, f);
-                f.err.into_iter().fold(0.0f64, f64::max) / f64::powf(2.0, j as f64 * 0.5)
-            })
-            .fold(0.0f64, f64::max)
-    });
-    let need = need.into_iter().fold(0.0f64, f64::max);
-    let need_cell = need / (DECIDE * ROUNDED_MARGIN);
+        edge_frames(&pos, e, sigma(e), &|_| 0.0, &mut frames);
+        let f = *placeable(&frames).next().expect("every edge has a frame");
+        let mut at_budget = Vec::with_capacity(2);
+        edge_frames(&pos, e, sigma(e), &budget_delta, &mut at_budget);
+        // The budget frame of the same triangle and kind (worst box when unsure).
+        let budget = at_budget
+            .iter()
+            .filter(|b| b.flat == f.flat && b.axes[0].dot(f.axes[0]) > 0.5)
+            .max_by(|a, b| a.err_base.total_cmp(&b.err_base))
+            .copied()
+            .unwrap_or(f);
+        let mut keys = Vec::with_capacity(1);
+        let n = f.feature_count;
+        let zero = [0.0; crate::frame::FEATURES];
+        book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
+        EdgeRead {
+            frame: f,
+            budget,
+            desc: keys[0],
+            steps: steps_of(e, &f),
+            symmetric: frames.len() > 1,
+        }
+    };
+    let edges = crate::parallel::map(&dec.edges, threads, read);
+    // The level: the finest at which every edge stays decidable anywhere within
+    // the budget even after the seal moved its coefficient (up to REACH cells
+    // further out).
+    let fits_at = |r: &EdgeRead, k: u32| {
+        let cell = cell_size(k + r.steps);
+        let u = r.frame.u;
+        let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt().max(1e-300);
+        let grow = (norm + REACH * cell) / norm;
+        let far = [u[0] * grow, u[1] * grow, u[2] * grow];
+        let limit = DECIDE * ROUNDED_MARGIN * cell;
+        r.budget.err_at(far).iter().all(|&x| x <= limit)
+            && r.budget
+                .err_at([REACH * cell; 3])
+                .iter()
+                .all(|&x| x <= limit)
+    };
     let level = (0..LEVELS)
-        .find(|&k| cell_size(k) >= need_cell)
+        .find(|&k| edges.iter().all(|r| fits_at(r, k)))
         .ok_or_else(|| {
+            let worst = edges
+                .iter()
+                .map(|r| r.budget.err.into_iter().fold(0.0f64, f64::max))
+                .fold(0.0f64, f64::max);
             Error::SealFailed(format!(
                 "the storage grid of {} at this placement is too coarse for any useful seal (a \
-             coefficient's tolerance is {need:.1e} of its edge length): seal at f64, lower the \
-             translation budget, or move the mesh near the origin first",
+                 coefficient's tolerance is {worst:.1e} of its edge length): seal at f64, lower \
+                 the translation budget, or move the mesh near the origin first",
                 target.name()
             ))
         })?;
@@ -144,23 +184,6 @@ pub(super) fn seal(
         coarse_edges: dec.edges.len() as u32,
         payload_len: payload.len() as u32,
     };
-    // Each edge's exact frame (the one it is placed in) and descriptor key.
-    let read = |e: &CoarseEdge| -> EdgeRead {
-        let mut frames = Vec::with_capacity(2);
-        edge_frames(&pos, e, sigma(e), &|_| 0.0, &mut frames);
-        let f = *placeable(&frames).next().expect("every edge has a frame");
-        let mut keys = Vec::with_capacity(1);
-        let n = f.feature_count;
-        let zero = [0.0; crate::frame::FEATURES];
-        book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
-        EdgeRead {
-            frame: f,
-            desc: keys[0],
-            steps: steps_of(e, &f),
-            symmetric: frames.len() > 1,
-        }
-    };
-    let edges = crate::parallel::map(&dec.edges, threads, read);
     let layout = Layout::new(header.payload_len, book.bits);
     // The header needs enough independent carriers per chunk; a mesh too small
     // or too symmetric (congruent edges share descriptors) gets an anonymous seal.
@@ -187,7 +210,11 @@ pub(super) fn seal(
     let place = |i: &usize| -> Result<([f64; 3], bool)> {
         let (e, r) = (&dec.edges[*i], &edges[*i]);
         let eb = book.edge_book(r.desc, level + r.steps, r.frame.flat);
-        place_edge(&r.frame, &eb, &book, expected(r.desc), target).ok_or_else(|| {
+        let fits = |u: [f64; 3]| {
+            let limit = DECIDE * ROUNDED_MARGIN * eb.cell;
+            r.budget.err_at(u).iter().all(|&x| x <= limit)
+        };
+        place_edge(&r.frame, &eb, &book, expected(r.desc), target, &fits).ok_or_else(|| {
             Error::SealFailed(format!(
                 "no placement of odd vertex {} (coarse edge {}-{}) decodes after rounding to {}",
                 e.odd,
@@ -276,10 +303,11 @@ fn place_edge(
     book: &KeyedBook,
     expected: u32,
     target: crate::params::Precision,
+    fits: &dyn Fn([f64; 3]) -> bool,
 ) -> Option<([f64; 3], bool)> {
     let mut skip: Vec<[i64; 3]> = Vec::new();
     for attempt in 0..MAX_CELL_TRIES {
-        let (u, cell) = eb.nearest_valid(book, f.u, expected, SEAL_MARGIN, &skip, f.flat)?;
+        let (u, cell) = eb.nearest_valid(book, f.u, expected, SEAL_MARGIN, &skip, f.flat, fits)?;
         let p = round3(f.position(u).to_array(), target);
         if decodes(f, eb, p, cell) {
             return Some((p, attempt > 0));

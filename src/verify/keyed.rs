@@ -136,8 +136,13 @@ fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> 
             if c.overflow[i] {
                 continue;
             }
+            // Every stride-th edge: congruent edges share descriptor keys, so a
+            // sample keyed by them could hold all of them or none.
+            if stride > 1 && i as u64 % stride != 0 {
+                continue;
+            }
             for k in c.of(i) {
-                if k.flat || (stride > 1 && (k.slot >> 40) % stride != 0) {
+                if k.flat {
                     continue;
                 }
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
