@@ -33,6 +33,7 @@ pub mod keys;
 pub mod mesh;
 mod parallel;
 pub mod params;
+mod params_text;
 pub mod primitives;
 pub mod quantizer;
 pub mod report;
