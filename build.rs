@@ -26,10 +26,7 @@ fn main() {
     println!("cargo:rerun-if-changed=include/meshseal.h");
     println!("cargo:rerun-if-env-changed=MESHSEAL_UPDATE_HEADER");
 
-    // A deliberate soname: the ABI's major version (0 until 1.0).
-    if env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
-        println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,libmeshseal.so.0");
-    }
+    link_names();
 
     let header = generate(&root);
     let fresh = out_dir.join("meshseal.h");
@@ -47,6 +44,42 @@ fn main() {
     }
 }
 
+/// The ABI's compatibility version: "major.minor" before 1.0 (every 0.x minor
+/// may break the ABI), "major" from 1.0 on.
+fn abi_version() -> String {
+    let major = env::var("CARGO_PKG_VERSION_MAJOR").expect("set by cargo");
+    let minor = env::var("CARGO_PKG_VERSION_MINOR").expect("set by cargo");
+    if major == "0" {
+        format!("0.{minor}")
+    } else {
+        major
+    }
+}
+
+/// The shared library's name as the dynamic loader records it, per target OS:
+/// Linux (and other ELF systems) `libmeshseal.so.<abi>` as soname, macOS
+/// `@rpath/libmeshseal.<abi>.dylib` as install name (with matching compatibility
+/// and current versions). Windows needs nothing: the DLL is `meshseal.dll` and
+/// its import library `meshseal.dll.lib`, and the ABI version is in the file
+/// name a packager gives it.
+fn link_names() {
+    let abi = abi_version();
+    let version = env::var("CARGO_PKG_VERSION").expect("set by cargo");
+    let os = env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
+    let arg = |a: String| println!("cargo:rustc-cdylib-link-arg={a}");
+    match os.as_str() {
+        "linux" | "android" | "freebsd" | "netbsd" | "openbsd" | "dragonfly" | "illumos" => {
+            arg(format!("-Wl,-soname,libmeshseal.so.{abi}"))
+        }
+        "macos" | "ios" => {
+            arg(format!("-Wl,-install_name,@rpath/libmeshseal.{abi}.dylib"));
+            arg(format!("-Wl,-compatibility_version,{abi}"));
+            arg(format!("-Wl,-current_version,{version}"));
+        }
+        _ => {}
+    }
+}
+
 fn generate(root: &std::path::Path) -> String {
     let mut config =
         cbindgen::Config::from_file(root.join("cbindgen.toml")).expect("read cbindgen.toml");
@@ -57,45 +90,60 @@ fn generate(root: &std::path::Path) -> String {
         v("CARGO_PKG_VERSION_PATCH"),
     );
     let version = v("CARGO_PKG_VERSION");
-    let intro = [
-        "@file meshseal.h".to_string(),
-        format!(
-            "@brief C API of meshseal {version}: fragile watermarking for the authentication of"
-        ),
-        "       semi-regular triangle meshes (Wang, Lavoue, Denis & Baskurt, Eurographics 2008)."
-            .into(),
-        String::new(),
-        "Conventions:".into(),
-        "- Fallible functions return an int32_t error code: ::MESHSEAL_OK (0) or a MESHSEAL_E_*"
-            .into(),
-        "  value. The numbers are stable. meshseal_error_name() names a code and".into(),
-        "  meshseal_last_error_message() explains the calling thread's last failure.".into(),
-        "- Handles (meshseal_mesh, meshseal_keys, meshseal_params, meshseal_report) are opaque,"
-            .into(),
-        "  created by the library and owned by the caller, who frees each exactly once with its"
-            .into(),
-        "  *_free function. *_free(NULL) is a no-op. A wrong-type or already freed handle is"
-            .into(),
-        "  rejected with ::MESHSEAL_E_INVALID_HANDLE (unless its address was reused by a new"
-            .into(),
-        "  handle of the same type).".into(),
-        "- Caller buffers are copied in or out during the call; the library keeps no pointer to"
-            .into(),
-        "  them. Capacities are in elements unless stated otherwise. Returned `const char *`"
-            .into(),
-        "  strings are owned by the library.".into(),
-        "- Threads: key sets, parameter sets (once set up) and reports are immutable and may be"
-            .into(),
-        "  shared by any number of threads. A mesh handle must not be used from two threads at"
-            .into(),
-        "  once while one of them seals it. No handle may be freed while another thread uses it."
-            .into(),
-        "  The last error is per thread.".into(),
-        "- Every function catches Rust panics (::MESHSEAL_E_PANIC); none unwinds into C.".into(),
-        "- Versioning: the shared library's soname is libmeshseal.so.0; any incompatible change"
-            .into(),
-        "  of the ABI (including the layout of the plain structs) bumps it.".into(),
-    ];
+    let abi = abi_version();
+    let intro_text = format!(
+        "@file meshseal.h
+@brief C API of meshseal {version}: fragile watermarking for the authentication of
+       semi-regular triangle meshes (Wang, Lavoue, Denis & Baskurt, Eurographics 2008).
+
+Needs C99 or later (stdbool.h, stdint.h, // comments), or C++. Guide: docs/C_API.md.
+
+Conventions:
+- Fallible functions return an int32_t error code: ::MESHSEAL_OK (0) or a MESHSEAL_E_*
+  value. The numbers are stable and grouped: 1-4 a caller bug (NULL_POINTER,
+  INVALID_HANDLE, INVALID_ARGUMENT, BUFFER_TOO_SMALL); 5-16 a problem of the caller's
+  mesh, to show the user (meshseal_error_is_mesh_problem()); 17-18 parameters and keys;
+  19-21 the environment or the seal; 22-23 the CLI only; 99 a meshseal bug (PANIC).
+  meshseal_error_name() names a code and meshseal_last_error_message() explains the
+  calling thread's last failure.
+- Every handle or buffer argument can fail with ::MESHSEAL_E_NULL_POINTER (NULL where
+  not allowed), ::MESHSEAL_E_INVALID_HANDLE (wrong type or freed),
+  ::MESHSEAL_E_INVALID_ARGUMENT (misaligned) or ::MESHSEAL_E_BUFFER_TOO_SMALL; each
+  function's @return lists only its other codes.
+- The last error: every fallible call records its outcome (\"\" on success), except
+  the *_free functions, which leave it alone on success (cleanup before reporting an
+  earlier failure does not erase it), and meshseal_last_error_copy().
+- Handles (meshseal_mesh, meshseal_keys, meshseal_params, meshseal_report) are opaque,
+  created by the library and owned by the caller, who frees each exactly once with its
+  *_free function. *_free(NULL) is a no-op. A wrong-type or already freed handle is
+  rejected with ::MESHSEAL_E_INVALID_HANDLE (unless its address was reused by a new
+  handle of the same type).
+- Copy-out buffers, one convention: (buf, capacity, needed). capacity counts elements
+  (bytes for strings and strided buffers); needed, if not NULL, receives the size the
+  data needs, on success and on ::MESHSEAL_E_BUFFER_TOO_SMALL alike; buf may be NULL
+  only when capacity is 0, so (NULL, 0, &needed) is a size query (it returns
+  ::MESHSEAL_OK when nothing is needed, else ::MESHSEAL_E_BUFFER_TOO_SMALL). Nothing is
+  written unless everything fits (meshseal_last_error_copy() alone truncates).
+- Caller-allocated structs (meshseal_seal_stats, meshseal_report_summary,
+  meshseal_region, meshseal_mesh_info) start with size_t struct_size, which the caller
+  sets to sizeof(the struct); the library writes only the fields that fit, so fields
+  can be appended without an ABI break. struct_size 0 (not set) is refused.
+- Input buffers are copied in during the call; the library keeps no pointer to them.
+  Returned `const char *` strings are owned by the library.
+- Threads: key sets, parameter sets (once set up) and reports are immutable and may be
+  shared by any number of threads. A mesh handle must not be used from two threads at
+  once while one of them seals it. No handle may be freed while another thread uses it.
+  The last error is per thread.
+- Every function catches Rust panics (::MESHSEAL_E_PANIC, the message in the last
+  error); none unwinds into C and none prints on stderr.
+- Diagnostics (not ABI-stable): meshseal_live_handle_count(), and meshseal_test_panic()
+  in test builds only (cargo feature test-panic, declared when MESHSEAL_TEST_PANIC is
+  defined). They may change or go in any release.
+- Versioning: the ABI version is {abi}: the shared library is libmeshseal.so.{abi}
+  (soname) on Linux and @rpath/libmeshseal.{abi}.dylib on macOS; any incompatible
+  change of the ABI bumps it (before 1.0 every minor version may)."
+    );
+    let intro: Vec<&str> = intro_text.lines().collect();
     let body: Vec<String> = intro
         .iter()
         .map(|l| {
@@ -112,13 +160,18 @@ fn generate(root: &std::path::Path) -> String {
         .map(|s| s.parse::<u32>().expect("numeric version"))
         .fold(0, |acc, x| acc * 100 + x);
     config.after_includes = Some(format!(
-        "\n/** Version of the header (compare with meshseal_version_number() at run time). */\n\
+        "\n#if !defined(__cplusplus) && !defined(_MSC_VER) && \\\n    (!defined(__STDC_VERSION__) || __STDC_VERSION__ < 199901L)\n\
+         #error \"meshseal.h needs C99 or later (or C++)\"\n\
+         #endif\n\
+         \n/** Version of the header (compare with meshseal_version_number() at run time). */\n\
          #define MESHSEAL_VERSION_MAJOR {major}\n\
          #define MESHSEAL_VERSION_MINOR {minor}\n\
          #define MESHSEAL_VERSION_PATCH {patch}\n\
          #define MESHSEAL_VERSION_STRING \"{major}.{minor}.{patch}\"\n\
          /** MESHSEAL_VERSION_MAJOR * 10000 + MESHSEAL_VERSION_MINOR * 100 + MESHSEAL_VERSION_PATCH */\n\
-         #define MESHSEAL_VERSION_NUMBER {number}"
+         #define MESHSEAL_VERSION_NUMBER {number}\n\
+         /** The ABI version: the shared library's soname is libmeshseal.so.<this>. */\n\
+         #define MESHSEAL_ABI_VERSION \"{abi}\""
     ));
     let bindings = cbindgen::Builder::new()
         .with_config(config)

@@ -3,10 +3,11 @@
 #   cmake -S c_tests -B build/c_tests [-DMESHSEAL_SANITIZE=ON] [-DMESHSEAL_MESHES=/path/to/meshes]
 #   cmake --build build/c_tests && ctest --test-dir build/c_tests --output-on-failure
 #
-# The library is built by cargo (`cargo build --release`, run here as part of
-# the build unless -DMESHSEAL_CARGO_BUILD=OFF) and staged into the build tree
-# as libmeshseal.so.0 (its soname) + libmeshseal.so and libmeshseal.a.
-# Labels: `c`, `openmesh`, `valgrind` (the C test under valgrind memcheck;
+# The library comes from the repository's top-level CMakeLists.txt
+# (add_subdirectory: cargo builds it, with the cargo feature test-panic that the
+# panic-boundary tests need, into <MESHSEAL_CARGO_TARGET_DIR>/test-panic so that
+# the production build in the target directory is never replaced by it).
+# Labels: `c`, `openmesh`, `valgrind` (the C tests under valgrind memcheck;
 # only without sanitizers): e.g. `ctest -L valgrind` or `ctest -LE valgrind`.
 cmake_minimum_required(VERSION 3.16)
 project(meshseal_c_tests LANGUAGES C CXX)
@@ -19,8 +20,7 @@ if(DEFINED ENV{CARGO_TARGET_DIR} AND NOT "$ENV{CARGO_TARGET_DIR}" STREQUAL "")
 else()
   set(_default_target "${MESHSEAL_REPO}/target")
 endif()
-set(MESHSEAL_CARGO_TARGET_DIR "${_default_target}" CACHE PATH "cargo's target directory")
-option(MESHSEAL_CARGO_BUILD "Run cargo build --release as part of the build" ON)
+set(MESHSEAL_TEST_TARGET_DIR "${_default_target}" CACHE PATH "cargo's target directory (of the CLI; the test library goes to <it>/test-panic)")
 option(MESHSEAL_SANITIZE "Build the tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MESHSEAL_OPENMESH "Build the OpenMesh harness (needs libopenmesh-dev)" ON)
 
@@ -40,43 +40,12 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
-# ---- the library, built by cargo and staged with its soname
-set(_cargo_out "${MESHSEAL_CARGO_TARGET_DIR}/release")
-set(_stage "${CMAKE_BINARY_DIR}/stage/lib")
-set(_staged_so "${_stage}/libmeshseal.so.0")
-set(_staged_a "${_stage}/libmeshseal.a")
-if(MESHSEAL_CARGO_BUILD)
-  find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
-  add_custom_target(meshseal_cargo
-    COMMAND ${CMAKE_COMMAND} -E env CARGO_TARGET_DIR=${MESHSEAL_CARGO_TARGET_DIR}
-            ${CARGO} build --release --lib --manifest-path ${MESHSEAL_REPO}/Cargo.toml
-    BYPRODUCTS "${_cargo_out}/libmeshseal.so" "${_cargo_out}/libmeshseal.a"
-    COMMENT "cargo build --release --lib"
-    USES_TERMINAL)
-endif()
-add_custom_command(OUTPUT "${_staged_so}" "${_staged_a}"
-  COMMAND ${CMAKE_COMMAND} -E make_directory "${_stage}"
-  COMMAND ${CMAKE_COMMAND} -E copy "${_cargo_out}/libmeshseal.so" "${_staged_so}"
-  COMMAND ${CMAKE_COMMAND} -E create_symlink libmeshseal.so.0 "${_stage}/libmeshseal.so"
-  COMMAND ${CMAKE_COMMAND} -E copy "${_cargo_out}/libmeshseal.a" "${_staged_a}"
-  DEPENDS "${_cargo_out}/libmeshseal.so" "${_cargo_out}/libmeshseal.a"
-  COMMENT "Staging libmeshseal.so.0 and libmeshseal.a")
-add_custom_target(meshseal_stage DEPENDS "${_staged_so}" "${_staged_a}")
-if(MESHSEAL_CARGO_BUILD)
-  add_dependencies(meshseal_stage meshseal_cargo)
-endif()
-
+# ---- the library, with meshseal_test_panic()
+set(MESHSEAL_CARGO_TARGET_DIR "${MESHSEAL_TEST_TARGET_DIR}/test-panic" CACHE PATH "" FORCE)
+set(MESHSEAL_CARGO_FEATURES test-panic CACHE STRING "" FORCE)
+add_subdirectory("${MESHSEAL_REPO}" meshseal)
+set(_cargo_out "${MESHSEAL_TEST_TARGET_DIR}/release")
 find_package(Threads REQUIRED)
-add_library(meshseal::meshseal SHARED IMPORTED)
-set_target_properties(meshseal::meshseal PROPERTIES
-  IMPORTED_LOCATION "${_staged_so}"
-  IMPORTED_SONAME "libmeshseal.so.0"
-  INTERFACE_INCLUDE_DIRECTORIES "${MESHSEAL_REPO}/include")
-add_library(meshseal::meshseal_static STATIC IMPORTED)
-set_target_properties(meshseal::meshseal_static PROPERTIES
-  IMPORTED_LOCATION "${_staged_a}"
-  INTERFACE_INCLUDE_DIRECTORIES "${MESHSEAL_REPO}/include"
-  INTERFACE_LINK_LIBRARIES "Threads::Threads;${CMAKE_DL_LIBS};m;rt;util")
 
 # ---- flags
 set(_warn_c -Wall -Wextra -Wpedantic -Werror -Wno-unused-function)
@@ -90,7 +59,7 @@ set(_san_env "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1"
              "RUST_BACKTRACE=0")
 
 function(meshseal_test_target name)
-  add_dependencies(${name} meshseal_stage)
+  target_compile_definitions(${name} PRIVATE MESHSEAL_TEST_PANIC)
   target_compile_options(${name} PRIVATE ${_san_flags})
   target_link_options(${name} PRIVATE ${_san_flags})
 endfunction()
@@ -111,14 +80,32 @@ foreach(kind IN ITEMS shared static)
   set_tests_properties(c_api_${kind} PROPERTIES LABELS "c" ENVIRONMENT "${_san_env}")
 endforeach()
 
-# ---- the C test under valgrind memcheck (not combinable with ASan)
+# ---- the conventions test, in C99 -pedantic (the header's stated standard)
+add_executable(test_conventions test_conventions.c)
+set_target_properties(test_conventions PROPERTIES C_STANDARD 99)
+target_include_directories(test_conventions PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_options(test_conventions PRIVATE ${_warn_c})
+target_link_libraries(test_conventions PRIVATE meshseal::meshseal m)
+meshseal_test_target(test_conventions)
+add_test(NAME c_conventions COMMAND test_conventions)
+set_tests_properties(c_conventions PROPERTIES LABELS "c" ENVIRONMENT "${_san_env}")
+
+# ---- the header refuses C89 with a clear message (it needs C99)
+add_test(NAME header_refuses_c89
+  COMMAND ${CMAKE_C_COMPILER} -std=c89 -pedantic -fsyntax-only -I "${MESHSEAL_REPO}/include"
+          -x c "${CMAKE_CURRENT_SOURCE_DIR}/common/include_header.c")
+set_tests_properties(header_refuses_c89 PROPERTIES LABELS "c" PASS_REGULAR_EXPRESSION "meshseal.h needs C99 or later")
+
+# ---- the C tests under valgrind memcheck (not combinable with ASan)
 find_program(VALGRIND valgrind)
 if(VALGRIND AND NOT MESHSEAL_SANITIZE)
-  add_test(NAME c_api_valgrind
-    COMMAND ${VALGRIND} --tool=memcheck --error-exitcode=1 --leak-check=full
-            --show-leak-kinds=definite,indirect,possible --errors-for-leak-kinds=definite,indirect,possible
-            --track-origins=yes $<TARGET_FILE:test_c_api_shared>)
-  set_tests_properties(c_api_valgrind PROPERTIES LABELS "valgrind" ENVIRONMENT "RUST_BACKTRACE=0")
+  foreach(t IN ITEMS test_c_api_shared test_conventions)
+    add_test(NAME ${t}_valgrind
+      COMMAND ${VALGRIND} --tool=memcheck --error-exitcode=1 --leak-check=full
+              --show-leak-kinds=definite,indirect,possible --errors-for-leak-kinds=definite,indirect,possible
+              --track-origins=yes $<TARGET_FILE:${t}>)
+    set_tests_properties(${t}_valgrind PROPERTIES LABELS "valgrind" ENVIRONMENT "RUST_BACKTRACE=0")
+  endforeach()
 elseif(NOT VALGRIND)
   message(STATUS "valgrind not found: no c_api_valgrind test")
 endif()
@@ -136,6 +123,8 @@ if(MESHSEAL_OPENMESH)
 
   add_test(NAME openmesh_synthetic COMMAND openmesh_harness "${_out}" --synthetic)
   set_tests_properties(openmesh_synthetic PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}")
+  add_test(NAME openmesh_adapter COMMAND openmesh_harness "${_out}" --adapter)
+  set_tests_properties(openmesh_adapter PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}")
 
   # File round trips with the command-line tool (built by scripts/ctest.sh).
   set(MESHSEAL_CLI "${_cargo_out}/meshseal" CACHE FILEPATH "the meshseal command-line tool")

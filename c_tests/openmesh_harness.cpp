@@ -13,6 +13,9 @@
 //                                            (exit 77 = skipped if DIR is absent)
 //   openmesh_harness OUTDIR --cli BIN FILE... file round trips between the meshseal
 //                                            command-line tool and OpenMesh
+//   openmesh_harness OUTDIR --adapter        the adapter itself: meshes with deleted
+//                                            elements (no garbage_collection()), the
+//                                            Keys / Params wrappers, analyze()
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
@@ -296,6 +299,124 @@ static int synthetic(const std::string& outdir) {
     return 0;
 }
 
+// A semi-regular mesh with a deleted junk triangle after every 7th vertex: the
+// junk vertices are interleaved with the live ones, so OpenMesh indices and
+// meshseal indices differ, and n_vertices()/n_faces() count the deleted ones.
+static Mesh with_deleted(const Mesh& base, std::vector<int>& live_of_base) {
+    Mesh d;
+    d.request_vertex_status();
+    d.request_edge_status();
+    d.request_halfedge_status();
+    d.request_face_status();
+    std::vector<Mesh::VertexHandle> junk;
+    live_of_base.clear();
+    for (auto vh : base.vertices()) {
+        live_of_base.push_back(d.add_vertex(base.point(vh)).idx());
+        if (vh.idx() % 7 == 3) junk.push_back(d.add_vertex(base.point(vh) + Mesh::Point(9, 9, 9)));
+    }
+    for (auto fh : base.faces()) {
+        std::vector<Mesh::VertexHandle> vs;
+        for (auto vh : base.fv_range(fh)) vs.push_back(Mesh::VertexHandle(live_of_base[vh.idx()]));
+        d.add_face(vs);
+        if (fh.idx() % 11 == 5 && junk.size() >= 3) {  // junk faces interleaved with the live ones
+            auto a = junk.back();
+            junk.pop_back();
+            auto b = junk.back();
+            junk.pop_back();
+            auto c = junk.back();
+            junk.pop_back();
+            d.add_face(a, b, c);
+            for (auto v : {a, b, c}) d.delete_vertex(v, false);
+        }
+    }
+    for (auto v : junk) d.delete_vertex(v, false);  // leftover (isolated) junk vertices
+    return d;
+}
+
+static int adapter(const std::string& outdir) {
+    (void)outdir;
+    ms::Keys keys = ms::Keys::from_hex("000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f");
+    Mesh base = icosahedron(0.12);
+    OpenMesh::Subdivider::Uniform::LoopT<Mesh> loop;
+    loop.attach(base);
+    loop(2);
+    loop.detach();
+
+    // ---- deleted elements
+    std::vector<int> live;
+    Mesh d = with_deleted(base, live);
+    size_t deleted_v = 0, deleted_f = 0;
+    for (size_t i = 0; i < d.n_vertices(); ++i) deleted_v += d.status(Mesh::VertexHandle(int(i))).deleted();
+    for (size_t i = 0; i < d.n_faces(); ++i) deleted_f += d.status(Mesh::FaceHandle(int(i))).deleted();
+    EXPECT(deleted_v > 10 && deleted_f > 3, "the test mesh has %zu deleted vertices, %zu deleted faces", deleted_v,
+           deleted_f);
+    EXPECT(d.n_vertices() == base.n_vertices() + deleted_v, "n_vertices() %zu", d.n_vertices());
+    std::vector<Mesh::Point> junk_before;
+    for (size_t i = 0; i < d.n_vertices(); ++i)
+        if (d.status(Mesh::VertexHandle(int(i))).deleted()) junk_before.push_back(d.point(Mesh::VertexHandle(int(i))));
+    meshseal_mesh_info info = ms::analyze(d);
+    EXPECT(info.semi_regular && info.vertex_count == base.n_vertices() && info.face_count == base.n_faces(),
+           "analyze of the live part: semi_regular=%d, %zu vertices, %zu faces", info.semi_regular,
+           info.vertex_count, info.face_count);
+    Mesh sealed_base = base;
+    ms::seal(sealed_base, keys);
+    ms::seal(d, keys);
+    size_t differ = 0;
+    for (auto vh : base.vertices()) differ += d.point(Mesh::VertexHandle(live[vh.idx()])) != sealed_base.point(vh);
+    EXPECT(differ == 0, "%zu live vertices sealed differently from the same mesh without deleted elements", differ);
+    std::vector<Mesh::Point> junk_after;
+    for (size_t i = 0; i < d.n_vertices(); ++i)
+        if (d.status(Mesh::VertexHandle(int(i))).deleted()) junk_after.push_back(d.point(Mesh::VertexHandle(int(i))));
+    EXPECT(junk_before == junk_after, "deleted vertices were moved");
+    ms::Verdict v = ms::verify(d, keys);
+    EXPECT(v.authentic && v.vertex_valid.size() == d.n_vertices(), "sealed mesh with deleted elements: authentic=%d",
+           v.authentic);
+    // Tamper with one live vertex: it is flagged at its OpenMesh index, and the regions use OpenMesh indices.
+    const int target = live[base.n_vertices() - 5];
+    d.set_point(Mesh::VertexHandle(target), d.point(Mesh::VertexHandle(target)) + Mesh::Point(0.03f, 0, 0));
+    v = ms::verify_and_colour(d, keys);
+    EXPECT(!v.authentic && !v.vertex_valid[target], "the moved vertex %d is not flagged", target);
+    bool in_region = false, region_live = true;
+    for (const auto& r : v.regions)
+        for (uint32_t x : r.vertices) {
+            in_region |= int(x) == target;
+            region_live &= x < d.n_vertices() && !d.status(Mesh::VertexHandle(int(x))).deleted() && !v.vertex_valid[x];
+        }
+    EXPECT(in_region && region_live, "regions: the moved vertex in one=%d, all live and invalid=%d", in_region,
+           region_live);
+    std::printf("  deleted elements: %zu vertices and %zu faces skipped, sealed as without them, tamper found\n",
+                deleted_v, deleted_f);
+
+    // ---- wrappers: keys export, parameter setters and strings, analyze's reason
+    EXPECT(keys.to_hex() == "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f", "to_hex");
+    EXPECT(keys.secret()[31] == 31 && ms::Keys::from_hex(ms::Keys::generate().to_hex()).to_hex().size() == 64,
+           "secret()");
+    ms::Params p;
+    p.set_symbols(16).set_primitives(MESHSEAL_PRIMITIVES_TWO).set_step_r(0.1 + 0.2).set_precision_aware(false);
+    const std::string text = p.to_string();
+    EXPECT(text.find("symbols=16;") != std::string::npos && text.find("primitives=2") != std::string::npos,
+           "to_string: %s", text.c_str());
+    EXPECT(ms::Params::from_string(text).to_string() == text, "from_string(to_string()) differs");
+    EXPECT(ms::Params().to_string() == ms::Params::calibrated().to_string(), "NULL params are not the calibrated set");
+    int32_t code = 0;
+    try {
+        p.set_symbols(1);
+    } catch (const ms::Error& e) {
+        code = e.code();
+    }
+    EXPECT(code == MESHSEAL_E_INVALID_PARAMETER && p.to_string() == text, "a bad setter value: code %d", code);
+    Mesh sp = base;
+    ms::seal(sp, keys, p);
+    EXPECT(ms::verify(sp, keys, ms::Params::from_string(text)).authentic, "sealed with p, verified with its string");
+    EXPECT(!ms::verify(sp, keys).authentic, "sealed with p, verified with the defaults: authentic");
+    meshseal_mesh_info ico = ms::analyze(icosahedron(0.1));
+    EXPECT(!ico.semi_regular && ico.status == MESHSEAL_E_NOT_SEMI_REGULAR && std::string(ico.reason).size() > 10,
+           "analyze of an icosahedron: status %d, reason '%s'", ico.status, ico.reason);
+    std::printf("  wrappers: keys export, params setters/strings (%zu chars), analyze: '%s'\n", text.size(),
+                ico.reason);
+    return 0;
+}
+
 static std::string stem(const std::string& path) {
     std::string base = path.substr(path.find_last_of('/') + 1);
     return base.substr(0, base.find_last_of('.'));
@@ -361,6 +482,12 @@ int main(int argc, char** argv) {
     const std::string mode = argv[2];
     if (mode == "--synthetic") {
         synthetic(outdir);
+    } else if (mode == "--adapter") {
+        try {
+            adapter(outdir);
+        } catch (const ms::Error& e) {
+            EXPECT(false, "%s", e.what());
+        }
     } else if (mode == "--cli") {
         if (argc < 5) {
             std::fprintf(stderr, "usage: %s OUTDIR --cli BIN FILE...\n", argv[0]);

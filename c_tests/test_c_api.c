@@ -1,6 +1,6 @@
 /* C11 test of every function of include/meshseal.h, including each error path.
  * Exit status 0 when every check passes; each failed check prints its line. */
-#include "meshseal.h"
+#include "common/check.h"
 #include "common/test_sphere.h"
 
 #include <float.h>
@@ -9,47 +9,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond)                                                                      \
-    do {                                                                                 \
-        ++checks;                                                                        \
-        if (!(cond)) {                                                                   \
-            ++failures;                                                                  \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond);     \
-        }                                                                                \
-    } while (0)
-
-/* The call returns `code`, the last error code agrees, and the message is
- * empty exactly on success. */
-#define EXPECT(call, code)                                                               \
-    do {                                                                                 \
-        int32_t rc_ = (call);                                                            \
-        ++checks;                                                                        \
-        if (rc_ != (code)) {                                                             \
-            ++failures;                                                                  \
-            fprintf(stderr, "%s:%d: %s returned %d (%s), expected %d (%s): %s\n",        \
-                    __FILE__, __LINE__, #call, rc_, meshseal_error_name(rc_), (code),    \
-                    meshseal_error_name(code), meshseal_last_error_message());           \
-        } else {                                                                         \
-            CHECK(meshseal_last_error_code() == rc_);                                    \
-            CHECK((rc_ == MESHSEAL_OK) == (meshseal_last_error_message()[0] == '\0'));   \
-        }                                                                                \
-    } while (0)
-
-#define OK(call) EXPECT(call, MESHSEAL_OK)
-
-static int contains(const char *hay, const char *needle) { return strstr(hay, needle) != NULL; }
-
-static const char *HEX = "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f";
-
-static meshseal_keys *make_keys(void) {
-    meshseal_keys *k = NULL;
-    OK(meshseal_keys_from_hex(HEX, &k));
-    return k;
-}
 
 /* ---------------------------------------------------------------- version */
 static void test_version(void) {
@@ -105,14 +64,14 @@ static void test_errors(void) {
     meshseal_keys *k = make_keys();
     CHECK(meshseal_last_error_code() == MESHSEAL_OK);
     CHECK(meshseal_last_error_copy(buf, sizeof buf, &needed) == MESHSEAL_OK && buf[0] == '\0' && needed == 1);
-    OK(meshseal_keys_free(k));
+    FREED(meshseal_keys_free(k));
 
     /* The panic boundary. */
     EXPECT(meshseal_test_panic(), MESHSEAL_E_PANIC);
     CHECK(contains(meshseal_last_error_message(), "deliberate test panic"));
     k = make_keys(); /* still usable after a caught panic */
     CHECK(k != NULL);
-    OK(meshseal_keys_free(k));
+    FREED(meshseal_keys_free(k));
 }
 
 /* ------------------------------------------------------------------- keys */
@@ -123,17 +82,17 @@ static void test_keys(void) {
     OK(meshseal_keys_from_secret(secret, 32, &k));
     CHECK(k != NULL);
     char hex[65];
-    OK(meshseal_keys_export_hex(k, hex, sizeof hex));
+    OK(meshseal_keys_export_hex(k, hex, sizeof hex, NULL));
     CHECK(strcmp(hex, HEX) == 0);
     uint8_t back[32];
-    OK(meshseal_keys_export_secret(k, back, sizeof back));
+    OK(meshseal_keys_export_secret(k, back, sizeof back, NULL));
     CHECK(memcmp(back, secret, 32) == 0);
-    EXPECT(meshseal_keys_export_hex(k, hex, 64), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_keys_export_hex(k, NULL, 65), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_keys_export_hex(NULL, hex, 65), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_keys_export_secret(k, back, 31), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_keys_export_secret(k, NULL, 32), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_keys_export_secret(NULL, back, 32), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_keys_export_hex(k, hex, 64, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_keys_export_hex(k, NULL, 65, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_keys_export_hex(NULL, hex, 65, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_keys_export_secret(k, back, 31, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_keys_export_secret(k, NULL, 32, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_keys_export_secret(NULL, back, 32, NULL), MESHSEAL_E_NULL_POINTER);
 
     meshseal_keys *k2 = (meshseal_keys *)(uintptr_t)1;
     EXPECT(meshseal_keys_from_secret(secret, 31, &k2), MESHSEAL_E_INVALID_KEY);
@@ -147,9 +106,9 @@ static void test_keys(void) {
     for (char *c = upper; *c; ++c)
         if (*c >= 'a' && *c <= 'f') *c = (char)(*c - 'a' + 'A');
     OK(meshseal_keys_from_hex(upper, &k2));
-    OK(meshseal_keys_export_secret(k2, back, sizeof back));
+    OK(meshseal_keys_export_secret(k2, back, sizeof back, NULL));
     CHECK(memcmp(back, secret, 32) == 0);
-    OK(meshseal_keys_free(k2));
+    FREED(meshseal_keys_free(k2));
     EXPECT(meshseal_keys_from_hex("abc", &k2), MESHSEAL_E_INVALID_KEY);
     CHECK(k2 == NULL);
     char bad[65];
@@ -167,24 +126,24 @@ static void test_keys(void) {
     OK(meshseal_keys_generate(&g1));
     OK(meshseal_keys_generate(&g2));
     uint8_t s1[32], s2[32];
-    OK(meshseal_keys_export_secret(g1, s1, 32));
-    OK(meshseal_keys_export_secret(g2, s2, 32));
+    OK(meshseal_keys_export_secret(g1, s1, 32, NULL));
+    OK(meshseal_keys_export_secret(g2, s2, 32, NULL));
     CHECK(memcmp(s1, s2, 32) != 0);
-    OK(meshseal_keys_free(g1));
-    OK(meshseal_keys_free(g2));
+    FREED(meshseal_keys_free(g1));
+    FREED(meshseal_keys_free(g2));
 
     /* Handles: NULL free, double free, wrong type, garbage. */
-    OK(meshseal_keys_free(NULL));
+    FREED(meshseal_keys_free(NULL));
     meshseal_params *p = NULL;
     OK(meshseal_params_new_calibrated(&p));
-    EXPECT(meshseal_keys_export_hex((const meshseal_keys *)p, hex, 65), MESHSEAL_E_INVALID_HANDLE);
+    EXPECT(meshseal_keys_export_hex((const meshseal_keys *)p, hex, 65, NULL), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_keys_free((meshseal_keys *)p), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_params_free(p));
+    FREED(meshseal_params_free(p));
     uint64_t garbage[8] = {0};
-    EXPECT(meshseal_keys_export_hex((const meshseal_keys *)garbage, hex, 65), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_keys_free(k));
+    EXPECT(meshseal_keys_export_hex((const meshseal_keys *)garbage, hex, 65, NULL), MESHSEAL_E_INVALID_HANDLE);
+    FREED(meshseal_keys_free(k));
     EXPECT(meshseal_keys_free(k), MESHSEAL_E_INVALID_HANDLE);
-    EXPECT(meshseal_keys_export_hex(k, hex, 65), MESHSEAL_E_INVALID_HANDLE);
+    EXPECT(meshseal_keys_export_hex(k, hex, 65, NULL), MESHSEAL_E_INVALID_HANDLE);
 }
 
 /* ----------------------------------------------------------------- params */
@@ -397,13 +356,13 @@ static void test_params(void) {
     EXPECT(meshseal_params_get_symbols((const meshseal_params *)k, &u), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_params_validate((const meshseal_params *)k), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_params_free((meshseal_params *)k), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_keys_free(k));
-    OK(meshseal_params_free(c));
+    FREED(meshseal_keys_free(k));
+    FREED(meshseal_params_free(c));
     EXPECT(meshseal_params_free(c), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_params_get_symbols(c, &u), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_params_free(NULL));
-    OK(meshseal_params_free(p));
-    OK(meshseal_params_free(paper));
+    FREED(meshseal_params_free(NULL));
+    FREED(meshseal_params_free(p));
+    FREED(meshseal_params_free(paper));
 }
 
 /* ------------------------------------------------------------------- mesh */
@@ -428,23 +387,23 @@ static void test_mesh(void) {
     float outf[12];
     double outd[12];
     uint32_t outi[12];
-    OK(meshseal_mesh_positions_f32(m, outf, 12));
+    OK(meshseal_mesh_positions_f32(m, outf, 12, NULL));
     CHECK(memcmp(outf, xyz, sizeof xyz) == 0);
-    OK(meshseal_mesh_positions_f64(d, outd, 12));
+    OK(meshseal_mesh_positions_f64(d, outd, 12, NULL));
     CHECK(memcmp(outd, xyzd, sizeof xyzd) == 0);
-    OK(meshseal_mesh_positions_f32(d, outf, 12));
+    OK(meshseal_mesh_positions_f32(d, outf, 12, NULL));
     CHECK(outf[0] == 0.1f);
-    OK(meshseal_mesh_triangles(m, outi, 12));
+    OK(meshseal_mesh_triangles(m, outi, 12, NULL));
     CHECK(memcmp(outi, tet, sizeof tet) == 0);
-    EXPECT(meshseal_mesh_positions_f32(m, outf, 11), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_mesh_positions_f64(m, outd, 11), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_mesh_triangles(m, outi, 11), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_mesh_positions_f32(m, NULL, 12), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_mesh_positions_f64(m, NULL, 12), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_mesh_triangles(m, NULL, 12), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_mesh_positions_f32(NULL, outf, 12), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_mesh_positions_f64(NULL, outd, 12), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_mesh_triangles(NULL, outi, 12), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_mesh_positions_f32(m, outf, 11, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_mesh_positions_f64(m, outd, 11, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_mesh_triangles(m, outi, 11, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_mesh_positions_f32(m, NULL, 12, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_mesh_positions_f64(m, NULL, 12, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_mesh_triangles(m, NULL, 12, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_mesh_positions_f32(NULL, outf, 12, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_mesh_positions_f64(NULL, outd, 12, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_mesh_triangles(NULL, outi, 12, NULL), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_mesh_vertex_count(NULL, &n), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_mesh_vertex_count(m, NULL), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_mesh_face_count(NULL, &n), MESHSEAL_E_NULL_POINTER);
@@ -453,11 +412,11 @@ static void test_mesh(void) {
     EXPECT(meshseal_mesh_precision(m, NULL), MESHSEAL_E_NULL_POINTER);
     /* Misaligned buffers are refused, not dereferenced. */
     _Alignas(8) unsigned char raw[64];
-    EXPECT(meshseal_mesh_positions_f32(m, (float *)(void *)(raw + 1), 12), MESHSEAL_E_INVALID_ARGUMENT);
+    EXPECT(meshseal_mesh_positions_f32(m, (float *)(void *)(raw + 1), 12, NULL), MESHSEAL_E_INVALID_ARGUMENT);
 
     /* Clone. */
     OK(meshseal_mesh_clone(d, &c));
-    OK(meshseal_mesh_positions_f64(c, outd, 12));
+    OK(meshseal_mesh_positions_f64(c, outd, 12, NULL));
     CHECK(memcmp(outd, xyzd, sizeof xyzd) == 0);
     meshseal_mesh *c2 = (meshseal_mesh *)(uintptr_t)1;
     EXPECT(meshseal_mesh_clone(NULL, &c2), MESHSEAL_E_NULL_POINTER);
@@ -507,13 +466,13 @@ static void test_mesh(void) {
     meshseal_keys *k = make_keys();
     EXPECT(meshseal_mesh_vertex_count((const meshseal_mesh *)k, &n), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_mesh_free((meshseal_mesh *)k), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_keys_free(k));
-    OK(meshseal_mesh_free(NULL));
-    OK(meshseal_mesh_free(c));
+    FREED(meshseal_keys_free(k));
+    FREED(meshseal_mesh_free(NULL));
+    FREED(meshseal_mesh_free(c));
     EXPECT(meshseal_mesh_free(c), MESHSEAL_E_INVALID_HANDLE);
-    EXPECT(meshseal_mesh_positions_f64(c, outd, 12), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_mesh_free(m));
-    OK(meshseal_mesh_free(d));
+    EXPECT(meshseal_mesh_positions_f64(c, outd, 12, NULL), MESHSEAL_E_INVALID_HANDLE);
+    FREED(meshseal_mesh_free(m));
+    FREED(meshseal_mesh_free(d));
 }
 
 /* ---------------------------------------------------------- seal / verify */
@@ -539,6 +498,7 @@ static void test_seal_verify(void) {
     OK(meshseal_params_get_step_theta_deg(p, &step_theta));
     meshseal_seal_stats st;
     memset(&st, 0xab, sizeof st);
+    st.struct_size = sizeof st;
     OK(meshseal_seal(m, k, p, &st));
     CHECK(st.edges_sealed == nv - coarse);
     CHECK(st.precision == MESHSEAL_PRECISION_F32);
@@ -556,7 +516,7 @@ static void test_seal_verify(void) {
     float *f = (float *)malloc(3 * nv * sizeof(float));
     uint8_t *valid = (uint8_t *)malloc(nv);
     uint32_t *idx = (uint32_t *)malloc(3 * nv * sizeof(uint32_t));
-    OK(meshseal_mesh_positions_f32(m, f, 3 * nv));
+    OK(meshseal_mesh_positions_f32(m, f, 3 * nv, NULL));
     meshseal_mesh *m32 = NULL;
     OK(meshseal_mesh_new_f32(f, nv, s.indices, s.face_count, &m32));
     meshseal_report *r = (meshseal_report *)(uintptr_t)1;
@@ -564,21 +524,21 @@ static void test_seal_verify(void) {
     bool auth = false;
     OK(meshseal_report_authentic(r, &auth));
     CHECK(auth);
-    meshseal_report_summary sum;
+    meshseal_report_summary sum = {.struct_size = sizeof sum};
     OK(meshseal_report_get_summary(r, &sum));
     CHECK(sum.authentic && sum.vertex_count == nv && sum.invalid_vertex_count == 0);
     CHECK(sum.coarse_edge_count == nv - coarse && sum.invalid_edge_count == 0 && sum.region_count == 0);
     CHECK(sum.precision == MESHSEAL_PRECISION_F32 && sum.primitives == prim);
     CHECK(sum.edges_without_phi <= sum.coarse_edge_count && sum.edges_needing_tolerance <= sum.coarse_edge_count);
-    OK(meshseal_report_vertex_validity(r, valid, nv));
+    OK(meshseal_report_vertex_validity(r, valid, nv, NULL));
     size_t ok = 0;
     for (size_t i = 0; i < nv; ++i) ok += valid[i] == 1;
     CHECK(ok == nv);
-    OK(meshseal_report_edge_validity(r, valid, sum.coarse_edge_count));
+    OK(meshseal_report_edge_validity(r, valid, sum.coarse_edge_count, NULL));
     ok = 0;
     for (size_t i = 0; i < sum.coarse_edge_count; ++i) ok += valid[i] == 1;
     CHECK(ok == sum.coarse_edge_count);
-    OK(meshseal_report_edges(r, idx, 3 * sum.coarse_edge_count));
+    OK(meshseal_report_edges(r, idx, 3 * sum.coarse_edge_count, NULL));
     int edges_ok = 1;
     for (size_t i = 0; i < sum.coarse_edge_count; ++i) {
         uint32_t a = idx[3 * i], b = idx[3 * i + 1], o = idx[3 * i + 2];
@@ -589,16 +549,16 @@ static void test_seal_verify(void) {
     size_t regions = 99;
     OK(meshseal_report_region_count(r, &regions));
     CHECK(regions == 0);
-    OK(meshseal_report_invalid_vertices(r, idx, 0));
-    meshseal_region reg;
+    OK(meshseal_report_invalid_vertices(r, idx, 0, NULL));
+    meshseal_region reg = {.struct_size = sizeof reg};
     EXPECT(meshseal_report_region(r, 0, &reg), MESHSEAL_E_INVALID_ARGUMENT);
-    OK(meshseal_report_free(r));
+    FREED(meshseal_report_free(r));
 
     /* The sealed f64 handle itself verifies too, with NULL (= calibrated) params. */
     OK(meshseal_verify(m, k, NULL, &r));
     OK(meshseal_report_authentic(r, &auth));
     CHECK(auth);
-    OK(meshseal_report_free(r));
+    FREED(meshseal_report_free(r));
 
     /* A wrong key flags most of the mesh. */
     meshseal_keys *other = NULL;
@@ -607,8 +567,8 @@ static void test_seal_verify(void) {
     OK(meshseal_verify(m32, other, p, &r));
     OK(meshseal_report_get_summary(r, &sum));
     CHECK(!sum.authentic && sum.invalid_edge_count > sum.coarse_edge_count / 2);
-    OK(meshseal_report_free(r));
-    OK(meshseal_keys_free(other));
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_keys_free(other));
 
     /* Tamper with five scattered odd vertices: each is flagged, regions are reported. */
     const uint32_t moved[5] = {200, 300, 400, 500, 600};
@@ -618,12 +578,12 @@ static void test_seal_verify(void) {
     OK(meshseal_verify(t, k, p, &r));
     OK(meshseal_report_get_summary(r, &sum));
     CHECK(!sum.authentic && sum.region_count >= 1 && sum.invalid_vertex_count >= 5);
-    OK(meshseal_report_vertex_validity(r, valid, nv));
+    OK(meshseal_report_vertex_validity(r, valid, nv, NULL));
     int flagged = 0;
     for (int i = 0; i < 5; ++i) flagged += valid[moved[i]] == 0;
     CHECK(flagged >= 4); /* each escapes with probability ~1/M^2 of the key: this key flags all */
     uint32_t *inv = (uint32_t *)malloc(sum.invalid_vertex_count * sizeof(uint32_t));
-    OK(meshseal_report_invalid_vertices(r, inv, sum.invalid_vertex_count));
+    OK(meshseal_report_invalid_vertices(r, inv, sum.invalid_vertex_count, NULL));
     size_t invalid_seen = 0;
     for (size_t i = 0; i < nv; ++i) invalid_seen += valid[i] == 0;
     CHECK(invalid_seen == sum.invalid_vertex_count);
@@ -631,13 +591,13 @@ static void test_seal_verify(void) {
         CHECK(valid[inv[i]] == 0);
         if (i) CHECK(inv[i] > inv[i - 1]);
     }
-    EXPECT(meshseal_report_invalid_vertices(r, inv, sum.invalid_vertex_count - 1), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_report_invalid_vertices(r, inv, sum.invalid_vertex_count - 1, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
     size_t total = 0;
     for (size_t g = 0; g < sum.region_count; ++g) {
         OK(meshseal_report_region(r, g, &reg));
         CHECK(reg.vertex_count > 0);
         uint32_t *rv = (uint32_t *)malloc(reg.vertex_count * sizeof(uint32_t));
-        OK(meshseal_report_region_vertices(r, g, rv, reg.vertex_count));
+        OK(meshseal_report_region_vertices(r, g, rv, reg.vertex_count, NULL));
         for (size_t i = 0; i < reg.vertex_count; ++i) {
             CHECK(valid[rv[i]] == 0);
             for (int a = 0; a < 3; ++a) {
@@ -645,14 +605,14 @@ static void test_seal_verify(void) {
             }
         }
         if (reg.vertex_count > 0) {
-            EXPECT(meshseal_report_region_vertices(r, g, rv, reg.vertex_count - 1), MESHSEAL_E_BUFFER_TOO_SMALL);
+            EXPECT(meshseal_report_region_vertices(r, g, rv, reg.vertex_count - 1, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
         }
         total += reg.vertex_count;
         free(rv);
     }
     CHECK(total == sum.invalid_vertex_count);
     EXPECT(meshseal_report_region(r, sum.region_count, &reg), MESHSEAL_E_INVALID_ARGUMENT);
-    EXPECT(meshseal_report_region_vertices(r, sum.region_count, inv, 1000), MESHSEAL_E_INVALID_ARGUMENT);
+    EXPECT(meshseal_report_region_vertices(r, sum.region_count, inv, 1000, NULL), MESHSEAL_E_INVALID_ARGUMENT);
     free(inv);
 
     /* Report accessor error paths. */
@@ -660,30 +620,30 @@ static void test_seal_verify(void) {
     EXPECT(meshseal_report_authentic(r, NULL), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_get_summary(NULL, &sum), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_get_summary(r, NULL), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_vertex_validity(r, valid, nv - 1), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_report_vertex_validity(r, NULL, nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_vertex_validity(NULL, valid, nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_edge_validity(r, valid, sum.coarse_edge_count - 1), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_report_edge_validity(r, NULL, nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_edge_validity(NULL, valid, nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_edges(r, idx, 3 * sum.coarse_edge_count - 1), MESHSEAL_E_BUFFER_TOO_SMALL);
-    EXPECT(meshseal_report_edges(r, NULL, 3 * nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_edges(NULL, idx, 3 * nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_invalid_vertices(r, NULL, nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_invalid_vertices(NULL, idx, nv), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_vertex_validity(r, valid, nv - 1, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_report_vertex_validity(r, NULL, nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_vertex_validity(NULL, valid, nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_edge_validity(r, valid, sum.coarse_edge_count - 1, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_report_edge_validity(r, NULL, nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_edge_validity(NULL, valid, nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_edges(r, idx, 3 * sum.coarse_edge_count - 1, NULL), MESHSEAL_E_BUFFER_TOO_SMALL);
+    EXPECT(meshseal_report_edges(r, NULL, 3 * nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_edges(NULL, idx, 3 * nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_invalid_vertices(r, NULL, nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_invalid_vertices(NULL, idx, nv, NULL), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_region_count(NULL, &regions), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_region_count(r, NULL), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_region(NULL, 0, &reg), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_region(r, 0, NULL), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_region_vertices(NULL, 0, idx, nv), MESHSEAL_E_NULL_POINTER);
-    EXPECT(meshseal_report_region_vertices(r, 0, NULL, nv), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_region_vertices(NULL, 0, idx, nv, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_region_vertices(r, 0, NULL, nv, NULL), MESHSEAL_E_NULL_POINTER);
     EXPECT(meshseal_report_authentic((const meshseal_report *)k, &auth), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_report_free((meshseal_report *)m), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_report_free(NULL));
-    OK(meshseal_report_free(r));
+    FREED(meshseal_report_free(NULL));
+    FREED(meshseal_report_free(r));
     EXPECT(meshseal_report_free(r), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_report_get_summary(r, &sum), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_mesh_free(t));
+    FREED(meshseal_mesh_free(t));
 
     /* Paper parameters and NULL stats; two and three primitives. */
     meshseal_params *paper = NULL;
@@ -693,8 +653,8 @@ static void test_seal_verify(void) {
     OK(meshseal_verify(mp, k, paper, &r));
     OK(meshseal_report_authentic(r, &auth));
     CHECK(auth);
-    OK(meshseal_report_free(r));
-    OK(meshseal_mesh_free(mp));
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_mesh_free(mp));
     meshseal_params *two = NULL;
     OK(meshseal_params_new_calibrated(&two));
     OK(meshseal_params_set_primitives(two, MESHSEAL_PRIMITIVES_TWO));
@@ -704,9 +664,9 @@ static void test_seal_verify(void) {
     OK(meshseal_verify(mp, k, two, &r));
     OK(meshseal_report_get_summary(r, &sum));
     CHECK(sum.authentic && sum.primitives == MESHSEAL_PRIMITIVES_TWO && sum.edges_without_phi == 0);
-    OK(meshseal_report_free(r));
-    OK(meshseal_mesh_free(mp));
-    OK(meshseal_params_free(two));
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_mesh_free(mp));
+    FREED(meshseal_params_free(two));
     meshseal_params *three = NULL;
     OK(meshseal_params_new_calibrated(&three));
     OK(meshseal_params_set_primitives(three, MESHSEAL_PRIMITIVES_THREE));
@@ -716,10 +676,10 @@ static void test_seal_verify(void) {
     OK(meshseal_verify(mp, k, three, &r));
     OK(meshseal_report_get_summary(r, &sum));
     CHECK(sum.authentic && sum.primitives == MESHSEAL_PRIMITIVES_THREE);
-    OK(meshseal_report_free(r));
-    OK(meshseal_mesh_free(mp));
-    OK(meshseal_params_free(three));
-    OK(meshseal_params_free(paper));
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_mesh_free(mp));
+    FREED(meshseal_params_free(three));
+    FREED(meshseal_params_free(paper));
 
     /* Seal / verify argument errors; the mesh is unchanged after a failed seal. */
     _Alignas(8) unsigned char raw[2 * sizeof(meshseal_seal_stats)];
@@ -742,10 +702,10 @@ static void test_seal_verify(void) {
     OK(meshseal_verify(u, k, p, &r));
     OK(meshseal_report_authentic(r, &auth));
     CHECK(!auth);
-    OK(meshseal_report_free(r));
+    FREED(meshseal_report_free(r));
     double *before = (double *)malloc(3 * nv * sizeof(double));
     double *after = (double *)malloc(3 * nv * sizeof(double));
-    OK(meshseal_mesh_positions_f64(u, before, 3 * nv));
+    OK(meshseal_mesh_positions_f64(u, before, 3 * nv, NULL));
 
     /* Topology errors, from seal and verify. A flipped triangle: inconsistent orientation. */
     uint32_t *flip = (uint32_t *)malloc(3 * s.face_count * sizeof(uint32_t));
@@ -759,7 +719,7 @@ static void test_seal_verify(void) {
     r = (meshseal_report *)(uintptr_t)1;
     EXPECT(meshseal_verify(bad, k, p, &r), MESHSEAL_E_INCONSISTENT_ORIENTATION);
     CHECK(r == NULL);
-    OK(meshseal_mesh_free(bad));
+    FREED(meshseal_mesh_free(bad));
     /* Not semi-regular: the coarse icosahedron itself. */
     OK(meshseal_mesh_new_f64(s.xyz, 12, (const uint32_t[]){0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11,
                                                            1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
@@ -768,30 +728,30 @@ static void test_seal_verify(void) {
                              20, &bad));
     EXPECT(meshseal_seal(bad, k, p, &st), MESHSEAL_E_NOT_SEMI_REGULAR);
     EXPECT(meshseal_verify(bad, k, p, &r), MESHSEAL_E_NOT_SEMI_REGULAR);
-    OK(meshseal_mesh_free(bad));
+    FREED(meshseal_mesh_free(bad));
     /* A non-manifold edge: three triangles on edge (0, 1). */
     const double fan[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1};
     OK(meshseal_mesh_new_f64(fan, 5, (const uint32_t[]){0, 1, 2, 1, 0, 3, 1, 0, 4}, 3, &bad));
     EXPECT(meshseal_seal(bad, k, p, &st), MESHSEAL_E_NON_MANIFOLD_EDGE);
-    OK(meshseal_mesh_free(bad));
+    FREED(meshseal_mesh_free(bad));
     /* A non-manifold vertex: two triangles touching at vertex 0 (a bowtie). */
     OK(meshseal_mesh_new_f64(fan, 5, (const uint32_t[]){0, 1, 2, 0, 3, 4}, 2, &bad));
     EXPECT(meshseal_seal(bad, k, p, &st), MESHSEAL_E_NON_MANIFOLD_VERTEX);
-    OK(meshseal_mesh_free(bad));
+    FREED(meshseal_mesh_free(bad));
     /* Duplicate faces. */
     OK(meshseal_mesh_new_f64(fan, 3, (const uint32_t[]){0, 1, 2, 1, 2, 0}, 2, &bad));
     EXPECT(meshseal_verify(bad, k, p, &r), MESHSEAL_E_DUPLICATE_FACE);
-    OK(meshseal_mesh_free(bad));
+    FREED(meshseal_mesh_free(bad));
 
-    OK(meshseal_mesh_positions_f64(u, after, 3 * nv));
+    OK(meshseal_mesh_positions_f64(u, after, 3 * nv, NULL));
     CHECK(memcmp(before, after, 3 * nv * sizeof(double)) == 0);
-    OK(meshseal_mesh_free(u));
-    OK(meshseal_mesh_free(m));
+    FREED(meshseal_mesh_free(u));
+    FREED(meshseal_mesh_free(m));
     EXPECT(meshseal_seal(m, k, p, &st), MESHSEAL_E_INVALID_HANDLE);
     EXPECT(meshseal_verify(m, k, p, &r), MESHSEAL_E_INVALID_HANDLE);
-    OK(meshseal_mesh_free(m32));
-    OK(meshseal_params_free(p));
-    OK(meshseal_keys_free(k));
+    FREED(meshseal_mesh_free(m32));
+    FREED(meshseal_params_free(p));
+    FREED(meshseal_keys_free(k));
     free(flip), free(before), free(after), free(f), free(valid), free(idx);
     test_sphere_free(&s);
 }
@@ -819,9 +779,9 @@ static void test_seal_errors(void) {
     OK(meshseal_mesh_new_f64(far, nv, s.indices, s.face_count, &m));
     EXPECT(meshseal_seal(m, k, NULL, NULL), MESHSEAL_E_SEAL_FAILED);
     CHECK(contains(meshseal_last_error_message(), "too large"));
-    OK(meshseal_mesh_positions_f64(m, back, 3 * nv));
+    OK(meshseal_mesh_positions_f64(m, back, 3 * nv, NULL));
     CHECK(memcmp(far, back, 3 * nv * sizeof(double)) == 0);
-    OK(meshseal_mesh_free(m));
+    FREED(meshseal_mesh_free(m));
 
     /* Find a coarse edge through a report, then collapse it. */
     meshseal_mesh *ok = sphere_mesh(&s);
@@ -829,9 +789,9 @@ static void test_seal_errors(void) {
     OK(meshseal_verify(ok, k, NULL, &r));
     const size_t n_edges = nv - 162;
     uint32_t *abo = (uint32_t *)malloc(3 * n_edges * sizeof(uint32_t));
-    OK(meshseal_report_edges(r, abo, 3 * n_edges));
-    OK(meshseal_report_free(r));
-    OK(meshseal_mesh_free(ok));
+    OK(meshseal_report_edges(r, abo, 3 * n_edges, NULL));
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_mesh_free(ok));
     uint32_t a = abo[0], b = abo[1];
     free(abo);
     memcpy(far, s.xyz, 3 * nv * sizeof(double));
@@ -841,10 +801,10 @@ static void test_seal_errors(void) {
     CHECK(contains(meshseal_last_error_message(), "zero length"));
     EXPECT(meshseal_verify(m, k, NULL, &r), MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE);
     CHECK(r == NULL);
-    OK(meshseal_mesh_free(m));
+    FREED(meshseal_mesh_free(m));
     free(far);
     free(back);
-    OK(meshseal_keys_free(k));
+    FREED(meshseal_keys_free(k));
     test_sphere_free(&s);
 }
 
@@ -885,9 +845,9 @@ static void test_threads(void) {
         CHECK(sh[i].ok);
     }
     CHECK(meshseal_last_error_code() == MESHSEAL_E_PANIC); /* main thread's error untouched */
-    OK(meshseal_mesh_free(m));
-    OK(meshseal_params_free(p));
-    OK(meshseal_keys_free(k));
+    FREED(meshseal_mesh_free(m));
+    FREED(meshseal_params_free(p));
+    FREED(meshseal_keys_free(k));
     test_sphere_free(&s);
 }
 
@@ -903,6 +863,5 @@ int main(void) {
     test_seal_errors();
     test_threads();
     CHECK(meshseal_live_handle_count() == live); /* every handle was freed */
-    printf("meshseal %s C API test: %d checks, %d failures\n", meshseal_version(), checks, failures);
-    return failures == 0 ? 0 : 1;
+    return finish("C API test");
 }

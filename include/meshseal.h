@@ -3,25 +3,52 @@
  * @brief C API of meshseal 0.1.0: fragile watermarking for the authentication of
  *        semi-regular triangle meshes (Wang, Lavoue, Denis & Baskurt, Eurographics 2008).
  *
+ * Needs C99 or later (stdbool.h, stdint.h, // comments), or C++. Guide: docs/C_API.md.
+ *
  * Conventions:
  * - Fallible functions return an int32_t error code: ::MESHSEAL_OK (0) or a MESHSEAL_E_*
- *   value. The numbers are stable. meshseal_error_name() names a code and
- *   meshseal_last_error_message() explains the calling thread's last failure.
+ *   value. The numbers are stable and grouped: 1-4 a caller bug (NULL_POINTER,
+ *   INVALID_HANDLE, INVALID_ARGUMENT, BUFFER_TOO_SMALL); 5-16 a problem of the caller's
+ *   mesh, to show the user (meshseal_error_is_mesh_problem()); 17-18 parameters and keys;
+ *   19-21 the environment or the seal; 22-23 the CLI only; 99 a meshseal bug (PANIC).
+ *   meshseal_error_name() names a code and meshseal_last_error_message() explains the
+ *   calling thread's last failure.
+ * - Every handle or buffer argument can fail with ::MESHSEAL_E_NULL_POINTER (NULL where
+ *   not allowed), ::MESHSEAL_E_INVALID_HANDLE (wrong type or freed),
+ *   ::MESHSEAL_E_INVALID_ARGUMENT (misaligned) or ::MESHSEAL_E_BUFFER_TOO_SMALL; each
+ *   function's @return lists only its other codes.
+ * - The last error: every fallible call records its outcome ("" on success), except
+ *   the *_free functions, which leave it alone on success (cleanup before reporting an
+ *   earlier failure does not erase it), and meshseal_last_error_copy().
  * - Handles (meshseal_mesh, meshseal_keys, meshseal_params, meshseal_report) are opaque,
  *   created by the library and owned by the caller, who frees each exactly once with its
  *   *_free function. *_free(NULL) is a no-op. A wrong-type or already freed handle is
  *   rejected with ::MESHSEAL_E_INVALID_HANDLE (unless its address was reused by a new
  *   handle of the same type).
- * - Caller buffers are copied in or out during the call; the library keeps no pointer to
- *   them. Capacities are in elements unless stated otherwise. Returned `const char *`
- *   strings are owned by the library.
+ * - Copy-out buffers, one convention: (buf, capacity, needed). capacity counts elements
+ *   (bytes for strings and strided buffers); needed, if not NULL, receives the size the
+ *   data needs, on success and on ::MESHSEAL_E_BUFFER_TOO_SMALL alike; buf may be NULL
+ *   only when capacity is 0, so (NULL, 0, &needed) is a size query (it returns
+ *   ::MESHSEAL_OK when nothing is needed, else ::MESHSEAL_E_BUFFER_TOO_SMALL). Nothing is
+ *   written unless everything fits (meshseal_last_error_copy() alone truncates).
+ * - Caller-allocated structs (meshseal_seal_stats, meshseal_report_summary,
+ *   meshseal_region, meshseal_mesh_info) start with size_t struct_size, which the caller
+ *   sets to sizeof(the struct); the library writes only the fields that fit, so fields
+ *   can be appended without an ABI break. struct_size 0 (not set) is refused.
+ * - Input buffers are copied in during the call; the library keeps no pointer to them.
+ *   Returned `const char *` strings are owned by the library.
  * - Threads: key sets, parameter sets (once set up) and reports are immutable and may be
  *   shared by any number of threads. A mesh handle must not be used from two threads at
  *   once while one of them seals it. No handle may be freed while another thread uses it.
  *   The last error is per thread.
- * - Every function catches Rust panics (::MESHSEAL_E_PANIC); none unwinds into C.
- * - Versioning: the shared library's soname is libmeshseal.so.0; any incompatible change
- *   of the ABI (including the layout of the plain structs) bumps it.
+ * - Every function catches Rust panics (::MESHSEAL_E_PANIC, the message in the last
+ *   error); none unwinds into C and none prints on stderr.
+ * - Diagnostics (not ABI-stable): meshseal_live_handle_count(), and meshseal_test_panic()
+ *   in test builds only (cargo feature test-panic, declared when MESHSEAL_TEST_PANIC is
+ *   defined). They may change or go in any release.
+ * - Versioning: the ABI version is 0.1: the shared library is libmeshseal.so.0.1
+ *   (soname) on Linux and @rpath/libmeshseal.0.1.dylib on macOS; any incompatible
+ *   change of the ABI bumps it (before 1.0 every minor version may).
  */
 
 #ifndef MESHSEAL_H
@@ -33,6 +60,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#if !defined(__cplusplus) && !defined(_MSC_VER) && \
+    (!defined(__STDC_VERSION__) || __STDC_VERSION__ < 199901L)
+#error "meshseal.h needs C99 or later (or C++)"
+#endif
+
 /** Version of the header (compare with meshseal_version_number() at run time). */
 #define MESHSEAL_VERSION_MAJOR 0
 #define MESHSEAL_VERSION_MINOR 1
@@ -40,6 +72,8 @@
 #define MESHSEAL_VERSION_STRING "0.1.0"
 /** MESHSEAL_VERSION_MAJOR * 10000 + MESHSEAL_VERSION_MINOR * 100 + MESHSEAL_VERSION_PATCH */
 #define MESHSEAL_VERSION_NUMBER 100
+/** The ABI version: the shared library's soname is libmeshseal.so.<this>. */
+#define MESHSEAL_ABI_VERSION "0.1"
 
 /**
  * Positions stored as IEEE binary32 (what OpenMesh and MeshLab store).
@@ -197,6 +231,22 @@
 #define MESHSEAL_E_PANIC 99
 
 /**
+ * Size of a secret in bytes.
+ */
+#define MESHSEAL_SECRET_BYTES 32
+
+/**
+ * Size of a secret written as hexadecimal digits, including the terminating NUL
+ * (what meshseal_keys_export_hex() needs).
+ */
+#define MESHSEAL_SECRET_HEX_SIZE ((2 * MESHSEAL_SECRET_BYTES) + 1)
+
+/**
+ * Capacity of meshseal_mesh_info::reason, in bytes (including the NUL).
+ */
+#define MESHSEAL_REASON_SIZE 256
+
+/**
  * A 32-byte secret owned by the library (opaque). Immutable after creation,
  * so one key set may be shared by any number of threads. The secret is wiped
  * from memory when the handle is freed with meshseal_keys_free().
@@ -206,8 +256,8 @@ typedef struct meshseal_keys meshseal_keys;
 /**
  * An indexed triangle mesh owned by the library (opaque).
  *
- * Created by meshseal_mesh_new_f32(), meshseal_mesh_new_f64() or
- * meshseal_mesh_clone(); freed with meshseal_mesh_free().
+ * Created by meshseal_mesh_new_f32(), meshseal_mesh_new_f64(), their _strided
+ * variants or meshseal_mesh_clone(); freed with meshseal_mesh_free().
  * Not thread-safe: do not use one mesh handle from two threads at once
  * (read-only calls such as meshseal_verify() may run concurrently with each
  * other, but not with meshseal_seal() on the same handle).
@@ -228,9 +278,97 @@ typedef struct meshseal_params meshseal_params;
 typedef struct meshseal_report meshseal_report;
 
 /**
- * Counts of a report (a plain struct the caller owns).
+ * What meshseal_mesh_analyze() tells about a mesh (a plain struct the caller
+ * owns). Set @p struct_size to sizeof(meshseal_mesh_info) before the call.
+ */
+typedef struct meshseal_mesh_info {
+    /**
+     * Set by the caller to sizeof(meshseal_mesh_info); the library writes only what fits.
+     */
+    size_t struct_size;
+    /**
+     * Vertices of the mesh.
+     */
+    size_t vertex_count;
+    /**
+     * Triangles of the mesh.
+     */
+    size_t face_count;
+    /**
+     * ::MESHSEAL_OK when the mesh is manifold and consistently oriented, else the
+     * code meshseal_seal() would fail with (e.g. ::MESHSEAL_E_NON_MANIFOLD_EDGE);
+     * the shape and decomposition fields are then 0.
+     */
+    int32_t topology_status;
+    /**
+     * ::MESHSEAL_OK when a 1-to-4 subdivision structure was recovered (the mesh is
+     * semi-regular), else why not: ::MESHSEAL_E_NOT_SEMI_REGULAR,
+     * ::MESHSEAL_E_AMBIGUOUS_DECOMPOSITION, or topology_status when that is not OK.
+     */
+    int32_t status;
+    /**
+     * status == ::MESHSEAL_OK: meshseal_seal() and meshseal_verify() can analyse the mesh.
+     */
+    bool semi_regular;
+    /**
+     * Connected components.
+     */
+    size_t components;
+    /**
+     * Boundary loops.
+     */
+    size_t boundary_loops;
+    /**
+     * Boundary edges.
+     */
+    size_t boundary_edges;
+    /**
+     * Sum of the genera of the components.
+     */
+    size_t genus;
+    /**
+     * V - E + F.
+     */
+    int64_t euler_characteristic;
+    /**
+     * Even (kept) vertices of the decomposition.
+     */
+    size_t even_vertices;
+    /**
+     * Odd (inserted) vertices, one per coarse edge.
+     */
+    size_t odd_vertices;
+    /**
+     * Coarse edges (the ones that carry the seal).
+     */
+    size_t coarse_edges;
+    /**
+     * Coarse triangles.
+     */
+    size_t coarse_faces;
+    /**
+     * Coarse edges on a boundary.
+     */
+    size_t boundary_coarse_edges;
+    /**
+     * Components whose decomposition came from the tie rule.
+     */
+    size_t tie_broken_components;
+    /**
+     * Why status is not OK, NUL-terminated UTF-8 (truncated to fit), or "" when it is.
+     */
+    char reason[MESHSEAL_REASON_SIZE];
+} meshseal_mesh_info;
+
+/**
+ * Counts of a report (a plain struct the caller owns). Set @p struct_size to
+ * sizeof(meshseal_report_summary) before passing it to meshseal_report_get_summary().
  */
 typedef struct meshseal_report_summary {
+    /**
+     * Set by the caller to sizeof(meshseal_report_summary); the library writes only what fits.
+     */
+    size_t struct_size;
     /**
      * True when every vertex is valid.
      */
@@ -274,9 +412,14 @@ typedef struct meshseal_report_summary {
 } meshseal_report_summary;
 
 /**
- * One tampered region (a plain struct the caller owns).
+ * One tampered region (a plain struct the caller owns). Set @p struct_size to
+ * sizeof(meshseal_region) before passing it to meshseal_report_region().
  */
 typedef struct meshseal_region {
+    /**
+     * Set by the caller to sizeof(meshseal_region); the library writes only what fits.
+     */
+    size_t struct_size;
     /**
      * Number of (invalid) vertices in the region; see meshseal_report_region_vertices().
      */
@@ -292,9 +435,14 @@ typedef struct meshseal_region {
 } meshseal_region;
 
 /**
- * What meshseal_seal() reports (a plain struct the caller owns).
+ * What meshseal_seal() reports (a plain struct the caller owns). Set
+ * @p struct_size to sizeof(meshseal_seal_stats) before the call.
  */
 typedef struct meshseal_seal_stats {
+    /**
+     * Set by the caller to sizeof(meshseal_seal_stats); the library writes only what fits.
+     */
+    size_t struct_size;
     /**
      * Coarse edges that carry the seal (one per odd vertex).
      */
@@ -371,8 +519,9 @@ const char *meshseal_version(void);
 uint32_t meshseal_version_number(void);
 
 /**
- * Number of live handles of all types in the process (a diagnostic for leak
- * checks: it returns to its previous value once every handle made since is freed).
+ * Diagnostic (not ABI-stable): the number of live handles of all types in the
+ * process, for leak checks (it returns to its previous value once every handle
+ * made since is freed).
  *
  * @note Thread-safe. Does not change the last error.
  */
@@ -425,20 +574,36 @@ const char *meshseal_last_error_message(void);
 int32_t meshseal_last_error_copy(char *buf, size_t capacity, size_t *needed);
 
 /**
- * Panics inside the library on purpose, to let C tests check the panic boundary.
+ * Whether @p code is a problem of the caller's mesh (5 to 16: ::MESHSEAL_E_EMPTY_MESH
+ * to ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE): show the message to the user, whose
+ * mesh cannot be sealed or verified as it is. False for ::MESHSEAL_OK, for caller
+ * bugs (1 to 4), parameter and key errors (17, 18), the environment (19, 21),
+ * ::MESHSEAL_E_SEAL_FAILED (20), the CLI-only codes (22, 23), ::MESHSEAL_E_PANIC
+ * (99, a meshseal bug) and unknown numbers.
  *
- * @return always ::MESHSEAL_E_PANIC; the last error message then contains `"deliberate test panic"`.
- * @note For tests only; the panic message is also printed to stderr by the Rust runtime.
+ * @note Thread-safe. Does not change the last error.
+ */
+bool meshseal_error_is_mesh_problem(int32_t code);
+
+#if defined(MESHSEAL_TEST_PANIC)
+/**
+ * Diagnostic (not ABI-stable; only in a library built with the cargo feature
+ * `test-panic`, and declared when MESHSEAL_TEST_PANIC is defined): panics inside
+ * the library on purpose, to let C tests check the panic boundary.
+ *
+ * @return always ::MESHSEAL_E_PANIC; the last error message then contains
+ *         `"deliberate test panic"`. Nothing is printed on stderr.
  */
 int32_t meshseal_test_panic(void);
+#endif
 
 /**
  * Create a key set from a 32-byte secret (copied; the caller's copy is not wiped).
  *
  * @param secret pointer to @p len bytes. Not NULL.
- * @param len    must be 32.
+ * @param len    must be ::MESHSEAL_SECRET_BYTES (32).
  * @param out    receives the new handle (caller frees it with meshseal_keys_free()), or NULL on error. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_KEY (len != 32).
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_KEY (len != 32).
  */
 int32_t meshseal_keys_from_secret(const uint8_t *secret,
                                   size_t len,
@@ -449,8 +614,8 @@ int32_t meshseal_keys_from_secret(const uint8_t *secret,
  *
  * @param hex NUL-terminated string. Not NULL.
  * @param out receives the new handle (caller frees it with meshseal_keys_free()), or NULL on error. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_KEY (wrong length,
- *         a non-hex character, or invalid UTF-8).
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_KEY (wrong length, a non-hex character,
+ *         or invalid UTF-8; the message gives the position).
  */
 int32_t meshseal_keys_from_hex(const char *hex,
                                struct meshseal_keys **out);
@@ -461,7 +626,7 @@ int32_t meshseal_keys_from_hex(const char *hex,
  * verification needs the same secret.
  *
  * @param out receives the new handle (caller frees it with meshseal_keys_free()), or NULL on error. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_RANDOM_SOURCE.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_RANDOM_SOURCE.
  */
 int32_t meshseal_keys_generate(struct meshseal_keys **out);
 
@@ -470,25 +635,29 @@ int32_t meshseal_keys_generate(struct meshseal_keys **out);
  * result with care: it is the secret.
  *
  * @param keys     a live key-set handle. Not NULL.
- * @param buf      caller buffer of @p capacity bytes. Not NULL.
- * @param capacity at least 65.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
- *         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ * @param buf      caller buffer of @p capacity bytes; may be NULL when @p capacity is 0.
+ * @param capacity at least ::MESHSEAL_SECRET_HEX_SIZE (65).
+ * @param needed   if not NULL, receives 65 (the digits and the NUL).
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
  */
-int32_t meshseal_keys_export_hex(const struct meshseal_keys *keys, char *buf, size_t capacity);
+int32_t meshseal_keys_export_hex(const struct meshseal_keys *keys,
+                                 char *buf,
+                                 size_t capacity,
+                                 size_t *needed);
 
 /**
  * Copy the 32 secret bytes out. Handle the result with care.
  *
  * @param keys     a live key-set handle. Not NULL.
- * @param secret   caller buffer of @p capacity bytes. Not NULL.
- * @param capacity at least 32.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
- *         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ * @param secret   caller buffer of @p capacity bytes; may be NULL when @p capacity is 0.
+ * @param capacity at least ::MESHSEAL_SECRET_BYTES (32).
+ * @param needed   if not NULL, receives 32.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
  */
 int32_t meshseal_keys_export_secret(const struct meshseal_keys *keys,
                                     uint8_t *secret,
-                                    size_t capacity);
+                                    size_t capacity,
+                                    size_t *needed);
 
 /**
  * Free a key set and wipe its secret. NULL is a no-op.
@@ -496,7 +665,8 @@ int32_t meshseal_keys_export_secret(const struct meshseal_keys *keys,
  * @param keys a handle from a meshseal_keys_* constructor, or NULL.
  * @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p keys is not a live
  *         key-set handle (e.g. freed twice); nothing is freed then.
- * @note No other thread may be using the key set.
+ * @note A successful free leaves the last error alone (like every *_free). No other
+ *       thread may be using the key set.
  */
 int32_t meshseal_keys_free(struct meshseal_keys *keys);
 
@@ -510,11 +680,11 @@ int32_t meshseal_keys_free(struct meshseal_keys *keys);
  * @param face_count   number of triangles (> 0).
  * @param out          receives the new handle, or NULL on error. Not NULL. The caller owns the
  *                     handle and frees it with meshseal_mesh_free().
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_EMPTY_MESH, ::MESHSEAL_E_TOO_LARGE
- *         (3 * count overflows), ::MESHSEAL_E_INVALID_ARGUMENT (misaligned buffer),
+ * @return ::MESHSEAL_OK, ::MESHSEAL_E_EMPTY_MESH, ::MESHSEAL_E_TOO_LARGE (3 * count overflows),
  *         ::MESHSEAL_E_NON_FINITE_COORDINATE, ::MESHSEAL_E_INDEX_OUT_OF_RANGE,
- *         ::MESHSEAL_E_DEGENERATE_FACE, ::MESHSEAL_E_UNREFERENCED_VERTEX.
- *         Topological checks (manifoldness, semi-regularity) happen in meshseal_seal() and meshseal_verify().
+ *         ::MESHSEAL_E_DEGENERATE_FACE, ::MESHSEAL_E_UNREFERENCED_VERTEX (the message names
+ *         the vertex or triangle). Topological checks (manifoldness, semi-regularity) happen
+ *         in meshseal_seal(), meshseal_verify() and meshseal_mesh_analyze().
  * @note Thread-safe; the buffers are only read during the call.
  */
 int32_t meshseal_mesh_new_f32(const float *xyz,
@@ -541,11 +711,53 @@ int32_t meshseal_mesh_new_f64(const double *xyz,
                               struct meshseal_mesh **out);
 
 /**
+ * Create a mesh from float32 positions inside an interleaved vertex buffer
+ * (meshoptimizer's `vertex_positions_stride`): vertex i's x, y, z are the three
+ * floats at byte offset i * @p stride from @p xyz. No alignment is required.
+ * The mesh's precision is ::MESHSEAL_PRECISION_F32.
+ *
+ * @param xyz          the first vertex's x. Not NULL. The buffer spans
+ *                     (@p vertex_count - 1) * @p stride + 12 bytes, only read during the call.
+ * @param vertex_count number of vertices (> 0).
+ * @param stride       bytes from one vertex to the next, at least 12.
+ * @param indices      3 * @p face_count vertex indices (0-based). Not NULL.
+ * @param face_count   number of triangles (> 0).
+ * @param out          receives the new handle (caller frees it with meshseal_mesh_free()), or NULL on error. Not NULL.
+ * @return as meshseal_mesh_new_f32(), and ::MESHSEAL_E_INVALID_ARGUMENT for a stride below 12.
+ */
+int32_t meshseal_mesh_new_f32_strided(const float *xyz,
+                                      size_t vertex_count,
+                                      size_t stride,
+                                      const uint32_t *indices,
+                                      size_t face_count,
+                                      struct meshseal_mesh **out);
+
+/**
+ * Create a mesh from float64 positions inside an interleaved vertex buffer:
+ * vertex i's x, y, z are the three doubles at byte offset i * @p stride from @p xyz
+ * (any alignment). The mesh's precision is ::MESHSEAL_PRECISION_F64.
+ *
+ * @param xyz          the first vertex's x. Not NULL. Spans (@p vertex_count - 1) * @p stride + 24 bytes.
+ * @param vertex_count number of vertices (> 0).
+ * @param stride       bytes from one vertex to the next, at least 24.
+ * @param indices      3 * @p face_count vertex indices (0-based). Not NULL.
+ * @param face_count   number of triangles (> 0).
+ * @param out          receives the new handle (caller frees it with meshseal_mesh_free()), or NULL on error. Not NULL.
+ * @return as meshseal_mesh_new_f32_strided() (stride at least 24).
+ */
+int32_t meshseal_mesh_new_f64_strided(const double *xyz,
+                                      size_t vertex_count,
+                                      size_t stride,
+                                      const uint32_t *indices,
+                                      size_t face_count,
+                                      struct meshseal_mesh **out);
+
+/**
  * Copy a mesh.
  *
  * @param mesh a live mesh handle. Not NULL.
  * @param out  receives the new handle (caller frees it with meshseal_mesh_free()), or NULL on error. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_mesh_clone(const struct meshseal_mesh *mesh,
                             struct meshseal_mesh **out);
@@ -556,6 +768,7 @@ int32_t meshseal_mesh_clone(const struct meshseal_mesh *mesh,
  * @param mesh a handle from meshseal_mesh_new_f32() / _f64() / _clone(), or NULL.
  * @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p mesh is not a live
  *         mesh handle (e.g. freed twice); nothing is freed then.
+ * @note A successful free leaves the last error alone.
  */
 int32_t meshseal_mesh_free(struct meshseal_mesh *mesh);
 
@@ -564,7 +777,7 @@ int32_t meshseal_mesh_free(struct meshseal_mesh *mesh);
  *
  * @param mesh a live mesh handle. Not NULL.
  * @param out  receives the count. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_mesh_vertex_count(const struct meshseal_mesh *mesh, size_t *out);
 
@@ -573,7 +786,7 @@ int32_t meshseal_mesh_vertex_count(const struct meshseal_mesh *mesh, size_t *out
  *
  * @param mesh a live mesh handle. Not NULL.
  * @param out  receives the count. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_mesh_face_count(const struct meshseal_mesh *mesh, size_t *out);
 
@@ -583,7 +796,7 @@ int32_t meshseal_mesh_face_count(const struct meshseal_mesh *mesh, size_t *out);
  *
  * @param mesh a live mesh handle. Not NULL.
  * @param out  receives the precision. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_mesh_precision(const struct meshseal_mesh *mesh, int32_t *out);
 
@@ -592,48 +805,106 @@ int32_t meshseal_mesh_precision(const struct meshseal_mesh *mesh, int32_t *out);
  * with target precision ::MESHSEAL_PRECISION_F32).
  *
  * @param mesh     a live mesh handle. Not NULL.
- * @param xyz      caller buffer of @p capacity floats, receives 3 * vertex count floats. Not NULL.
- * @param capacity size of @p xyz in floats (not bytes); at least 3 * vertex count.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
- *         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written), ::MESHSEAL_E_INVALID_ARGUMENT (misaligned).
+ * @param xyz      caller buffer of @p capacity floats, receives 3 * vertex count floats; may be
+ *                 NULL when @p capacity is 0 (a size query).
+ * @param capacity size of @p xyz in floats (not bytes).
+ * @param needed   if not NULL, receives 3 * vertex count.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
  */
 int32_t meshseal_mesh_positions_f32(const struct meshseal_mesh *mesh,
                                     float *xyz,
-                                    size_t capacity);
+                                    size_t capacity,
+                                    size_t *needed);
 
 /**
  * Copy the positions out as float64. Same contract as meshseal_mesh_positions_f32().
  *
  * @param mesh     a live mesh handle. Not NULL.
- * @param xyz      caller buffer of @p capacity doubles, receives 3 * vertex count doubles. Not NULL.
- * @param capacity size of @p xyz in doubles; at least 3 * vertex count.
+ * @param xyz      caller buffer of @p capacity doubles, receives 3 * vertex count doubles; may be
+ *                 NULL when @p capacity is 0.
+ * @param capacity size of @p xyz in doubles.
+ * @param needed   if not NULL, receives 3 * vertex count.
  * @return as meshseal_mesh_positions_f32().
  */
 int32_t meshseal_mesh_positions_f64(const struct meshseal_mesh *mesh,
                                     double *xyz,
-                                    size_t capacity);
+                                    size_t capacity,
+                                    size_t *needed);
+
+/**
+ * Copy the positions out as float32 into an interleaved vertex buffer: vertex i's
+ * x, y, z go to the 12 bytes at byte offset i * @p stride; the other bytes of each
+ * vertex are left alone. No alignment is required.
+ *
+ * @param mesh     a live mesh handle. Not NULL.
+ * @param xyz      where vertex 0's x goes; may be NULL when @p capacity is 0 (a size query).
+ * @param stride   bytes from one vertex to the next, at least 12.
+ * @param capacity size of the buffer at @p xyz in BYTES.
+ * @param needed   if not NULL, receives the bytes needed: (vertex count - 1) * @p stride + 12.
+ * @return ::MESHSEAL_OK, ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written),
+ *         ::MESHSEAL_E_INVALID_ARGUMENT (stride below 12).
+ */
+int32_t meshseal_mesh_positions_f32_strided(const struct meshseal_mesh *mesh,
+                                            float *xyz,
+                                            size_t stride,
+                                            size_t capacity,
+                                            size_t *needed);
+
+/**
+ * Copy the positions out as float64 into an interleaved vertex buffer (24 bytes per
+ * vertex at byte offset i * @p stride). Same contract as meshseal_mesh_positions_f32_strided().
+ *
+ * @param mesh     a live mesh handle. Not NULL.
+ * @param xyz      where vertex 0's x goes; may be NULL when @p capacity is 0.
+ * @param stride   bytes from one vertex to the next, at least 24.
+ * @param capacity size of the buffer in bytes.
+ * @param needed   if not NULL, receives (vertex count - 1) * @p stride + 24.
+ * @return as meshseal_mesh_positions_f32_strided().
+ */
+int32_t meshseal_mesh_positions_f64_strided(const struct meshseal_mesh *mesh,
+                                            double *xyz,
+                                            size_t stride,
+                                            size_t capacity,
+                                            size_t *needed);
 
 /**
  * Copy the triangle indices out (as given at creation; sealing never changes them).
  *
  * @param mesh     a live mesh handle. Not NULL.
- * @param indices  caller buffer of @p capacity indices, receives 3 * face count. Not NULL.
- * @param capacity size of @p indices in elements; at least 3 * face count.
+ * @param indices  caller buffer of @p capacity indices, receives 3 * face count; may be NULL
+ *                 when @p capacity is 0.
+ * @param capacity size of @p indices in elements.
+ * @param needed   if not NULL, receives 3 * face count.
  * @return as meshseal_mesh_positions_f32().
  */
 int32_t meshseal_mesh_triangles(const struct meshseal_mesh *mesh,
                                 uint32_t *indices,
-                                size_t capacity);
+                                size_t capacity,
+                                size_t *needed);
+
+/**
+ * Analyse a mesh without a key: its counts, its shape (components, boundaries,
+ * genus) and whether it is semi-regular, and if not why (a code and a sentence).
+ * Succeeds for every live mesh handle, whatever its topology: a mesh meshseal
+ * cannot seal is described, not refused.
+ *
+ * @param mesh a live mesh handle. Not NULL. Only read.
+ * @param out  caller-owned struct with @p out->struct_size = sizeof(meshseal_mesh_info). Not NULL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (struct_size not set).
+ * @note Costs about as much as the analysis part of meshseal_verify().
+ */
+int32_t meshseal_mesh_analyze(const struct meshseal_mesh *mesh, struct meshseal_mesh_info *out);
 
 /**
  * Create a parameter set with the calibrated, float32-safe defaults (r
  * normalised by the local mean coarse edge length, a floor on |c|, a step
  * ladder, precision-aware verification, target precision float32; the values
- * are in the README and readable with the getters). This is what NULL
- * parameters mean in meshseal_seal() and meshseal_verify().
+ * and why are in docs/PRECISION.md, and readable with the getters or
+ * meshseal_params_to_string()). This is what NULL parameters mean in
+ * meshseal_seal() and meshseal_verify().
  *
  * @param out receives the new handle (caller frees it with meshseal_params_free()). Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER.
+ * @return ::MESHSEAL_OK (or ::MESHSEAL_E_NULL_POINTER).
  */
 int32_t meshseal_params_new_calibrated(struct meshseal_params **out);
 
@@ -644,7 +915,7 @@ int32_t meshseal_params_new_calibrated(struct meshseal_params **out);
  * float32-safe: a mesh sealed with it and stored in float32 may not verify.
  *
  * @param out receives the new handle (caller frees it with meshseal_params_free()). Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER.
+ * @return ::MESHSEAL_OK (or ::MESHSEAL_E_NULL_POINTER).
  */
 int32_t meshseal_params_new_paper(struct meshseal_params **out);
 
@@ -653,7 +924,7 @@ int32_t meshseal_params_new_paper(struct meshseal_params **out);
  *
  * @param params a live parameter-set handle. Not NULL.
  * @param out    receives the new handle (caller frees it with meshseal_params_free()), or NULL on error. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_params_clone(const struct meshseal_params *params,
                               struct meshseal_params **out);
@@ -664,14 +935,47 @@ int32_t meshseal_params_clone(const struct meshseal_params *params,
  * @param params a handle from a meshseal_params_* constructor, or NULL.
  * @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p params is not a live
  *         parameter-set handle; nothing is freed then.
+ * @note A successful free leaves the last error alone.
  */
 int32_t meshseal_params_free(struct meshseal_params *params);
+
+/**
+ * Write every parameter as one line of text, `key=value` pairs joined by `;`
+ * (e.g. `symbols=32;step_theta_deg=60;...`), NUL-terminated. Numbers use the
+ * shortest form that reads back exactly, so meshseal_params_from_string() of it
+ * gives an identical parameter set: store it beside a sealed mesh to verify
+ * with the sealer's values.
+ *
+ * @param params   a live parameter-set handle. Not NULL.
+ * @param buf      caller buffer of @p capacity bytes; may be NULL when @p capacity is 0
+ *                 (a size query).
+ * @param capacity size of @p buf in bytes.
+ * @param needed   if not NULL, receives the size needed including the NUL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ */
+int32_t meshseal_params_to_string(const struct meshseal_params *params,
+                                  char *buf,
+                                  size_t capacity,
+                                  size_t *needed);
+
+/**
+ * Create a parameter set from a meshseal_params_to_string() text: `key=value`
+ * pairs joined by `;`, white space around keys and values ignored. Keys not
+ * given keep their calibrated value (`""` gives the calibrated set).
+ *
+ * @param text NUL-terminated UTF-8. Not NULL.
+ * @param out  receives the new handle (caller frees it with meshseal_params_free()), or NULL on error. Not NULL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_PARAMETER (an unknown or repeated key, a
+ *         malformed value or a value out of range; the message names the key).
+ */
+int32_t meshseal_params_from_string(const char *text,
+                                    struct meshseal_params **out);
 
 /**
  * Check every range (always passes for a handle: setters keep it valid).
  *
  * @param params a live parameter-set handle. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE, ::MESHSEAL_E_INVALID_PARAMETER.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_PARAMETER.
  */
 int32_t meshseal_params_validate(const struct meshseal_params *params);
 
@@ -879,6 +1183,7 @@ int32_t meshseal_params_get_tolerance_factor(const struct meshseal_params *param
  * @param report a handle from meshseal_verify(), or NULL.
  * @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p report is not a live
  *         report handle; nothing is freed then.
+ * @note A successful free leaves the last error alone.
  */
 int32_t meshseal_report_free(struct meshseal_report *report);
 
@@ -887,7 +1192,7 @@ int32_t meshseal_report_free(struct meshseal_report *report);
  *
  * @param report a live report handle. Not NULL.
  * @param out    receives true or false. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_report_authentic(const struct meshseal_report *report, bool *out);
 
@@ -895,8 +1200,8 @@ int32_t meshseal_report_authentic(const struct meshseal_report *report, bool *ou
  * All counts of a report at once.
  *
  * @param report a live report handle. Not NULL.
- * @param out    receives the counts. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @param out    receives the counts; the caller sets @p out->struct_size first. Not NULL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (struct_size not set).
  */
 int32_t meshseal_report_get_summary(const struct meshseal_report *report,
                                     struct meshseal_report_summary *out);
@@ -905,39 +1210,47 @@ int32_t meshseal_report_get_summary(const struct meshseal_report *report,
  * Per-vertex validity, in the mesh's vertex order: 1 valid, 0 invalid.
  *
  * @param report   a live report handle. Not NULL.
- * @param valid    caller buffer of @p capacity bytes; receives vertex_count bytes. Not NULL.
- * @param capacity at least the summary's vertex_count.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
- *         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ * @param valid    caller buffer of @p capacity bytes; receives vertex_count bytes. May be NULL
+ *                 when @p capacity is 0 (a size query).
+ * @param capacity size of @p valid.
+ * @param needed   if not NULL, receives the summary's vertex_count.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
  */
 int32_t meshseal_report_vertex_validity(const struct meshseal_report *report,
                                         uint8_t *valid,
-                                        size_t capacity);
+                                        size_t capacity,
+                                        size_t *needed);
 
 /**
  * Indices of the invalid vertices, ascending.
  *
  * @param report   a live report handle. Not NULL.
- * @param vertices caller buffer of @p capacity indices; receives invalid_vertex_count. Not NULL
- *                 (even when the count is 0).
- * @param capacity at least the summary's invalid_vertex_count.
+ * @param vertices caller buffer of @p capacity indices; receives invalid_vertex_count. May be
+ *                 NULL when @p capacity is 0 (so an authentic report and an empty vector's
+ *                 NULL data() are fine).
+ * @param capacity size of @p vertices in elements.
+ * @param needed   if not NULL, receives the summary's invalid_vertex_count.
  * @return as meshseal_report_vertex_validity().
  */
 int32_t meshseal_report_invalid_vertices(const struct meshseal_report *report,
                                          uint32_t *vertices,
-                                         size_t capacity);
+                                         size_t capacity,
+                                         size_t *needed);
 
 /**
  * Per-coarse-edge validity, parallel to meshseal_report_edges(): 1 valid, 0 invalid.
  *
  * @param report   a live report handle. Not NULL.
- * @param valid    caller buffer of @p capacity bytes; receives coarse_edge_count bytes. Not NULL.
- * @param capacity at least the summary's coarse_edge_count.
+ * @param valid    caller buffer of @p capacity bytes; receives coarse_edge_count bytes. May be
+ *                 NULL when @p capacity is 0.
+ * @param capacity size of @p valid.
+ * @param needed   if not NULL, receives the summary's coarse_edge_count.
  * @return as meshseal_report_vertex_validity().
  */
 int32_t meshseal_report_edge_validity(const struct meshseal_report *report,
                                       uint8_t *valid,
-                                      size_t capacity);
+                                      size_t capacity,
+                                      size_t *needed);
 
 /**
  * The coarse edges, sorted by odd vertex: three vertex indices per edge,
@@ -945,18 +1258,23 @@ int32_t meshseal_report_edge_validity(const struct meshseal_report *report,
  * winding of the first incident coarse triangle) and odd the vertex inserted on it.
  *
  * @param report   a live report handle. Not NULL.
- * @param abo      caller buffer of @p capacity indices; receives 3 * coarse_edge_count. Not NULL.
- * @param capacity in elements, at least 3 * the summary's coarse_edge_count.
+ * @param abo      caller buffer of @p capacity indices; receives 3 * coarse_edge_count. May be
+ *                 NULL when @p capacity is 0.
+ * @param capacity size of @p abo in elements.
+ * @param needed   if not NULL, receives 3 * the summary's coarse_edge_count.
  * @return as meshseal_report_vertex_validity().
  */
-int32_t meshseal_report_edges(const struct meshseal_report *report, uint32_t *abo, size_t capacity);
+int32_t meshseal_report_edges(const struct meshseal_report *report,
+                              uint32_t *abo,
+                              size_t capacity,
+                              size_t *needed);
 
 /**
  * Number of tampered regions (connected sets of invalid vertices, ordered by their lowest vertex).
  *
  * @param report a live report handle. Not NULL.
  * @param out    receives the count. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+ * @return ::MESHSEAL_OK (or a common argument error, see Conventions).
  */
 int32_t meshseal_report_region_count(const struct meshseal_report *report, size_t *out);
 
@@ -965,9 +1283,9 @@ int32_t meshseal_report_region_count(const struct meshseal_report *report, size_
  *
  * @param report a live report handle. Not NULL.
  * @param index  region index, below meshseal_report_region_count().
- * @param out    receives the region. Not NULL.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
- *         ::MESHSEAL_E_INVALID_ARGUMENT (index out of range).
+ * @param out    receives the region; the caller sets @p out->struct_size first. Not NULL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (index out of range, or
+ *         struct_size not set).
  */
 int32_t meshseal_report_region(const struct meshseal_report *report,
                                size_t index,
@@ -978,15 +1296,18 @@ int32_t meshseal_report_region(const struct meshseal_report *report,
  *
  * @param report   a live report handle. Not NULL.
  * @param index    region index, below meshseal_report_region_count().
- * @param vertices caller buffer of @p capacity indices; receives the region's vertex_count. Not NULL.
- * @param capacity at least the region's vertex_count.
- * @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
- *         ::MESHSEAL_E_INVALID_ARGUMENT (index out of range), ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ * @param vertices caller buffer of @p capacity indices; receives the region's vertex_count. May
+ *                 be NULL when @p capacity is 0.
+ * @param capacity size of @p vertices in elements.
+ * @param needed   if not NULL, receives the region's vertex_count.
+ * @return ::MESHSEAL_OK, ::MESHSEAL_E_INVALID_ARGUMENT (index out of range; @p needed is then
+ *         not written), ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
  */
 int32_t meshseal_report_region_vertices(const struct meshseal_report *report,
                                         size_t index,
                                         uint32_t *vertices,
-                                        size_t capacity);
+                                        size_t capacity,
+                                        size_t *needed);
 
 /**
  * Seal a mesh in place: move its odd vertices so that every coarse edge
@@ -998,12 +1319,15 @@ int32_t meshseal_report_region_vertices(const struct meshseal_report *report,
  * @param keys   a live key-set handle. Not NULL. May be shared with other threads.
  * @param params a live parameter-set handle, or NULL for the calibrated defaults. May be
  *               shared with other threads (not while one of them calls a setter).
- * @param stats  if not NULL, receives the statistics of the seal (caller-owned struct).
- * @return ::MESHSEAL_OK; ::MESHSEAL_E_NULL_POINTER; ::MESHSEAL_E_INVALID_HANDLE; the topological
+ * @param stats  if not NULL, receives the statistics of the seal (caller-owned struct whose
+ *               struct_size the caller set; checked before any work).
+ * @return ::MESHSEAL_OK; the topological
  *         errors (::MESHSEAL_E_NON_MANIFOLD_EDGE, ::MESHSEAL_E_NON_MANIFOLD_VERTEX,
  *         ::MESHSEAL_E_INCONSISTENT_ORIENTATION, ::MESHSEAL_E_DUPLICATE_FACE); the decomposition errors
  *         (::MESHSEAL_E_NOT_SEMI_REGULAR, ::MESHSEAL_E_AMBIGUOUS_DECOMPOSITION,
- *         ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE); ::MESHSEAL_E_INVALID_PARAMETER; ::MESHSEAL_E_SEAL_FAILED.
+ *         ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE); ::MESHSEAL_E_INVALID_PARAMETER; ::MESHSEAL_E_SEAL_FAILED;
+ *         ::MESHSEAL_E_INVALID_ARGUMENT (stats->struct_size not set). meshseal_mesh_analyze()
+ *         tells beforehand whether a mesh can be sealed.
  */
 int32_t meshseal_seal(struct meshseal_mesh *mesh,
                       const struct meshseal_keys *keys,
@@ -1021,7 +1345,7 @@ int32_t meshseal_seal(struct meshseal_mesh *mesh,
  * @param out    receives the new report (caller frees it with meshseal_report_free()), or NULL
  *               on error. Not NULL.
  * @return ::MESHSEAL_OK (whether or not the mesh is authentic: see meshseal_report_authentic());
- *         ::MESHSEAL_E_NULL_POINTER; ::MESHSEAL_E_INVALID_HANDLE; the topological and decomposition
+ *         the topological and decomposition
  *         errors listed for meshseal_seal(); ::MESHSEAL_E_INVALID_PARAMETER.
  */
 int32_t meshseal_verify(const struct meshseal_mesh *mesh,

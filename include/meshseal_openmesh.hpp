@@ -17,11 +17,13 @@
  * if (!result.authentic) { ... result.regions ... }     // mesh now shows red patches
  * @endcode
  *
- * Requirements: the mesh is a triangle mesh without deleted elements (call
- * garbage_collection() first); OpenMesh vertex indices are the meshseal vertex
- * indices. Float points (the OpenMesh default) are handed over as float32,
- * double points as float64. Errors are thrown as meshseal::openmesh::Error,
- * carrying the meshseal error code and message; the mesh is unchanged then.
+ * Requirements: a triangle mesh. Deleted elements (a mesh edited without
+ * garbage_collection()) are skipped: meshseal sees the live vertices and faces,
+ * numbered in OpenMesh index order (IndexMap), and every result (positions,
+ * validity, regions) is written back or reported in OpenMesh indices. Float
+ * points (the OpenMesh default) are handed over as float32, double points as
+ * float64. Errors are thrown as meshseal::openmesh::Error, carrying the meshseal
+ * error code and message; the mesh is unchanged then.
  *
  * Ownership: the Keys and Params wrappers own their handles (move-only, freed in
  * the destructor). Thread-safety is that of the C API: Keys and Params may be
@@ -35,7 +37,9 @@
 
 #include <OpenMesh/Core/Utils/color_cast.hh>
 
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -110,6 +114,18 @@ public:
         check(meshseal_keys_generate(&k));
         return Keys(k);
     }
+    /** The secret as 64 lowercase hexadecimal digits (handle with care: it is the secret). */
+    std::string to_hex() const {
+        char hex[MESHSEAL_SECRET_HEX_SIZE];
+        check(meshseal_keys_export_hex(get(), hex, sizeof hex, nullptr));
+        return std::string(hex);
+    }
+    /** The 32 secret bytes (handle with care). */
+    std::array<uint8_t, MESHSEAL_SECRET_BYTES> secret() const {
+        std::array<uint8_t, MESHSEAL_SECRET_BYTES> s{};
+        check(meshseal_keys_export_secret(get(), s.data(), s.size(), nullptr));
+        return s;
+    }
 };
 
 /** Owning wrapper of a meshseal_params handle; default-constructed means NULL = calibrated. */
@@ -126,6 +142,57 @@ public:
         check(meshseal_params_new_paper(&p));
         return Params(p);
     }
+    /** From a to_string() text (keys not given keep their calibrated value). */
+    static Params from_string(const std::string& text) {
+        meshseal_params* p = nullptr;
+        check(meshseal_params_from_string(text.c_str(), &p));
+        return Params(p);
+    }
+    /** Every parameter as `key=value;...`; from_string() reads it back exactly. */
+    std::string to_string() const {
+        const meshseal_params* p = get();
+        Params calibrated_;
+        if (!p) p = (calibrated_ = calibrated()).get();
+        size_t n = 0;
+        int32_t rc = meshseal_params_to_string(p, nullptr, 0, &n);
+        if (rc != MESHSEAL_E_BUFFER_TOO_SMALL) check(rc);
+        std::string text(n, '\0');
+        check(meshseal_params_to_string(p, &text[0], text.size(), nullptr));
+        text.resize(n - 1);
+        return text;
+    }
+
+    // Setters (chainable). On a default-constructed (NULL = calibrated) Params they
+    // first create the calibrated set. A value out of range throws; the set is then unchanged.
+    Params& set_symbols(uint32_t v) { return set(meshseal_params_set_symbols, v); }
+    Params& set_step_theta_deg(double v) { return set(meshseal_params_set_step_theta_deg, v); }
+    Params& set_step_r(double v) { return set(meshseal_params_set_step_r, v); }
+    Params& set_step_phi_deg(double v) { return set(meshseal_params_set_step_phi_deg, v); }
+    Params& set_alpha_theta(double v) { return set(meshseal_params_set_alpha_theta, v); }
+    Params& set_alpha_r(double v) { return set(meshseal_params_set_alpha_r, v); }
+    Params& set_alpha_phi(double v) { return set(meshseal_params_set_alpha_phi, v); }
+    Params& set_bins(uint32_t v) { return set(meshseal_params_set_bins, v); }
+    Params& set_gr_min(double v) { return set(meshseal_params_set_gr_min, v); }
+    Params& set_gr_max(double v) { return set(meshseal_params_set_gr_max, v); }
+    /** MESHSEAL_NORMALIZATION_* */
+    Params& set_normalization(int32_t v) { return set(meshseal_params_set_normalization, v); }
+    Params& set_r_floor(double v) { return set(meshseal_params_set_r_floor, v); }
+    Params& set_step_levels(uint32_t v) { return set(meshseal_params_set_step_levels, v); }
+    Params& set_threads(uint32_t v) { return set(meshseal_params_set_threads, v); }
+    /** MESHSEAL_PRIMITIVES_* */
+    Params& set_primitives(int32_t v) { return set(meshseal_params_set_primitives, v); }
+    /** MESHSEAL_PRECISION_* */
+    Params& set_target_precision(int32_t v) { return set(meshseal_params_set_target_precision, v); }
+    Params& set_precision_aware(bool v) { return set(meshseal_params_set_precision_aware, v); }
+    Params& set_tolerance_factor(double v) { return set(meshseal_params_set_tolerance_factor, v); }
+
+private:
+    template <class T>
+    Params& set(int32_t (*setter)(meshseal_params*, T), T v) {
+        if (!get()) *this = calibrated();
+        check(setter(get(), v));
+        return *this;
+    }
 };
 
 /** Owning wrapper of a meshseal_mesh handle. */
@@ -141,90 +208,121 @@ struct Region {
 /** What verify() returns. */
 struct Verdict {
     bool authentic = false;
-    meshseal_report_summary summary{};
-    std::vector<uint8_t> vertex_valid;  ///< per vertex: 1 valid, 0 invalid
+    meshseal_report_summary summary{};  ///< counts of the live mesh
+    std::vector<uint8_t> vertex_valid;  ///< per OpenMesh vertex index: 1 valid, 0 invalid
     std::vector<Region> regions;
 };
 
-/** Copy an OpenMesh triangle mesh into a new meshseal mesh handle (the caller owns it). */
+/** Between OpenMesh indices (which count deleted elements) and the meshseal mesh
+ *  made of the live ones, in OpenMesh index order. */
+struct IndexMap {
+    static constexpr uint32_t none = std::numeric_limits<uint32_t>::max();
+    std::vector<uint32_t> to_meshseal;  ///< per OpenMesh vertex: its meshseal index, or none if deleted
+    std::vector<int> to_openmesh;       ///< per meshseal vertex: its OpenMesh index
+};
+
+/** Copy the live part of an OpenMesh triangle mesh into a new meshseal mesh handle
+ *  (the caller owns it); @p map, if not NULL, receives the index map. */
 template <class Mesh>
-MeshHandle to_meshseal(const Mesh& mesh) {
+MeshHandle to_meshseal(const Mesh& mesh, IndexMap* map = nullptr) {
     using Scalar = typename Mesh::Point::value_type;
     static_assert(std::is_same<Scalar, float>::value || std::is_same<Scalar, double>::value,
                   "meshseal needs float or double points");
-    const size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
+    IndexMap local;
+    IndexMap& m = map ? *map : local;
+    const size_t nv_all = mesh.n_vertices(), nf_all = mesh.n_faces();
+    m.to_meshseal.assign(nv_all, IndexMap::none);
+    m.to_openmesh.clear();
     std::vector<Scalar> xyz;
-    xyz.reserve(3 * nv);
-    for (auto vh : mesh.vertices()) {
-        if (mesh.has_vertex_status() && mesh.status(vh).deleted())
-            throw Error(MESHSEAL_E_INVALID_ARGUMENT, "the mesh has deleted vertices: call garbage_collection() first");
+    xyz.reserve(3 * nv_all);
+    for (size_t i = 0; i < nv_all; ++i) {
+        const typename Mesh::VertexHandle vh(static_cast<int>(i));
+        if (mesh.has_vertex_status() && mesh.status(vh).deleted()) continue;
+        m.to_meshseal[i] = static_cast<uint32_t>(m.to_openmesh.size());
+        m.to_openmesh.push_back(static_cast<int>(i));
         const auto& p = mesh.point(vh);
         xyz.insert(xyz.end(), {p[0], p[1], p[2]});
     }
     std::vector<uint32_t> idx;
-    idx.reserve(3 * nf);
-    for (auto fh : mesh.faces()) {
-        if (mesh.has_face_status() && mesh.status(fh).deleted())
-            throw Error(MESHSEAL_E_INVALID_ARGUMENT, "the mesh has deleted faces: call garbage_collection() first");
+    idx.reserve(3 * nf_all);
+    size_t nf = 0;
+    for (size_t f = 0; f < nf_all; ++f) {
+        const typename Mesh::FaceHandle fh(static_cast<int>(f));
+        if (mesh.has_face_status() && mesh.status(fh).deleted()) continue;
         size_t n = 0;
         for (auto vh : mesh.fv_range(fh)) {
-            idx.push_back(static_cast<uint32_t>(vh.idx()));
+            const uint32_t v = m.to_meshseal[static_cast<size_t>(vh.idx())];
+            if (v == IndexMap::none)
+                throw Error(MESHSEAL_E_INVALID_ARGUMENT, "face " + std::to_string(f) + " uses a deleted vertex");
+            idx.push_back(v);
             ++n;
         }
-        if (n != 3) throw Error(MESHSEAL_E_INVALID_ARGUMENT, "face " + std::to_string(fh.idx()) + " is not a triangle");
+        if (n != 3) throw Error(MESHSEAL_E_INVALID_ARGUMENT, "face " + std::to_string(f) + " is not a triangle");
+        ++nf;
     }
-    meshseal_mesh* m = nullptr;
+    const size_t nv = m.to_openmesh.size();
+    meshseal_mesh* h = nullptr;
     if (std::is_same<Scalar, float>::value)
-        check(meshseal_mesh_new_f32(reinterpret_cast<const float*>(xyz.data()), nv, idx.data(), nf, &m));
+        check(meshseal_mesh_new_f32(reinterpret_cast<const float*>(xyz.data()), nv, idx.data(), nf, &h));
     else
-        check(meshseal_mesh_new_f64(reinterpret_cast<const double*>(xyz.data()), nv, idx.data(), nf, &m));
-    return MeshHandle(m);
+        check(meshseal_mesh_new_f64(reinterpret_cast<const double*>(xyz.data()), nv, idx.data(), nf, &h));
+    return MeshHandle(h);
 }
 
-/** Copy the positions of a meshseal mesh back into an OpenMesh mesh of the same vertex count. */
+/** Copy the positions of a meshseal mesh back into the OpenMesh mesh it was made
+ *  from, through the index map of to_meshseal() (deleted vertices are left alone). */
 template <class Mesh>
-void copy_positions(const meshseal_mesh* from, Mesh& mesh) {
+void copy_positions(const meshseal_mesh* from, const IndexMap& map, Mesh& mesh) {
     using Scalar = typename Mesh::Point::value_type;
-    std::vector<Scalar> xyz(3 * mesh.n_vertices());
+    std::vector<Scalar> xyz(3 * map.to_openmesh.size());
     if (std::is_same<Scalar, float>::value)
-        check(meshseal_mesh_positions_f32(from, reinterpret_cast<float*>(xyz.data()), xyz.size()));
+        check(meshseal_mesh_positions_f32(from, reinterpret_cast<float*>(xyz.data()), xyz.size(), nullptr));
     else
-        check(meshseal_mesh_positions_f64(from, reinterpret_cast<double*>(xyz.data()), xyz.size()));
-    for (auto vh : mesh.vertices()) {
-        const size_t i = 3 * static_cast<size_t>(vh.idx());
-        mesh.set_point(vh, typename Mesh::Point(xyz[i], xyz[i + 1], xyz[i + 2]));
-    }
+        check(meshseal_mesh_positions_f64(from, reinterpret_cast<double*>(xyz.data()), xyz.size(), nullptr));
+    for (size_t i = 0; i < map.to_openmesh.size(); ++i)
+        mesh.set_point(typename Mesh::VertexHandle(map.to_openmesh[i]),
+                       typename Mesh::Point(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
 }
 
 /** Seal @p mesh in place (only odd vertices move; connectivity and order are kept).
  *  @p params NULL means the calibrated defaults. Throws Error; the mesh is then unchanged. */
 template <class Mesh>
 meshseal_seal_stats seal(Mesh& mesh, const meshseal_keys* keys, const meshseal_params* params = nullptr) {
-    MeshHandle m = to_meshseal(mesh);
+    IndexMap map;
+    MeshHandle m = to_meshseal(mesh, &map);
     meshseal_seal_stats stats{};
+    stats.struct_size = sizeof stats;
     check(meshseal_seal(m, keys, params, &stats));
-    copy_positions(m.get(), mesh);
+    copy_positions(m.get(), map, mesh);
     return stats;
 }
 
-/** Verify @p mesh blindly. Throws Error when the mesh cannot be analysed (e.g. not semi-regular). */
+/** Verify @p mesh blindly. Throws Error when the mesh cannot be analysed (e.g. not
+ *  semi-regular). vertex_valid is indexed by OpenMesh vertex index (deleted vertices
+ *  count as valid: they are not part of the mesh); regions hold OpenMesh indices. */
 template <class Mesh>
 Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_params* params = nullptr) {
-    MeshHandle m = to_meshseal(mesh);
+    IndexMap map;
+    MeshHandle m = to_meshseal(mesh, &map);
     meshseal_report* raw = nullptr;
     check(meshseal_verify(m, keys, params, &raw));
     detail::Handle<meshseal_report, meshseal_report_free> report(raw);
     Verdict v;
+    v.summary.struct_size = sizeof v.summary;
     check(meshseal_report_get_summary(report, &v.summary));
     v.authentic = v.summary.authentic;
-    v.vertex_valid.resize(v.summary.vertex_count);
-    check(meshseal_report_vertex_validity(report, v.vertex_valid.data(), v.vertex_valid.size()));
+    std::vector<uint8_t> valid(v.summary.vertex_count);
+    check(meshseal_report_vertex_validity(report, valid.data(), valid.size(), nullptr));
+    v.vertex_valid.assign(mesh.n_vertices(), 1);
+    for (size_t i = 0; i < valid.size(); ++i) v.vertex_valid[static_cast<size_t>(map.to_openmesh[i])] = valid[i];
     for (size_t g = 0; g < v.summary.region_count; ++g) {
         meshseal_region info{};
+        info.struct_size = sizeof info;
         check(meshseal_report_region(report, g, &info));
         Region r;
         r.vertices.resize(info.vertex_count);
-        check(meshseal_report_region_vertices(report, g, r.vertices.data(), r.vertices.size()));
+        check(meshseal_report_region_vertices(report, g, r.vertices.data(), r.vertices.size(), nullptr));
+        for (auto& vi : r.vertices) vi = static_cast<uint32_t>(map.to_openmesh[vi]);
         for (int k = 0; k < 3; ++k) {
             r.bbox_min[k] = info.bbox_min[k];
             r.bbox_max[k] = info.bbox_max[k];
@@ -232,6 +330,18 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
         v.regions.push_back(std::move(r));
     }
     return v;
+}
+
+/** Counts, shape and semi-regularity of @p mesh (its live part), and why it cannot be
+ *  sealed when it cannot: info.reason. Throws only for a mesh meshseal cannot even hold
+ *  (e.g. an unreferenced vertex or a degenerate face). */
+template <class Mesh>
+meshseal_mesh_info analyze(const Mesh& mesh) {
+    MeshHandle m = to_meshseal(mesh);
+    meshseal_mesh_info info{};
+    info.struct_size = sizeof info;
+    check(meshseal_mesh_analyze(m, &info));
+    return info;
 }
 
 /** Write a verdict as vertex colours: white valid, red invalid (requests vertex colours). */

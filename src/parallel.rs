@@ -27,10 +27,18 @@ pub(crate) fn map<T: Sync, R: Send>(
     }
     let chunk = items.len().div_ceil(threads);
     let f = &f;
+    // A worker of a C call is inside its panic boundary too (its panic is
+    // re-raised on the calling thread and reported there), so it stays silent.
+    let quiet = crate::ffi::error::Boundary::active();
     std::thread::scope(|s| {
         let handles: Vec<_> = items
             .chunks(chunk)
-            .map(|part| s.spawn(move || part.iter().map(f).collect::<Vec<R>>()))
+            .map(|part| {
+                s.spawn(move || {
+                    let _inside = quiet.then(crate::ffi::error::Boundary::enter);
+                    part.iter().map(f).collect::<Vec<R>>()
+                })
+            })
             .collect();
         let mut out = Vec::with_capacity(items.len());
         for h in handles {

@@ -49,7 +49,7 @@ int main(void) {
     meshseal_mesh *mesh = NULL;
     meshseal_keys *keys = NULL;
     meshseal_report *report = NULL;
-    meshseal_seal_stats stats;
+    meshseal_seal_stats stats = {.struct_size = sizeof stats};
     bool authentic = false;
     TRY(meshseal_mesh_new_f64(xyz, 18, idx, 32, &mesh));
     TRY(meshseal_keys_generate(&keys));

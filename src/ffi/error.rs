@@ -1,10 +1,10 @@
 //! Error codes, the thread-local last error, and the panic boundary.
 
 use crate::error::{Error, ErrorCode, Result};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::OnceLock;
+use std::sync::{Once, OnceLock};
 
 /// Success.
 pub const MESHSEAL_OK: i32 = 0;
@@ -112,32 +112,100 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Run `f` behind the panic boundary, record its outcome as the thread's last
-/// error and return its code.
-pub(crate) fn guard(f: impl FnOnce() -> Result<()>) -> i32 {
-    let outcome = catch_unwind(AssertUnwindSafe(f));
-    let err = match outcome {
-        Ok(Ok(())) => {
-            set_last(MESHSEAL_OK, String::new());
-            return MESHSEAL_OK;
-        }
-        Ok(Err(e)) => e,
+thread_local! {
+    /// How many panic boundaries the current thread is inside.
+    static DEPTH: Cell<u32> = const { Cell::new(0) };
+}
+
+/// Marks the current thread as inside the panic boundary while it lives: a
+/// panic there is caught and reported through the last error, so the panic
+/// hook stays silent instead of printing on the host's stderr.
+pub(crate) struct Boundary(());
+
+impl Boundary {
+    pub(crate) fn enter() -> Boundary {
+        install_quiet_hook();
+        let _ = DEPTH.try_with(|d| d.set(d.get() + 1));
+        Boundary(())
+    }
+
+    /// Whether the current thread is inside a boundary (worker threads spawned
+    /// inside one enter their own with [`Boundary::enter`]).
+    pub(crate) fn active() -> bool {
+        DEPTH.try_with(|d| d.get() > 0).unwrap_or(false)
+    }
+}
+
+impl Drop for Boundary {
+    fn drop(&mut self) {
+        let _ = DEPTH.try_with(|d| d.set(d.get().saturating_sub(1)));
+    }
+}
+
+/// Chain a panic hook that says nothing for panics inside a boundary and hands
+/// every other panic to the previous hook (the host's, or Rust's default).
+fn install_quiet_hook() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !Boundary::active() {
+                previous(info);
+            }
+        }));
+    });
+}
+
+fn catch<T>(f: impl FnOnce() -> T) -> std::thread::Result<T> {
+    let _inside = Boundary::enter();
+    catch_unwind(AssertUnwindSafe(f))
+}
+
+/// Run `f` behind the panic boundary and turn its outcome into a code; the
+/// error (if any) is returned alongside for recording.
+fn run(f: impl FnOnce() -> Result<()>) -> std::result::Result<(), Error> {
+    match catch(f) {
+        Ok(r) => r,
         Err(payload) => {
             let text = panic_text(&*payload);
             // Dropping a payload can itself panic; never let that unwind into C.
-            let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
-            Error::Panic(text)
+            let _ = catch(move || drop(payload));
+            Err(Error::Panic(text))
         }
-    };
+    }
+}
+
+fn record(err: Error) -> i32 {
     let code = err.code() as i32;
     set_last(code, err.to_string());
     code
 }
 
+/// Run `f` behind the panic boundary, record its outcome as the thread's last
+/// error and return its code.
+pub(crate) fn guard(f: impl FnOnce() -> Result<()>) -> i32 {
+    match run(f) {
+        Ok(()) => {
+            set_last(MESHSEAL_OK, String::new());
+            MESHSEAL_OK
+        }
+        Err(e) => record(e),
+    }
+}
+
+/// As [`guard`], but a success leaves the last error alone (the `*_free`
+/// functions: cleanup before reporting an earlier failure must not erase it).
+pub(crate) fn guard_keep(f: impl FnOnce() -> Result<()>) -> i32 {
+    match run(f) {
+        Ok(()) => MESHSEAL_OK,
+        Err(e) => record(e),
+    }
+}
+
 /// Run `f` behind the panic boundary without touching the last error, for the
 /// infallible accessors; `fallback` is returned if it panics.
 pub(crate) fn quiet<T>(fallback: T, f: impl FnOnce() -> T) -> T {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or(fallback)
+    catch(f).unwrap_or(fallback)
 }
 
 fn names() -> &'static [(i32, CString)] {
@@ -239,10 +307,26 @@ pub unsafe extern "C" fn meshseal_last_error_copy(
     })
 }
 
-/// Panics inside the library on purpose, to let C tests check the panic boundary.
+/// Whether @p code is a problem of the caller's mesh (5 to 16: ::MESHSEAL_E_EMPTY_MESH
+/// to ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE): show the message to the user, whose
+/// mesh cannot be sealed or verified as it is. False for ::MESHSEAL_OK, for caller
+/// bugs (1 to 4), parameter and key errors (17, 18), the environment (19, 21),
+/// ::MESHSEAL_E_SEAL_FAILED (20), the CLI-only codes (22, 23), ::MESHSEAL_E_PANIC
+/// (99, a meshseal bug) and unknown numbers.
 ///
-/// @return always ::MESHSEAL_E_PANIC; the last error message then contains `"deliberate test panic"`.
-/// @note For tests only; the panic message is also printed to stderr by the Rust runtime.
+/// @note Thread-safe. Does not change the last error.
+#[no_mangle]
+pub extern "C" fn meshseal_error_is_mesh_problem(code: i32) -> bool {
+    (MESHSEAL_E_EMPTY_MESH..=MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE).contains(&code)
+}
+
+/// Diagnostic (not ABI-stable; only in a library built with the cargo feature
+/// `test-panic`, and declared when MESHSEAL_TEST_PANIC is defined): panics inside
+/// the library on purpose, to let C tests check the panic boundary.
+///
+/// @return always ::MESHSEAL_E_PANIC; the last error message then contains
+///         `"deliberate test panic"`. Nothing is printed on stderr.
+#[cfg(feature = "test-panic")]
 #[no_mangle]
 pub extern "C" fn meshseal_test_panic() -> i32 {
     guard(|| panic!("deliberate test panic"))
@@ -267,9 +351,27 @@ mod tests {
 
     #[test]
     fn panics_are_caught() {
-        assert_eq!(meshseal_test_panic(), MESHSEAL_E_PANIC);
+        assert_eq!(guard(|| panic!("deliberate test panic")), MESHSEAL_E_PANIC);
         assert_eq!(meshseal_last_error_code(), MESHSEAL_E_PANIC);
         let msg = unsafe { std::ffi::CStr::from_ptr(meshseal_last_error_message()) };
         assert!(msg.to_str().unwrap().contains("deliberate test panic"));
+        assert!(!Boundary::active());
+    }
+
+    #[test]
+    fn a_successful_free_keeps_the_last_error() {
+        assert_ne!(guard(|| Err(Error::EmptyMesh)), MESHSEAL_OK);
+        assert_eq!(guard_keep(|| Ok(())), MESHSEAL_OK);
+        assert_eq!(meshseal_last_error_code(), MESHSEAL_E_EMPTY_MESH);
+        assert_eq!(guard(|| Ok(())), MESHSEAL_OK);
+        assert_eq!(meshseal_last_error_code(), MESHSEAL_OK);
+    }
+
+    #[test]
+    fn mesh_problems_are_5_to_16() {
+        let mesh: Vec<i32> = (-1..120)
+            .filter(|&c| meshseal_error_is_mesh_problem(c))
+            .collect();
+        assert_eq!(mesh, (5..=16).collect::<Vec<_>>());
     }
 }

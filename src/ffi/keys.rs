@@ -1,7 +1,7 @@
 //! The key-set handle.
 
 use super::buf::{input, out_ptr, output};
-use super::error::guard;
+use super::error::{guard, guard_keep};
 use super::handle::{self, handle, into_raw};
 use crate::error::Error;
 use crate::keys::KeySet;
@@ -15,6 +15,12 @@ pub struct meshseal_keys {
     pub(crate) inner: KeySet,
 }
 const MAGIC: u64 = 0x6b65_7973_5f6b_6579; // "keys_key"
+
+/// Size of a secret in bytes.
+pub const MESHSEAL_SECRET_BYTES: usize = 32;
+/// Size of a secret written as hexadecimal digits, including the terminating NUL
+/// (what meshseal_keys_export_hex() needs).
+pub const MESHSEAL_SECRET_HEX_SIZE: usize = 2 * MESHSEAL_SECRET_BYTES + 1;
 handle!(meshseal_keys, MAGIC, "keys");
 
 fn emit(out: *mut *mut meshseal_keys, keys: KeySet) {
@@ -30,9 +36,9 @@ fn emit(out: *mut *mut meshseal_keys, keys: KeySet) {
 /// Create a key set from a 32-byte secret (copied; the caller's copy is not wiped).
 ///
 /// @param secret pointer to @p len bytes. Not NULL.
-/// @param len    must be 32.
+/// @param len    must be ::MESHSEAL_SECRET_BYTES (32).
 /// @param out    receives the new handle (caller frees it with meshseal_keys_free()), or NULL on error. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_KEY (len != 32).
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_KEY (len != 32).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_keys_from_secret(
     secret: *const u8,
@@ -45,7 +51,7 @@ pub unsafe extern "C" fn meshseal_keys_from_secret(
         if secret.is_null() {
             return Err(Error::NullPointer("secret"));
         }
-        if len != 32 {
+        if len != MESHSEAL_SECRET_BYTES {
             return Err(Error::InvalidKey(format!(
                 "a secret is 32 bytes, got {len}"
             )));
@@ -59,8 +65,8 @@ pub unsafe extern "C" fn meshseal_keys_from_secret(
 ///
 /// @param hex NUL-terminated string. Not NULL.
 /// @param out receives the new handle (caller frees it with meshseal_keys_free()), or NULL on error. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_KEY (wrong length,
-///         a non-hex character, or invalid UTF-8).
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_KEY (wrong length, a non-hex character,
+///         or invalid UTF-8; the message gives the position).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_keys_from_hex(
     hex: *const c_char,
@@ -85,7 +91,7 @@ pub unsafe extern "C" fn meshseal_keys_from_hex(
 /// verification needs the same secret.
 ///
 /// @param out receives the new handle (caller frees it with meshseal_keys_free()), or NULL on error. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_RANDOM_SOURCE.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_RANDOM_SOURCE.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_keys_generate(out: *mut *mut meshseal_keys) -> i32 {
     guard(|| {
@@ -100,22 +106,29 @@ pub unsafe extern "C" fn meshseal_keys_generate(out: *mut *mut meshseal_keys) ->
 /// result with care: it is the secret.
 ///
 /// @param keys     a live key-set handle. Not NULL.
-/// @param buf      caller buffer of @p capacity bytes. Not NULL.
-/// @param capacity at least 65.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
-///         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+/// @param buf      caller buffer of @p capacity bytes; may be NULL when @p capacity is 0.
+/// @param capacity at least ::MESHSEAL_SECRET_HEX_SIZE (65).
+/// @param needed   if not NULL, receives 65 (the digits and the NUL).
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_keys_export_hex(
     keys: *const meshseal_keys,
     buf: *mut c_char,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let k = handle::get(keys)?;
-        let dst = output(buf.cast::<u8>(), capacity, 65, "buf")?;
+        let dst = output(
+            buf.cast::<u8>(),
+            capacity,
+            MESHSEAL_SECRET_HEX_SIZE,
+            needed,
+            "buf",
+        )?;
         let mut hex = k.inner.to_hex().into_bytes();
-        dst[..64].copy_from_slice(&hex);
-        dst[64] = 0;
+        dst[..hex.len()].copy_from_slice(&hex);
+        dst[hex.len()] = 0;
         crate::keys::wipe(&mut hex);
         Ok(())
     })
@@ -124,19 +137,21 @@ pub unsafe extern "C" fn meshseal_keys_export_hex(
 /// Copy the 32 secret bytes out. Handle the result with care.
 ///
 /// @param keys     a live key-set handle. Not NULL.
-/// @param secret   caller buffer of @p capacity bytes. Not NULL.
-/// @param capacity at least 32.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
-///         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+/// @param secret   caller buffer of @p capacity bytes; may be NULL when @p capacity is 0.
+/// @param capacity at least ::MESHSEAL_SECRET_BYTES (32).
+/// @param needed   if not NULL, receives 32.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_keys_export_secret(
     keys: *const meshseal_keys,
     secret: *mut u8,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let k = handle::get(keys)?;
-        output(secret, capacity, 32, "secret")?.copy_from_slice(k.inner.secret());
+        output(secret, capacity, MESHSEAL_SECRET_BYTES, needed, "secret")?
+            .copy_from_slice(k.inner.secret());
         Ok(())
     })
 }
@@ -146,8 +161,9 @@ pub unsafe extern "C" fn meshseal_keys_export_secret(
 /// @param keys a handle from a meshseal_keys_* constructor, or NULL.
 /// @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p keys is not a live
 ///         key-set handle (e.g. freed twice); nothing is freed then.
-/// @note No other thread may be using the key set.
+/// @note A successful free leaves the last error alone (like every *_free). No other
+///       thread may be using the key set.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_keys_free(keys: *mut meshseal_keys) -> i32 {
-    guard(|| handle::free(keys))
+    guard_keep(|| handle::free(keys))
 }

@@ -7,7 +7,13 @@
 //!   thread-local message (`meshseal_last_error_message`);
 //! * results are written through out-pointers, which are set to NULL first for
 //!   handle constructors;
-//! * every export runs behind `catch_unwind`: a panic becomes `MESHSEAL_E_PANIC`;
+//! * every export runs behind `catch_unwind`: a panic becomes `MESHSEAL_E_PANIC`
+//!   and, inside the boundary, the panic hook stays silent (the message goes to
+//!   the last error, not to the host's stderr);
+//! * a successful `*_free` leaves the last error alone (`guard_keep`);
+//! * copy-out buffers follow one convention (`buf::output`): `(buf, capacity,
+//!   needed)`, `(NULL, 0)` is a size query, nothing is written unless it fits;
+//! * caller-allocated structs start with `struct_size` (`buf::write_sized`);
 //! * handles are type-tagged and registered (see [`handle`]), so wrong-type or
 //!   freed handles are rejected with `MESHSEAL_E_INVALID_HANDLE`;
 //! * buffers are checked for NULL, alignment and size; counts whose element or
@@ -66,8 +72,9 @@ pub extern "C" fn meshseal_version_number() -> u32 {
     })
 }
 
-/// Number of live handles of all types in the process (a diagnostic for leak
-/// checks: it returns to its previous value once every handle made since is freed).
+/// Diagnostic (not ABI-stable): the number of live handles of all types in the
+/// process, for leak checks (it returns to its previous value once every handle
+/// made since is freed).
 ///
 /// @note Thread-safe. Does not change the last error.
 #[no_mangle]

@@ -4,13 +4,14 @@
 //! to a copy, validates the whole set and only then stores it, so on error the
 //! handle is unchanged.
 
-use super::buf::out_ptr;
-use super::error::guard;
+use super::buf::{out_ptr, output};
+use super::error::{guard, guard_keep};
 use super::handle::{self, handle, into_raw};
 use super::mesh::precision_code;
 use super::*;
 use crate::error::{Error, Result};
 use crate::params::{Normalization, Params, Precision, Primitives};
+use std::ffi::c_char;
 
 /// A parameter set owned by the library (opaque). The verifier must use the
 /// same values as the sealer. Setters need exclusive access; once set up, a
@@ -66,11 +67,12 @@ fn bad(name: &'static str, reason: String) -> Error {
 /// Create a parameter set with the calibrated, float32-safe defaults (r
 /// normalised by the local mean coarse edge length, a floor on |c|, a step
 /// ladder, precision-aware verification, target precision float32; the values
-/// are in the README and readable with the getters). This is what NULL
-/// parameters mean in meshseal_seal() and meshseal_verify().
+/// and why are in docs/PRECISION.md, and readable with the getters or
+/// meshseal_params_to_string()). This is what NULL parameters mean in
+/// meshseal_seal() and meshseal_verify().
 ///
 /// @param out receives the new handle (caller frees it with meshseal_params_free()). Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER.
+/// @return ::MESHSEAL_OK (or ::MESHSEAL_E_NULL_POINTER).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_params_new_calibrated(out: *mut *mut meshseal_params) -> i32 {
     create(out, Params::calibrated())
@@ -82,7 +84,7 @@ pub unsafe extern "C" fn meshseal_params_new_calibrated(out: *mut *mut meshseal_
 /// float32-safe: a mesh sealed with it and stored in float32 may not verify.
 ///
 /// @param out receives the new handle (caller frees it with meshseal_params_free()). Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER.
+/// @return ::MESHSEAL_OK (or ::MESHSEAL_E_NULL_POINTER).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_params_new_paper(out: *mut *mut meshseal_params) -> i32 {
     create(out, Params::paper())
@@ -92,7 +94,7 @@ pub unsafe extern "C" fn meshseal_params_new_paper(out: *mut *mut meshseal_param
 ///
 /// @param params a live parameter-set handle. Not NULL.
 /// @param out    receives the new handle (caller frees it with meshseal_params_free()), or NULL on error. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+/// @return ::MESHSEAL_OK (or a common argument error, see Conventions).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_params_clone(
     params: *const meshseal_params,
@@ -115,15 +117,73 @@ pub unsafe extern "C" fn meshseal_params_clone(
 /// @param params a handle from a meshseal_params_* constructor, or NULL.
 /// @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p params is not a live
 ///         parameter-set handle; nothing is freed then.
+/// @note A successful free leaves the last error alone.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_params_free(params: *mut meshseal_params) -> i32 {
-    guard(|| handle::free(params))
+    guard_keep(|| handle::free(params))
+}
+
+/// Write every parameter as one line of text, `key=value` pairs joined by `;`
+/// (e.g. `symbols=32;step_theta_deg=60;...`), NUL-terminated. Numbers use the
+/// shortest form that reads back exactly, so meshseal_params_from_string() of it
+/// gives an identical parameter set: store it beside a sealed mesh to verify
+/// with the sealer's values.
+///
+/// @param params   a live parameter-set handle. Not NULL.
+/// @param buf      caller buffer of @p capacity bytes; may be NULL when @p capacity is 0
+///                 (a size query).
+/// @param capacity size of @p buf in bytes.
+/// @param needed   if not NULL, receives the size needed including the NUL.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_params_to_string(
+    params: *const meshseal_params,
+    buf: *mut c_char,
+    capacity: usize,
+    needed: *mut usize,
+) -> i32 {
+    guard(|| {
+        let mut text = handle::get(params)?.inner.to_text().into_bytes();
+        text.push(0);
+        output(buf.cast::<u8>(), capacity, text.len(), needed, "buf")?.copy_from_slice(&text);
+        Ok(())
+    })
+}
+
+/// Create a parameter set from a meshseal_params_to_string() text: `key=value`
+/// pairs joined by `;`, white space around keys and values ignored. Keys not
+/// given keep their calibrated value (`""` gives the calibrated set).
+///
+/// @param text NUL-terminated UTF-8. Not NULL.
+/// @param out  receives the new handle (caller frees it with meshseal_params_free()), or NULL on error. Not NULL.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_PARAMETER (an unknown or repeated key, a
+///         malformed value or a value out of range; the message names the key).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_params_from_string(
+    text: *const c_char,
+    out: *mut *mut meshseal_params,
+) -> i32 {
+    guard(|| {
+        out_ptr(out, "out")?;
+        out.write(std::ptr::null_mut());
+        if text.is_null() {
+            return Err(Error::NullPointer("text"));
+        }
+        let s = std::ffi::CStr::from_ptr(text)
+            .to_str()
+            .map_err(|_| bad("text", "the parameter text is not valid UTF-8".into()))?;
+        out.write(into_raw(meshseal_params {
+            tag: MAGIC,
+            inner: Params::from_text(s)?,
+        }));
+        Ok(())
+    })
 }
 
 /// Check every range (always passes for a handle: setters keep it valid).
 ///
 /// @param params a live parameter-set handle. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE, ::MESHSEAL_E_INVALID_PARAMETER.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_PARAMETER.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_params_validate(params: *const meshseal_params) -> i32 {
     guard(|| handle::get(params)?.inner.validate())

@@ -1,7 +1,7 @@
 //! The verification-report handle.
 
-use super::buf::{copy_out, out_ptr, output};
-use super::error::guard;
+use super::buf::{copy_out, out_ptr, output, write_sized};
+use super::error::{guard, guard_keep};
 use super::handle::{self, handle};
 use super::mesh::precision_code;
 use super::params::primitives_code;
@@ -21,10 +21,13 @@ pub(crate) fn wrap_report(inner: Report) -> meshseal_report {
     meshseal_report { tag: MAGIC, inner }
 }
 
-/// Counts of a report (a plain struct the caller owns).
+/// Counts of a report (a plain struct the caller owns). Set @p struct_size to
+/// sizeof(meshseal_report_summary) before passing it to meshseal_report_get_summary().
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct meshseal_report_summary {
+    /// Set by the caller to sizeof(meshseal_report_summary); the library writes only what fits.
+    pub struct_size: usize,
     /// True when every vertex is valid.
     pub authentic: bool,
     /// Storage precision the tolerance assumed (MESHSEAL_PRECISION_*).
@@ -47,10 +50,13 @@ pub struct meshseal_report_summary {
     pub region_count: usize,
 }
 
-/// One tampered region (a plain struct the caller owns).
+/// One tampered region (a plain struct the caller owns). Set @p struct_size to
+/// sizeof(meshseal_region) before passing it to meshseal_report_region().
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct meshseal_region {
+    /// Set by the caller to sizeof(meshseal_region); the library writes only what fits.
+    pub struct_size: usize,
     /// Number of (invalid) vertices in the region; see meshseal_report_region_vertices().
     pub vertex_count: usize,
     /// Lower corner of the region's axis-aligned bounding box.
@@ -58,6 +64,11 @@ pub struct meshseal_region {
     /// Upper corner of the region's axis-aligned bounding box.
     pub bbox_max: [f64; 3],
 }
+
+/// sizeof(meshseal_report_summary) and sizeof(meshseal_region) of version 0.1: the
+/// smallest struct_size accepted. Freeze these numbers when a field is added.
+pub(crate) const SUMMARY_V1: usize = std::mem::size_of::<meshseal_report_summary>();
+pub(crate) const REGION_V1: usize = std::mem::size_of::<meshseal_region>();
 
 unsafe fn with<'a>(report: *const meshseal_report) -> Result<&'a Report> {
     Ok(&handle::get(report)?.inner)
@@ -77,16 +88,17 @@ fn region(r: &Report, index: usize) -> Result<&Region> {
 /// @param report a handle from meshseal_verify(), or NULL.
 /// @return ::MESHSEAL_OK (also for NULL), ::MESHSEAL_E_INVALID_HANDLE if @p report is not a live
 ///         report handle; nothing is freed then.
+/// @note A successful free leaves the last error alone.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_free(report: *mut meshseal_report) -> i32 {
-    guard(|| handle::free(report))
+    guard_keep(|| handle::free(report))
 }
 
 /// Whether the mesh is authentic (every vertex valid).
 ///
 /// @param report a live report handle. Not NULL.
 /// @param out    receives true or false. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+/// @return ::MESHSEAL_OK (or a common argument error, see Conventions).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_authentic(
     report: *const meshseal_report,
@@ -102,8 +114,8 @@ pub unsafe extern "C" fn meshseal_report_authentic(
 /// All counts of a report at once.
 ///
 /// @param report a live report handle. Not NULL.
-/// @param out    receives the counts. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+/// @param out    receives the counts; the caller sets @p out->struct_size first. Not NULL.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (struct_size not set).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_get_summary(
     report: *const meshseal_report,
@@ -112,7 +124,8 @@ pub unsafe extern "C" fn meshseal_report_get_summary(
     guard(|| {
         out_ptr(out, "out")?;
         let r = with(report)?;
-        out.write(meshseal_report_summary {
+        let summary = meshseal_report_summary {
+            struct_size: std::mem::size_of::<meshseal_report_summary>(),
             authentic: r.authentic,
             precision: precision_code(r.precision),
             primitives: primitives_code(r.primitives),
@@ -123,23 +136,25 @@ pub unsafe extern "C" fn meshseal_report_get_summary(
             edges_needing_tolerance: r.edges_needing_tolerance,
             edges_without_phi: r.edges_without_phi,
             region_count: r.regions.len(),
-        });
-        Ok(())
+        };
+        write_sized(out, SUMMARY_V1, "out", summary)
     })
 }
 
 /// Per-vertex validity, in the mesh's vertex order: 1 valid, 0 invalid.
 ///
 /// @param report   a live report handle. Not NULL.
-/// @param valid    caller buffer of @p capacity bytes; receives vertex_count bytes. Not NULL.
-/// @param capacity at least the summary's vertex_count.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
-///         ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+/// @param valid    caller buffer of @p capacity bytes; receives vertex_count bytes. May be NULL
+///                 when @p capacity is 0 (a size query).
+/// @param capacity size of @p valid.
+/// @param needed   if not NULL, receives the summary's vertex_count.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_vertex_validity(
     report: *const meshseal_report,
     valid: *mut u8,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let r = with(report)?;
@@ -147,6 +162,7 @@ pub unsafe extern "C" fn meshseal_report_vertex_validity(
             valid,
             capacity,
             r.vertex_valid.len(),
+            needed,
             "valid",
             r.vertex_valid.iter().map(|&v| u8::from(v)),
         )
@@ -156,20 +172,23 @@ pub unsafe extern "C" fn meshseal_report_vertex_validity(
 /// Indices of the invalid vertices, ascending.
 ///
 /// @param report   a live report handle. Not NULL.
-/// @param vertices caller buffer of @p capacity indices; receives invalid_vertex_count. Not NULL
-///                 (even when the count is 0).
-/// @param capacity at least the summary's invalid_vertex_count.
+/// @param vertices caller buffer of @p capacity indices; receives invalid_vertex_count. May be
+///                 NULL when @p capacity is 0 (so an authentic report and an empty vector's
+///                 NULL data() are fine).
+/// @param capacity size of @p vertices in elements.
+/// @param needed   if not NULL, receives the summary's invalid_vertex_count.
 /// @return as meshseal_report_vertex_validity().
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_invalid_vertices(
     report: *const meshseal_report,
     vertices: *mut u32,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let r = with(report)?;
         let invalid = r.invalid_vertices();
-        output(vertices, capacity, invalid.len(), "vertices")?.copy_from_slice(&invalid);
+        output(vertices, capacity, invalid.len(), needed, "vertices")?.copy_from_slice(&invalid);
         Ok(())
     })
 }
@@ -177,14 +196,17 @@ pub unsafe extern "C" fn meshseal_report_invalid_vertices(
 /// Per-coarse-edge validity, parallel to meshseal_report_edges(): 1 valid, 0 invalid.
 ///
 /// @param report   a live report handle. Not NULL.
-/// @param valid    caller buffer of @p capacity bytes; receives coarse_edge_count bytes. Not NULL.
-/// @param capacity at least the summary's coarse_edge_count.
+/// @param valid    caller buffer of @p capacity bytes; receives coarse_edge_count bytes. May be
+///                 NULL when @p capacity is 0.
+/// @param capacity size of @p valid.
+/// @param needed   if not NULL, receives the summary's coarse_edge_count.
 /// @return as meshseal_report_vertex_validity().
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_edge_validity(
     report: *const meshseal_report,
     valid: *mut u8,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let r = with(report)?;
@@ -192,6 +214,7 @@ pub unsafe extern "C" fn meshseal_report_edge_validity(
             valid,
             capacity,
             r.edge_valid.len(),
+            needed,
             "valid",
             r.edge_valid.iter().map(|&v| u8::from(v)),
         )
@@ -203,18 +226,21 @@ pub unsafe extern "C" fn meshseal_report_edge_validity(
 /// winding of the first incident coarse triangle) and odd the vertex inserted on it.
 ///
 /// @param report   a live report handle. Not NULL.
-/// @param abo      caller buffer of @p capacity indices; receives 3 * coarse_edge_count. Not NULL.
-/// @param capacity in elements, at least 3 * the summary's coarse_edge_count.
+/// @param abo      caller buffer of @p capacity indices; receives 3 * coarse_edge_count. May be
+///                 NULL when @p capacity is 0.
+/// @param capacity size of @p abo in elements.
+/// @param needed   if not NULL, receives 3 * the summary's coarse_edge_count.
 /// @return as meshseal_report_vertex_validity().
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_edges(
     report: *const meshseal_report,
     abo: *mut u32,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let r = with(report)?;
-        let dst = output(abo, capacity, r.edges.len() * 3, "abo")?;
+        let dst = output(abo, capacity, r.edges.len() * 3, needed, "abo")?;
         for (d, e) in dst.chunks_exact_mut(3).zip(&r.edges) {
             d.copy_from_slice(&[e.a, e.b, e.odd]);
         }
@@ -226,7 +252,7 @@ pub unsafe extern "C" fn meshseal_report_edges(
 ///
 /// @param report a live report handle. Not NULL.
 /// @param out    receives the count. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE.
+/// @return ::MESHSEAL_OK (or a common argument error, see Conventions).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_region_count(
     report: *const meshseal_report,
@@ -243,9 +269,9 @@ pub unsafe extern "C" fn meshseal_report_region_count(
 ///
 /// @param report a live report handle. Not NULL.
 /// @param index  region index, below meshseal_report_region_count().
-/// @param out    receives the region. Not NULL.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
-///         ::MESHSEAL_E_INVALID_ARGUMENT (index out of range).
+/// @param out    receives the region; the caller sets @p out->struct_size first. Not NULL.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (index out of range, or
+///         struct_size not set).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_region(
     report: *const meshseal_report,
@@ -255,12 +281,13 @@ pub unsafe extern "C" fn meshseal_report_region(
     guard(|| {
         out_ptr(out, "out")?;
         let g = region(with(report)?, index)?;
-        out.write(meshseal_region {
+        let region = meshseal_region {
+            struct_size: std::mem::size_of::<meshseal_region>(),
             vertex_count: g.vertices.len(),
             bbox_min: g.bbox_min,
             bbox_max: g.bbox_max,
-        });
-        Ok(())
+        };
+        write_sized(out, REGION_V1, "out", region)
     })
 }
 
@@ -268,20 +295,24 @@ pub unsafe extern "C" fn meshseal_report_region(
 ///
 /// @param report   a live report handle. Not NULL.
 /// @param index    region index, below meshseal_report_region_count().
-/// @param vertices caller buffer of @p capacity indices; receives the region's vertex_count. Not NULL.
-/// @param capacity at least the region's vertex_count.
-/// @return ::MESHSEAL_OK, ::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE,
-///         ::MESHSEAL_E_INVALID_ARGUMENT (index out of range), ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+/// @param vertices caller buffer of @p capacity indices; receives the region's vertex_count. May
+///                 be NULL when @p capacity is 0.
+/// @param capacity size of @p vertices in elements.
+/// @param needed   if not NULL, receives the region's vertex_count.
+/// @return ::MESHSEAL_OK, ::MESHSEAL_E_INVALID_ARGUMENT (index out of range; @p needed is then
+///         not written), ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_report_region_vertices(
     report: *const meshseal_report,
     index: usize,
     vertices: *mut u32,
     capacity: usize,
+    needed: *mut usize,
 ) -> i32 {
     guard(|| {
         let g = region(with(report)?, index)?;
-        output(vertices, capacity, g.vertices.len(), "vertices")?.copy_from_slice(&g.vertices);
+        output(vertices, capacity, g.vertices.len(), needed, "vertices")?
+            .copy_from_slice(&g.vertices);
         Ok(())
     })
 }

@@ -1,6 +1,6 @@
 //! Sealing and verification.
 
-use super::buf::out_ptr;
+use super::buf::{out_ptr, struct_size, write_sized};
 use super::error::guard;
 use super::handle::{self, into_raw};
 use super::keys::meshseal_keys;
@@ -9,10 +9,13 @@ use super::params::{meshseal_params, params_or_default, primitives_code};
 use super::report::{meshseal_report, wrap_report};
 use crate::report::SealStats;
 
-/// What meshseal_seal() reports (a plain struct the caller owns).
+/// What meshseal_seal() reports (a plain struct the caller owns). Set
+/// @p struct_size to sizeof(meshseal_seal_stats) before the call.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct meshseal_seal_stats {
+    /// Set by the caller to sizeof(meshseal_seal_stats); the library writes only what fits.
+    pub struct_size: usize,
     /// Coarse edges that carry the seal (one per odd vertex).
     pub edges_sealed: usize,
     /// Edges that needed more than the first placement to verify after rounding.
@@ -41,9 +44,14 @@ pub struct meshseal_seal_stats {
     pub primitives: i32,
 }
 
+/// sizeof(meshseal_seal_stats) of version 0.1: the smallest struct_size accepted.
+/// Freeze this number when a field is added.
+pub(crate) const STATS_V1: usize = std::mem::size_of::<meshseal_seal_stats>();
+
 impl From<&SealStats> for meshseal_seal_stats {
     fn from(s: &SealStats) -> Self {
         meshseal_seal_stats {
+            struct_size: std::mem::size_of::<meshseal_seal_stats>(),
             edges_sealed: s.edges_sealed,
             edges_resealed: s.edges_resealed,
             edges_with_phi: s.edges_with_phi,
@@ -70,12 +78,15 @@ impl From<&SealStats> for meshseal_seal_stats {
 /// @param keys   a live key-set handle. Not NULL. May be shared with other threads.
 /// @param params a live parameter-set handle, or NULL for the calibrated defaults. May be
 ///               shared with other threads (not while one of them calls a setter).
-/// @param stats  if not NULL, receives the statistics of the seal (caller-owned struct).
-/// @return ::MESHSEAL_OK; ::MESHSEAL_E_NULL_POINTER; ::MESHSEAL_E_INVALID_HANDLE; the topological
+/// @param stats  if not NULL, receives the statistics of the seal (caller-owned struct whose
+///               struct_size the caller set; checked before any work).
+/// @return ::MESHSEAL_OK; the topological
 ///         errors (::MESHSEAL_E_NON_MANIFOLD_EDGE, ::MESHSEAL_E_NON_MANIFOLD_VERTEX,
 ///         ::MESHSEAL_E_INCONSISTENT_ORIENTATION, ::MESHSEAL_E_DUPLICATE_FACE); the decomposition errors
 ///         (::MESHSEAL_E_NOT_SEMI_REGULAR, ::MESHSEAL_E_AMBIGUOUS_DECOMPOSITION,
-///         ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE); ::MESHSEAL_E_INVALID_PARAMETER; ::MESHSEAL_E_SEAL_FAILED.
+///         ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE); ::MESHSEAL_E_INVALID_PARAMETER; ::MESHSEAL_E_SEAL_FAILED;
+///         ::MESHSEAL_E_INVALID_ARGUMENT (stats->struct_size not set). meshseal_mesh_analyze()
+///         tells beforehand whether a mesh can be sealed.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_seal(
     mesh: *mut meshseal_mesh,
@@ -85,14 +96,14 @@ pub unsafe extern "C" fn meshseal_seal(
 ) -> i32 {
     guard(|| {
         if !stats.is_null() {
-            out_ptr(stats, "stats")?;
+            struct_size(stats, STATS_V1, "stats")?;
         }
         let k = handle::get(keys)?;
         let p = params_or_default(params)?;
         let m = handle::get_mut(mesh)?;
         let s = crate::seal(&mut m.inner, &k.inner, &p)?;
         if !stats.is_null() {
-            stats.write(meshseal_seal_stats::from(&s));
+            write_sized(stats, STATS_V1, "stats", meshseal_seal_stats::from(&s))?;
         }
         Ok(())
     })
@@ -108,7 +119,7 @@ pub unsafe extern "C" fn meshseal_seal(
 /// @param out    receives the new report (caller frees it with meshseal_report_free()), or NULL
 ///               on error. Not NULL.
 /// @return ::MESHSEAL_OK (whether or not the mesh is authentic: see meshseal_report_authentic());
-///         ::MESHSEAL_E_NULL_POINTER; ::MESHSEAL_E_INVALID_HANDLE; the topological and decomposition
+///         the topological and decomposition
 ///         errors listed for meshseal_seal(); ::MESHSEAL_E_INVALID_PARAMETER.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_verify(
