@@ -81,3 +81,17 @@ pub extern "C" fn meshseal_version_number() -> u32 {
 pub extern "C" fn meshseal_live_handle_count() -> usize {
     error::quiet(0, handle::live_count)
 }
+
+#[cfg(all(test, target_pointer_width = "64"))]
+mod tests {
+    /// The smallest struct_size each caller-allocated struct accepts is its
+    /// 0.1 size. Adding a field changes size_of but must not change these:
+    /// freeze the `*_V1` constant at the number below when this test fails.
+    #[test]
+    fn struct_sizes_of_version_0_1_are_frozen() {
+        assert_eq!(super::seal::STATS_V1, 104);
+        assert_eq!(super::report::SUMMARY_V1, 80);
+        assert_eq!(super::report::REGION_V1, 64);
+        assert_eq!(super::mesh::MESH_INFO_V1, 384);
+    }
+}
