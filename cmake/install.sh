@@ -16,8 +16,8 @@
 #        cmake/install.sh --uninstall PREFIX remove what the last install into PREFIX wrote
 # Environment: DESTDIR (staging root, as in `make install DESTDIR=...`), LIBDIR
 # (relative to PREFIX; default GNUInstallDirs' choice: lib, or lib/<multiarch>
-# for PREFIX=/usr on Debian), CARGO_TARGET_DIR, BUILD_DIR (the CMake build tree;
-# default <cargo target dir>/cmake-install).
+# for PREFIX=/usr on Debian), CARGO (the cargo to run), CARGO_TARGET_DIR,
+# BUILD_DIR (the CMake build tree; default <cargo target dir>/cmake-install).
 set -eu
 
 mode=install
@@ -39,6 +39,9 @@ case $target in /*) ;; *) target=$repo/$target ;; esac
 build=${BUILD_DIR:-$target/cmake-install}
 
 set -- -DCMAKE_INSTALL_PREFIX="$prefix" -DMESHSEAL_CARGO_TARGET_DIR="$target"
+if [ -n "${CARGO:-}" ]; then
+    set -- "$@" -DMESHSEAL_CARGO="$(command -v "$CARGO")"
+fi
 if [ -n "${LIBDIR:-}" ]; then
     set -- "$@" -DCMAKE_INSTALL_LIBDIR="$LIBDIR"
 fi
