@@ -338,6 +338,8 @@ impl EdgeBook {
     /// visited by increasing distance, so the first hit of each distance shell
     /// is the nearest. `fixed_z`: a flat frame (the third coordinate is fixed
     /// and the second is a length).
+    // One search, its inputs are the search's own (no struct would say more).
+    #[allow(clippy::too_many_arguments)]
     pub fn nearest_valid(
         &self,
         book: &KeyedBook,
