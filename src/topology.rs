@@ -1,14 +1,27 @@
 //! Edge and vertex adjacency of a triangle mesh, built with counting sorts (no
 //! hash maps), and the manifold / orientation checks that need it.
+//!
+//! Everything here is linear in the number of corners whatever the valences:
+//! a valid mesh goes through [`Topology::build`]'s fast path (one counting sort
+//! of the corners by vertex, then each vertex's list on its own, with scans
+//! bounded by [`SMALL_VALENCE`] or, above it, index maps); anything irregular
+//! goes to a construction that sorts the half-edges by (low end, high end,
+//! opposite vertex) with three counting sorts and names the problem.
 
 use crate::error::{Error, Result};
 
 /// Marks "no face" (a boundary) in adjacency arrays.
 pub const NONE: u32 = u32::MAX;
 
+/// Up to this valence a vertex's list is paired by scanning it (at most
+/// `SMALL_VALENCE^2` comparisons, in registers); above it, through maps from
+/// a neighbour to its entry, so the work per vertex stays linear in its valence.
+const SMALL_VALENCE: usize = 16;
+
 /// Face adjacency of a manifold, consistently oriented triangle mesh.
 pub struct Topology {
-    /// Vertex -> incident faces, CSR: faces of v are `vf[vf_start[v]..vf_start[v+1]]`.
+    /// Vertex -> incident faces, CSR: faces of v are `vf[vf_start[v]..vf_start[v+1]]`,
+    /// in increasing face order.
     pub vf_start: Vec<u32>,
     pub vf: Vec<u32>,
     /// `adj[f][k]`: the face across edge k of f (from corner k to corner k+1), or NONE.
@@ -19,12 +32,14 @@ impl Topology {
     /// Build adjacency; refuses duplicate faces, edges shared by more than two
     /// faces, inconsistent orientation and non-manifold vertices.
     ///
-    /// Fast path for valid meshes: per vertex, the next and previous vertex of
-    /// each incident face are stored beside the face list, so pairing an edge
-    /// and walking a vertex fan read only that short contiguous list. Anything
-    /// irregular (a repeated directed edge, two faces sharing two edges, a
-    /// degenerate face) sends the whole construction to the reference path,
-    /// which reports the same error as before.
+    /// When a mesh has several problems, the one reported does not depend on
+    /// the face order: a duplicate face first (the lowest edge, then opposite
+    /// vertex, holding two faces with the same three vertices), else an edge
+    /// with more than two faces, else an edge traversed twice in the same
+    /// direction (the lowest such edge each time), else the lowest
+    /// non-manifold vertex. Time and memory are linear in the number of faces
+    /// plus vertices, whatever the valences. Indices must be below
+    /// `vertex_count` (as [`crate::Mesh`] guarantees); others panic.
     pub fn build(vertex_count: usize, tris: &[[u32; 3]]) -> Result<Topology> {
         match Self::build_fast(vertex_count, tris) {
             Some(topo) => {
@@ -36,128 +51,91 @@ impl Topology {
     }
 
     /// The fast path; `None` when the mesh is not a valid manifold, consistently
-    /// oriented mesh (or might not be), or when a vertex fan is broken.
+    /// oriented mesh (or might not be).
+    ///
+    /// One counting sort puts, per vertex v, an entry per incident face (in
+    /// face order): the face and corner (`vf`, as `f << 2 | k` until the end)
+    /// and the next and previous vertex of v in that face. Then each vertex's
+    /// list alone gives: edge v -> next of entry i pairs with the entry j whose
+    /// prev is that next (`succ[i] = j`, the next face around v); succ must be
+    /// injective (else a directed edge v -> x occurs twice); and the faces
+    /// around v form one fan (succ is one cycle through all entries, or one
+    /// path from the entry without predecessor to the one without successor).
+    /// A closed fan of two faces means two faces on the same three vertices (a
+    /// duplicate face).
     fn build_fast(vertex_count: usize, tris: &[[u32; 3]]) -> Option<Topology> {
         // Face and corner share one u32 (f << 2 | k) below.
-        if tris.len() >= (1usize << 30) {
+        if tris.len() >= (1usize << 30) || vertex_count >= NONE as usize {
             return None;
         }
+        let total = tris.len() * 3;
+        // Counts per vertex, then inclusive prefix sums (the end of each list);
+        // the scatter walks the faces backwards decrementing them, so the lists
+        // come out in increasing face order and `vf_start[v]` ends as v's start.
         let mut vf_start = vec![0u32; vertex_count + 1];
         for t in tris {
             if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
                 return None;
             }
             for &v in t {
-                // Out-of-range indices go to the reference path (which panics as before).
-                *vf_start.get_mut(v as usize + 1)? += 1;
+                // Out-of-range indices go to the checked path (which panics as before).
+                *vf_start.get_mut(v as usize)? += 1;
             }
         }
-        for v in 0..vertex_count {
-            vf_start[v + 1] += vf_start[v];
+        vf_start[vertex_count] = 0;
+        let mut acc = 0u32;
+        for c in vf_start[..vertex_count].iter_mut() {
+            acc += *c;
+            *c = acc;
         }
-        // One record per incidence (v at corner k of face f), in v's list in face
-        // order (the order of `vf`): the next and previous vertex of v in f, and f, k.
-        #[derive(Clone, Copy)]
-        struct Inc {
-            next: u32,
-            prev: u32,
-            fk: u32,
-        }
-        let total = tris.len() * 3;
-        let mut inc = vec![
-            Inc {
-                next: 0,
-                prev: 0,
-                fk: 0
-            };
-            total
-        ];
-        {
-            let mut fill = vf_start[..vertex_count].to_vec();
-            for (f, t) in tris.iter().enumerate() {
-                for k in 0..3 {
-                    let v = t[k] as usize;
-                    let i = fill[v] as usize;
-                    fill[v] += 1;
-                    inc[i] = Inc {
-                        next: t[(k + 1) % 3],
-                        prev: t[(k + 2) % 3],
-                        fk: (f as u32) << 2 | k as u32,
-                    };
-                }
+        vf_start[vertex_count] = acc;
+        let mut vf = vec![0u32; total];
+        // (next, prev) vertex of v in the face of each entry.
+        let mut np = vec![[0u32; 2]; total];
+        for (f, t) in tris.iter().enumerate().rev() {
+            for k in (0..3).rev() {
+                let v = t[k] as usize;
+                let slot = vf_start[v] - 1;
+                vf_start[v] = slot;
+                vf[slot as usize] = (f as u32) << 2 | k as u32;
+                np[slot as usize] = [t[(k + 1) % 3], t[(k + 2) % 3]];
             }
         }
-        let vf: Vec<u32> = inc.iter().map(|r| r.fk >> 2).collect();
-        // Per vertex v, from its list alone:
-        // * every directed edge v -> next occurs once (no repeated `next`);
-        // * edge v -> next of f (edge k of f) pairs with the face holding
-        //   next -> v, the entry whose `prev` is that next vertex;
-        // * the fan walk of `check_vertex_fans`: across the edge leaving v the
-        //   entry whose prev is this next, across the edge entering v the entry
-        //   whose next is this prev.
         let mut adj = vec![[NONE; 3]; tris.len()];
+        let mut big = BigValence::default();
         for v in 0..vertex_count {
-            let list = &inc[vf_start[v] as usize..vf_start[v + 1] as usize];
-            let n = list.len();
-            if n == 0 {
+            let (s, e) = (vf_start[v] as usize, vf_start[v + 1] as usize);
+            if s == e {
                 continue;
             }
-            for i in 0..n {
-                let x = list[i].next;
-                if list[..i].iter().any(|r| r.next == x) {
-                    return None;
-                }
-                let fk = list[i].fk;
-                adj[(fk >> 2) as usize][(fk & 3) as usize] =
-                    match list.iter().position(|r| r.prev == x) {
-                        Some(j) => list[j].fk >> 2,
-                        None => NONE,
-                    };
-            }
-            let mut count = 1usize;
-            let mut i = 0usize;
-            let mut closed = false;
-            while let Some(j) = list.iter().position(|r| r.prev == list[i].next) {
-                if j == 0 {
-                    closed = true;
-                    break;
-                }
-                count += 1;
-                i = j;
-                if count > n {
-                    break;
-                }
-            }
-            if !closed {
-                let mut i = 0usize;
-                while let Some(j) = list.iter().position(|r| r.next == list[i].prev) {
-                    if j == 0 {
-                        break;
-                    }
-                    count += 1;
-                    i = j;
-                    if count > n {
-                        break;
-                    }
-                }
-            }
-            if count != n {
+            let fks = &mut vf[s..e];
+            let list = &np[s..e];
+            let ok = if list.len() <= 8 {
+                pair_small::<8>(fks, list, &mut adj)
+            } else if list.len() <= SMALL_VALENCE {
+                pair_small::<SMALL_VALENCE>(fks, list, &mut adj)
+            } else {
+                big.pair(vertex_count, fks, list, &mut adj)
+            };
+            if !ok {
                 return None;
             }
-        }
-        drop(inc);
-        // Two faces sharing two edges share all three vertices (a duplicate face).
-        for a in &adj {
-            if (a[0] != NONE && (a[0] == a[1] || a[0] == a[2])) || (a[1] != NONE && a[1] == a[2]) {
-                return None;
+            for fk in fks.iter_mut() {
+                *fk >>= 2;
             }
         }
         Some(Topology { vf_start, vf, adj })
     }
 
-    /// The reference construction: pairs edges by scanning each vertex's faces
-    /// and names the first problem met. [`Topology::build`] falls back to it
-    /// whenever its fast path sees anything irregular, so errors are the same.
+    /// The checked construction: linear in the corners whatever the valences,
+    /// and names the problem of an invalid mesh (see [`Topology::build`] for
+    /// which one when there are several). [`Topology::build`] falls back to it
+    /// whenever its fast path sees anything irregular.
+    ///
+    /// Half-edges are sorted by (low end, high end, opposite vertex) with
+    /// three stable counting sorts (so faces stay in increasing order within
+    /// equal keys): the faces on one undirected edge are then contiguous, and
+    /// two faces on the same three vertices are neighbours.
     fn build_checked(vertex_count: usize, tris: &[[u32; 3]]) -> Result<Topology> {
         let mut vf_start = vec![0u32; vertex_count + 1];
         for t in tris {
@@ -178,61 +156,86 @@ impl Topology {
         }
         drop(fill);
 
+        // Half-edge h = 3 f + k goes from corner k to corner k + 1 of face f:
+        // one record (low end, high end, opposite vertex, h) each.
+        #[derive(Clone, Copy)]
+        struct Half {
+            lo: u32,
+            hi: u32,
+            opp: u32,
+            h: usize,
+        }
+        let nh = tris.len() * 3;
+        let mut order: Vec<Half> = (0..nh)
+            .map(|h| {
+                let t = &tris[h / 3];
+                let (u, v) = (t[h % 3], t[(h + 1) % 3]);
+                Half {
+                    lo: u.min(v),
+                    hi: u.max(v),
+                    opp: t[(h + 2) % 3],
+                    h,
+                }
+            })
+            .collect();
+        let mut tmp = order.clone();
+        let mut count = vec![0usize; vertex_count + 1];
+        let keys: [fn(&Half) -> u32; 3] = [|r| r.opp, |r| r.hi, |r| r.lo];
+        for key in keys {
+            count.iter_mut().for_each(|c| *c = 0);
+            for r in &order {
+                count[key(r) as usize + 1] += 1;
+            }
+            for v in 0..vertex_count {
+                count[v + 1] += count[v];
+            }
+            for r in &order {
+                let c = &mut count[key(r) as usize];
+                tmp[*c] = *r;
+                *c += 1;
+            }
+            std::mem::swap(&mut order, &mut tmp);
+        }
+        drop(tmp);
+        drop(count);
+        // Groups of half-edges on one undirected edge (a, b): [start, end) in `order`.
+        let mut groups: Vec<(usize, usize, u32, u32)> = Vec::new();
+        let mut i = 0;
+        while i < nh {
+            let s = i;
+            let (a, b) = (order[s].lo, order[s].hi);
+            while i < nh && order[i].lo == a && order[i].hi == b {
+                i += 1;
+            }
+            groups.push((s, i, a, b));
+        }
+        for &(s, e, _, _) in &groups {
+            for i in s + 1..e {
+                let (g, h) = (order[i - 1], order[i]);
+                if g.opp == h.opp {
+                    return Err(Error::DuplicateFace {
+                        first: g.h / 3,
+                        second: h.h / 3,
+                    });
+                }
+            }
+        }
+        if let Some(&(_, _, a, b)) = groups.iter().find(|&&(s, e, _, _)| e - s > 2) {
+            return Err(Error::NonManifoldEdge { a, b });
+        }
+        let forward = |h: usize| tris[h / 3][h % 3] < tris[h / 3][(h + 1) % 3];
+        if let Some(&(_, _, a, b)) = groups
+            .iter()
+            .find(|&&(s, e, _, _)| e - s == 2 && forward(order[s].h) == forward(order[s + 1].h))
+        {
+            return Err(Error::InconsistentOrientation { a, b });
+        }
         let mut adj = vec![[NONE; 3]; tris.len()];
-        for (f, t) in tris.iter().enumerate() {
-            for k in 0..3 {
-                if adj[f][k] != NONE {
-                    continue;
-                }
-                let (u, v) = (t[k], t[(k + 1) % 3]);
-                let w = t[(k + 2) % 3];
-                let mut found = NONE;
-                let mut found_k = 0;
-                let (s, e) = (
-                    vf_start[v as usize] as usize,
-                    vf_start[v as usize + 1] as usize,
-                );
-                for &g in &vf[s..e] {
-                    if g as usize == f {
-                        continue;
-                    }
-                    let h = &tris[g as usize];
-                    let Some(i) = h.iter().position(|&x| x == u) else {
-                        continue;
-                    };
-                    if h.contains(&w) {
-                        return Err(Error::DuplicateFace {
-                            first: f.min(g as usize),
-                            second: f.max(g as usize),
-                        });
-                    }
-                    // g contains both u and v: it must traverse v -> u.
-                    if h[(i + 1) % 3] == v {
-                        return Err(Error::InconsistentOrientation {
-                            a: u.min(v),
-                            b: u.max(v),
-                        });
-                    }
-                    if found != NONE {
-                        return Err(Error::NonManifoldEdge {
-                            a: u.min(v),
-                            b: u.max(v),
-                        });
-                    }
-                    found = g;
-                    found_k = (i + 2) % 3; // edge v -> u starts at corner of v
-                }
-                if found != NONE {
-                    debug_assert_eq!(tris[found as usize][found_k], v);
-                    if adj[found as usize][found_k] != NONE {
-                        return Err(Error::NonManifoldEdge {
-                            a: u.min(v),
-                            b: u.max(v),
-                        });
-                    }
-                    adj[f][k] = found;
-                    adj[found as usize][found_k] = f as u32;
-                }
+        for &(s, e, _, _) in &groups {
+            if e - s == 2 {
+                let (g, h) = (order[s].h, order[s + 1].h);
+                adj[g / 3][g % 3] = (h / 3) as u32;
+                adj[h / 3][h % 3] = (g / 3) as u32;
             }
         }
         let topo = Topology { vf_start, vf, adj };
@@ -376,6 +379,163 @@ impl Topology {
     }
 }
 
+/// Whether `succ` (the next entry around a vertex, NONE where the edge leaving
+/// the vertex is a border) links all its entries into one fan: one cycle, or
+/// (with exactly one border end) one path from `start`, the entry without a
+/// predecessor. A cycle of two faces is a duplicate face, refused too.
+#[inline]
+fn one_fan(succ: &[u32], ends: usize, start: Option<usize>) -> bool {
+    let n = succ.len();
+    match (ends, start) {
+        (0, _) => {
+            if n == 2 {
+                return false;
+            }
+            let (mut cur, mut count) = (0usize, 0usize);
+            loop {
+                cur = succ[cur] as usize;
+                count += 1;
+                if cur == 0 || count > n {
+                    break;
+                }
+            }
+            cur == 0 && count == n
+        }
+        (1, Some(start)) => {
+            let (mut cur, mut count) = (start, 1usize);
+            while succ[cur] != NONE {
+                cur = succ[cur] as usize;
+                count += 1;
+                if count > n {
+                    return false;
+                }
+            }
+            count == n
+        }
+        _ => false,
+    }
+}
+
+/// Bit j set where `a[j] == x`.
+#[inline(always)]
+fn eq_mask<const N: usize>(a: &[u32; N], x: u32) -> u32 {
+    let mut m = 0u32;
+    for j in 0..N {
+        m |= ((a[j] == x) as u32) << j;
+    }
+    m
+}
+
+/// Pairs the edges leaving one vertex of valence <= `N` (8 or
+/// [`SMALL_VALENCE`]) by comparing each entry's next with every entry's prev
+/// (a fixed-size, branch-free mask); `fks` are its `f << 2 | k` entries, `list`
+/// their (next, prev) vertices. Writes `adj` for those edges; false when
+/// anything is irregular. A directed edge v -> x twice would give two entries
+/// the same successor (or two border ends), so an injective successor map with
+/// one fan also rules that out; a repeated prev is a repeated directed edge at
+/// the other vertex, refused there.
+#[inline(always)]
+fn pair_small<const N: usize>(fks: &[u32], list: &[[u32; 2]], adj: &mut [[u32; 3]]) -> bool {
+    let n = list.len();
+    debug_assert!((1..=N).contains(&n) && N <= 32);
+    // Padding never matches: no vertex index is NONE.
+    let mut prev = [NONE; N];
+    for (p, r) in prev.iter_mut().zip(list) {
+        *p = r[1];
+    }
+    let mut succ = [NONE; N];
+    let mut has_pred = 0u32;
+    let mut ends = 0usize;
+    for i in 0..n {
+        let m = eq_mask(&prev, list[i][0]);
+        let fk = fks[i];
+        let slot = &mut adj[(fk >> 2) as usize][(fk & 3) as usize];
+        if m == 0 {
+            ends += 1;
+            *slot = NONE;
+        } else {
+            let j = m.trailing_zeros();
+            succ[i] = j;
+            has_pred |= 1 << j;
+            *slot = fks[j as usize] >> 2;
+        }
+    }
+    if has_pred.count_ones() as usize + ends != n {
+        return false;
+    }
+    let no_pred = !has_pred & (u32::MAX >> (32 - n));
+    let start = (no_pred != 0).then(|| no_pred.trailing_zeros() as usize);
+    one_fan(&succ[..n], ends, start)
+}
+
+/// The same for vertices of larger valence, through maps from a neighbour to
+/// the entry whose next (or prev) it is: linear in the valence. The maps have
+/// one slot per vertex of the mesh, are allocated at the first such vertex and
+/// are reset after each.
+#[derive(Default)]
+struct BigValence {
+    by_next: Vec<u32>,
+    by_prev: Vec<u32>,
+    succ: Vec<u32>,
+    has_pred: Vec<bool>,
+}
+
+impl BigValence {
+    fn pair(
+        &mut self,
+        vertex_count: usize,
+        fks: &[u32],
+        list: &[[u32; 2]],
+        adj: &mut [[u32; 3]],
+    ) -> bool {
+        if self.by_next.is_empty() {
+            self.by_next = vec![NONE; vertex_count];
+            self.by_prev = vec![NONE; vertex_count];
+        }
+        let ok = self.pair_mapped(fks, list, adj);
+        for &[x, p] in list {
+            self.by_next[x as usize] = NONE;
+            self.by_prev[p as usize] = NONE;
+        }
+        ok
+    }
+
+    fn pair_mapped(&mut self, fks: &[u32], list: &[[u32; 2]], adj: &mut [[u32; 3]]) -> bool {
+        let n = list.len();
+        for (i, &[x, p]) in list.iter().enumerate() {
+            let slot = &mut self.by_next[x as usize];
+            if *slot != NONE {
+                return false; // a repeated directed edge
+            }
+            *slot = i as u32;
+            // A repeated prev is a repeated directed edge at that vertex, where
+            // it is refused; here the first one is kept.
+            let slot = &mut self.by_prev[p as usize];
+            if *slot == NONE {
+                *slot = i as u32;
+            }
+        }
+        self.succ.clear();
+        self.has_pred.clear();
+        self.has_pred.resize(n, false);
+        let mut ends = 0usize;
+        for (i, &[x, _]) in list.iter().enumerate() {
+            let j = self.by_prev[x as usize];
+            let fk = fks[i];
+            adj[(fk >> 2) as usize][(fk & 3) as usize] = if j == NONE {
+                ends += 1;
+                NONE
+            } else {
+                self.has_pred[j as usize] = true;
+                fks[j as usize] >> 2
+            };
+            self.succ.push(j);
+        }
+        let start = self.has_pred.iter().position(|&p| !p);
+        one_fan(&self.succ, ends, start)
+    }
+}
+
 /// Counts that describe a mesh's shape (for `meshseal info` and reports).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ShapeInfo {
@@ -488,10 +648,10 @@ mod tests {
             Err(Error::InconsistentOrientation { .. })
         ));
         let fin = [[0, 1, 2], [0, 1, 3], [1, 0, 4]];
-        assert!(matches!(
-            Topology::build(5, &fin),
-            Err(Error::InconsistentOrientation { .. }) | Err(Error::NonManifoldEdge { .. })
-        ));
+        assert_eq!(
+            Topology::build(5, &fin).err(),
+            Some(Error::NonManifoldEdge { a: 0, b: 1 })
+        );
         let fin = [[0, 1, 2], [1, 0, 3], [1, 0, 4]];
         assert!(matches!(
             Topology::build(5, &fin),
@@ -567,6 +727,140 @@ mod tests {
             &[[0, 1, 2], [0, 3, 4]][..],
         ] {
             assert!(Topology::build_fast(5, bad).is_none());
+        }
+    }
+
+    /// Every order and rotation of the faces of a mesh gives the same error
+    /// (duplicate faces: the same two faces at their new places).
+    fn same_error_in_every_order(n: usize, tris: &[[u32; 3]], want: &Error) {
+        fn perms(k: usize, a: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+            if k == a.len() {
+                out.push(a.clone());
+                return;
+            }
+            for i in k..a.len() {
+                a.swap(k, i);
+                perms(k + 1, a, out);
+                a.swap(k, i);
+            }
+        }
+        let mut orders = Vec::new();
+        perms(0, &mut (0..tris.len()).collect(), &mut orders);
+        for order in &orders {
+            for rot in 0..3usize.pow(tris.len() as u32) {
+                let t: Vec<[u32; 3]> = order
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &f)| {
+                        let r = rot / 3usize.pow(i as u32) % 3;
+                        let x = tris[f];
+                        [x[r], x[(r + 1) % 3], x[(r + 2) % 3]]
+                    })
+                    .collect();
+                // Face indices follow the faces to their new places.
+                let want = match *want {
+                    Error::DuplicateFace { first, second } => {
+                        let at = |f| order.iter().position(|&g| g == f).unwrap();
+                        let (a, b) = (at(first), at(second));
+                        Error::DuplicateFace {
+                            first: a.min(b),
+                            second: a.max(b),
+                        }
+                    }
+                    ref e => e.clone(),
+                };
+                let got = Topology::build(n, &t).err();
+                assert_eq!(got, Some(want), "faces {t:?}");
+                assert!(Topology::build_fast(n, &t).is_none(), "faces {t:?}");
+            }
+        }
+    }
+
+    /// An edge with three or four faces is a non-manifold edge whatever the
+    /// face order, also when two of them traverse it the same way.
+    #[test]
+    fn non_manifold_edge_in_every_face_order() {
+        let e = Error::NonManifoldEdge { a: 0, b: 1 };
+        same_error_in_every_order(5, &[[0, 1, 2], [0, 1, 3], [1, 0, 4]], &e);
+        same_error_in_every_order(5, &[[0, 1, 2], [1, 0, 3], [1, 0, 4]], &e);
+        same_error_in_every_order(5, &[[0, 1, 2], [0, 1, 3], [0, 1, 4]], &e);
+        same_error_in_every_order(6, &[[0, 1, 2], [1, 0, 3], [0, 1, 4], [1, 0, 5]], &e);
+        // Next to a closed tetrahedron, with a flipped fin face.
+        let mut t = TET.to_vec();
+        t.push([0, 2, 4]);
+        same_error_in_every_order(5, &t, &Error::NonManifoldEdge { a: 0, b: 2 });
+        let mut t = TET.to_vec();
+        t.push([2, 0, 4]);
+        same_error_in_every_order(5, &t, &Error::NonManifoldEdge { a: 0, b: 2 });
+        // Duplicates and plain orientation errors keep their own variants.
+        same_error_in_every_order(
+            4,
+            &[[0, 1, 2], [0, 2, 3], [2, 1, 0]],
+            &Error::DuplicateFace {
+                first: 0,
+                second: 2,
+            },
+        );
+        same_error_in_every_order(
+            4,
+            &[[0, 1, 2], [0, 1, 3]],
+            &Error::InconsistentOrientation { a: 0, b: 1 },
+        );
+        same_error_in_every_order(
+            7,
+            &[[0, 1, 2], [0, 3, 4], [0, 5, 6]],
+            &Error::NonManifoldVertex { vertex: 0 },
+        );
+    }
+
+    /// A disc fan around vertex 0 with `n` faces (open if `open`).
+    fn fan(n: u32, open: bool) -> Vec<[u32; 3]> {
+        (1..=n)
+            .filter(|&i| !(open && i == n))
+            .map(|i| [0, i, i % n + 1])
+            .collect()
+    }
+
+    /// Vertices of large valence go through the maps: same result as the
+    /// checked path, and every irregularity still leaves the fast path.
+    #[test]
+    fn large_valences() {
+        for n in [9u32, 16, 17, 40, 1000] {
+            for open in [false, true] {
+                let t = fan(n, open);
+                let fast = Topology::build_fast(n as usize + 1, &t).expect("a valid fan");
+                let reference = Topology::build_checked(n as usize + 1, &t).unwrap();
+                assert_eq!(fast.vf_start, reference.vf_start);
+                assert_eq!(fast.vf, reference.vf);
+                assert_eq!(fast.adj, reference.adj);
+                let v = n as usize + 1;
+                let mut dup = t.clone();
+                dup.push(t[3]);
+                assert!(Topology::build_fast(v, &dup).is_none());
+                assert!(matches!(
+                    Topology::build(v, &dup),
+                    Err(Error::DuplicateFace { first: 3, .. })
+                ));
+                let mut flip = t.clone();
+                flip[5].swap(1, 2);
+                assert!(Topology::build_fast(v, &flip).is_none());
+                assert!(matches!(
+                    Topology::build(v, &flip),
+                    Err(Error::InconsistentOrientation { .. })
+                ));
+                // Two fans sharing vertex 0.
+                let mut two = t.clone();
+                two.extend(
+                    fan(n, open)
+                        .iter()
+                        .map(|f| f.map(|x| if x == 0 { 0 } else { x + n })),
+                );
+                assert!(Topology::build_fast(2 * v - 1, &two).is_none());
+                assert_eq!(
+                    Topology::build(2 * v - 1, &two).err(),
+                    Some(Error::NonManifoldVertex { vertex: 0 })
+                );
+            }
         }
     }
 }
