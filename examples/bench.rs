@@ -16,13 +16,14 @@
 //! * `--no-openmesh`      skip the OpenMesh baseline (otherwise it is built
 //!   with cmake into `$CARGO_TARGET_DIR/openmesh_read`, or taken from
 //!   `$MESHSEAL_OPENMESH_READ`; missing cmake/OpenMesh only prints n/a).
-//! * `--profile OP SIZE [N]`  run only OP (`decompose`, `seal`, `verify`,
-//!   `import`) N times on SIZE, for `perf record`.
+//! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`, `seal`,
+//!   `verify`, `import`) N times on SIZE, for `perf record`.
 //!
 //! Peak extra memory is measured with a counting global allocator: the peak
 //! of live heap bytes during one call, minus what was live before it (the
 //! input `Mesh` and the f32/u32 buffers are not counted; the call's result is).
 
+use meshseal::topology::Topology;
 use meshseal::{decompose, seal, verify, KeySet, Mesh, Params};
 use sha2::{Digest, Sha256};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -439,15 +440,22 @@ fn main() {
         let case = make_case(label);
         let mesh = Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap();
         let mut sealed = mesh.clone();
-        seal(&mut sealed, &keys, &params).unwrap();
+        if op == "verify" {
+            seal(&mut sealed, &keys, &params).unwrap();
+        }
         let t0 = Instant::now();
         let c0 = thread_cpu_ms();
+        let mut per_call = Vec::with_capacity(n);
         for _ in 0..n {
+            let c = thread_cpu_ms();
             match op.as_str() {
                 "import" => drop(black_box(
                     Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap(),
                 )),
                 "decompose" => drop(black_box(decompose(&mesh).unwrap())),
+                "topology" => drop(black_box(
+                    Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap(),
+                )),
                 "seal" => {
                     let mut m = mesh.clone();
                     black_box(seal(&mut m, &keys, &params).unwrap());
@@ -455,12 +463,15 @@ fn main() {
                 "verify" => drop(black_box(verify(&sealed, &keys, &params).unwrap())),
                 _ => panic!("unknown op {op}"),
             }
+            per_call.push(thread_cpu_ms() - c);
         }
+        let cpu_mean = (thread_cpu_ms() - c0) / n as f64;
+        let wall_mean = t0.elapsed().as_secs_f64() * 1e3 / n as f64;
+        let min = per_call.iter().copied().fold(f64::INFINITY, f64::min);
         eprintln!(
-            "{op} on {label} ({} vertices): {:.1} ms CPU, {:.1} ms wall per call",
+            "{op} on {label} ({} vertices): {cpu_mean:.1} ms CPU, {wall_mean:.1} ms wall per call; CPU median {:.1} ms, min {min:.1} ms",
             mesh.vertex_count(),
-            (thread_cpu_ms() - c0) / n as f64,
-            t0.elapsed().as_secs_f64() * 1e3 / n as f64
+            median(per_call),
         );
         return;
     }
