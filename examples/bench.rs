@@ -16,6 +16,9 @@
 //! * `--no-openmesh`      skip the OpenMesh baseline (otherwise it is built
 //!   with cmake into `$CARGO_TARGET_DIR/openmesh_read`, or taken from
 //!   `$MESHSEAL_OPENMESH_READ`; missing cmake/OpenMesh only prints n/a).
+//! * `--keep-ply DIR`     keep the sealed binary PLY files the OpenMesh
+//!   baseline reads, as DIR/SIZE.ply (sealed with the key of 32 bytes 0x2a),
+//!   e.g. to time whole `meshseal verify` processes against `openmesh_read`.
 //! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`, `seal`,
 //!   `verify`, `import`) N times on SIZE, for `perf record`.
 //!
@@ -394,6 +397,7 @@ fn main() {
     let mut with_openmesh = true;
     let mut profile: Option<(String, String, usize)> = None;
     let mut threads = 1u32;
+    let mut keep_ply: Option<PathBuf> = None;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
@@ -406,6 +410,7 @@ fn main() {
                     .collect();
             }
             "--no-openmesh" => with_openmesh = false,
+            "--keep-ply" => keep_ply = Some(PathBuf::from(args.next().expect("--keep-ply DIR"))),
             // The parallel path: with N > 1 only the wall-clock table is meaningful
             // (thread CPU time counts the calling thread alone).
             "--threads" => {
@@ -421,7 +426,7 @@ fn main() {
                 profile = Some((op, size, n));
             }
             "-h" | "--help" => {
-                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--threads N] [--profile OP SIZE [N]]");
+                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--keep-ply DIR] [--threads N] [--profile OP SIZE [N]]");
                 return;
             }
             "--bench" => {} // passed by `cargo bench`-style harnesses
@@ -527,10 +532,15 @@ fn main() {
         drop(case);
         let sha = measure(runs.max(5), || (), |_| sha256(&xyz, &idx));
         let openmesh = tool.as_ref().and_then(|tool| {
-            let ply = data_dir.join(format!("{label}.ply"));
+            let ply = keep_ply
+                .as_ref()
+                .unwrap_or(&data_dir)
+                .join(format!("{label}.ply"));
             write_ply(&ply, &xyz, &idx).expect("write PLY");
             let r = openmesh_read_ms(tool, &ply, runs, nv);
-            let _ = std::fs::remove_file(&ply);
+            if keep_ply.is_none() {
+                let _ = std::fs::remove_file(&ply);
+            }
             r
         });
         let row = Row {

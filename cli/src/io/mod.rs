@@ -89,10 +89,47 @@ impl Format {
     }
 }
 
+/// An empty vector with room for `n` elements. Large ones ask Linux for
+/// transparent huge pages (a hint; where the system allows them, the first
+/// touch of the buffer then takes one page fault per 2 MiB instead of one per
+/// 4 KiB, which is most of the cost of filling a fresh buffer of tens of MB).
+pub(crate) fn big_vec<T>(n: usize) -> Vec<T> {
+    let v: Vec<T> = Vec::with_capacity(n);
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let bytes = v.capacity() * std::mem::size_of::<T>();
+        if bytes >= 4 * HUGE {
+            let p = v.as_ptr() as usize;
+            let start = p.next_multiple_of(HUGE);
+            let end = (p + bytes) / HUGE * HUGE;
+            if end > start {
+                // SAFETY: the range lies inside the vector's own allocation;
+                // MADV_HUGEPAGE changes no contents, only how pages are backed.
+                unsafe {
+                    libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+                }
+            }
+        }
+    }
+    v
+}
+
+/// The whole file in one read, into a buffer of its size.
+fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let mut file = std::fs::File::open(path)?;
+    let len = file.metadata().map(|m| m.len() as usize).unwrap_or(0);
+    // One byte more than the size, so that reaching the end needs no regrowth.
+    let mut data = big_vec(len.saturating_add(1));
+    file.read_to_end(&mut data)?;
+    Ok(data)
+}
+
 /// Read a mesh; errors are one line naming the file and the position.
 pub fn read_mesh(path: &Path) -> Result<RawMesh, String> {
     let name = path.display().to_string();
-    let data = std::fs::read(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    let data = read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
     let format = Format::from_path(path)
         .or_else(|| Format::sniff(&data))
         .ok_or_else(|| format!("{name}: unknown mesh format (use a .off, .obj or .ply file)"))?;

@@ -279,8 +279,34 @@ impl Body<'_> {
     }
 }
 
+/// float32 when every x, y and z property is a `float`.
+fn stored_of(vertex: &Element) -> Stored {
+    let f32 = vertex.props.iter().all(|p| match p {
+        Prop::Scalar { name, ty } if [&b"x"[..], b"y", b"z"].contains(&name.as_slice()) => {
+            *ty == Ty::F32
+        }
+        _ => true,
+    });
+    if f32 {
+        Stored::F32
+    } else {
+        Stored::F64
+    }
+}
+
 pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
     let header = parse_header(data, name)?;
+    if header.encoding == Encoding::Le {
+        if let Some(mesh) = fast::parse_le(data, &header) {
+            return Ok(mesh);
+        }
+    }
+    parse_general(data, name, &header)
+}
+
+/// The value-by-value reader: every encoding and layout, and every error
+/// message (the fast path hands anything unusual or wrong to it).
+fn parse_general(data: &[u8], name: &str, header: &Header) -> Result<RawMesh, String> {
     let mut body = Body {
         data,
         pos: header.body,
@@ -317,16 +343,7 @@ pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
                     "{name}: the vertex element has no x, y and z properties"
                 ));
             }
-            stored = if el.props.iter().all(|p| match p {
-                Prop::Scalar { name, ty } if [&b"x"[..], b"y", b"z"].contains(&name.as_slice()) => {
-                    *ty == Ty::F32
-                }
-                _ => true,
-            }) {
-                Stored::F32
-            } else {
-                Stored::F64
-            };
+            stored = stored_of(el);
         }
         if is_face && indices.is_none() {
             return Err(format!(
@@ -433,6 +450,183 @@ pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
     })
 }
 
+/// Binary little-endian files of the usual layout, straight into the output
+/// buffers: the vertex element of fixed-size scalars (x, y, z float or
+/// double, optional uchar red, green, blue, anything else skipped), the face
+/// element with one list of 3 int or uint indices (any integer count type),
+/// other elements of fixed-size scalars. Sizes are checked against the file
+/// before anything is reserved, so the declared counts are trusted only up to
+/// what the file holds. `None` for any other layout and for any error (a
+/// non-finite coordinate, a face that is not a triangle, a negative index, a
+/// short file): the general reader then reads the file again and names the
+/// problem exactly as before.
+mod fast {
+    use super::{stored_of, Header, Prop, RawMesh, Ty};
+
+    #[inline(always)]
+    fn u32_at(b: &[u8], at: usize) -> u32 {
+        u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+    }
+
+    #[inline(always)]
+    fn coord(b: &[u8], at: usize, ty: Ty) -> f64 {
+        match ty {
+            Ty::F32 => f32::from_bits(u32_at(b, at)) as f64,
+            _ => f64::from_bits(u64::from_le_bytes(b[at..at + 8].try_into().unwrap())),
+        }
+    }
+
+    /// The byte offset of each scalar property and the record size, or None
+    /// when the element has a list.
+    fn layout(props: &[Prop]) -> Option<(Vec<usize>, usize)> {
+        let mut offsets = Vec::with_capacity(props.len());
+        let mut size = 0usize;
+        for p in props {
+            match p {
+                Prop::Scalar { ty, .. } => {
+                    offsets.push(size);
+                    size += ty.size();
+                }
+                Prop::List { .. } => return None,
+            }
+        }
+        Some((offsets, size))
+    }
+
+    /// `count` records of `size` bytes from `pos`, if the file holds them.
+    fn records(data: &[u8], pos: usize, count: u64, size: usize) -> Option<&[u8]> {
+        let bytes = usize::try_from(count).ok()?.checked_mul(size)?;
+        data.get(pos..pos.checked_add(bytes)?)
+    }
+
+    pub(super) fn parse_le(data: &[u8], header: &Header) -> Option<RawMesh> {
+        let mut pos = header.body;
+        let mut positions = None;
+        let mut colors = None;
+        let mut triangles = None;
+        let mut stored = None;
+        for el in &header.elements {
+            if el.props.is_empty() {
+                continue;
+            }
+            if el.name == b"face" {
+                if triangles.is_some() {
+                    return None;
+                }
+                let [Prop::List { name, count, item }] = &el.props[..] else {
+                    return None;
+                };
+                if !(name == b"vertex_indices" || name == b"vertex_index")
+                    || !matches!(item, Ty::I32 | Ty::U32)
+                    || count.is_float()
+                {
+                    return None;
+                }
+                let c = count.size();
+                let size = c + 12;
+                let body = records(data, pos, el.count, size)?;
+                pos += body.len();
+                // Every count must be 3 and every index a u32 below u32::MAX
+                // (for int: non-negative).
+                let limit = if *item == Ty::I32 {
+                    i32::MAX as u32
+                } else {
+                    u32::MAX - 1
+                };
+                let mut bad = false;
+                let mut tris: Vec<[u32; 3]> = super::super::big_vec(body.len() / size);
+                tris.extend(body.chunks_exact(size).map(|r| {
+                    let n = match c {
+                        1 => r[0] as u32,
+                        2 => u16::from_le_bytes([r[0], r[1]]) as u32,
+                        _ => u32_at(r, 0),
+                    };
+                    let t = [u32_at(r, c), u32_at(r, c + 4), u32_at(r, c + 8)];
+                    bad |= (n != 3) | (t[0] > limit) | (t[1] > limit) | (t[2] > limit);
+                    t
+                }));
+                if bad {
+                    return None;
+                }
+                triangles = Some(tris);
+                continue;
+            }
+            let (offsets, size) = layout(&el.props)?;
+            let body = records(data, pos, el.count, size)?;
+            pos += body.len();
+            if el.name != b"vertex" {
+                continue;
+            }
+            if positions.is_some() {
+                return None;
+            }
+            let scalar = |want: &[u8], u8_only: bool| {
+                el.props.iter().position(|p| {
+                    matches!(p, Prop::Scalar { name, ty } if name == want && (!u8_only || *ty == Ty::U8))
+                })
+            };
+            let ty_of = |i: usize| match &el.props[i] {
+                Prop::Scalar { ty, .. } => *ty,
+                Prop::List { .. } => unreachable!(),
+            };
+            let mut xyz = [(0usize, Ty::F32); 3];
+            for (slot, axis) in xyz.iter_mut().zip([&b"x"[..], b"y", b"z"]) {
+                let i = scalar(axis, false)?;
+                let ty = ty_of(i);
+                if !ty.is_float() {
+                    return None;
+                }
+                *slot = (offsets[i], ty);
+            }
+            let mut finite = true;
+            let mut p: Vec<[f64; 3]> = super::super::big_vec(body.len() / size);
+            if xyz.iter().all(|&(_, ty)| ty == Ty::F32) {
+                let [(ox, _), (oy, _), (oz, _)] = xyz;
+                p.extend(body.chunks_exact(size).map(|r| {
+                    let q = [
+                        f32::from_bits(u32_at(r, ox)),
+                        f32::from_bits(u32_at(r, oy)),
+                        f32::from_bits(u32_at(r, oz)),
+                    ];
+                    finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
+                    [q[0] as f64, q[1] as f64, q[2] as f64]
+                }));
+            } else {
+                p.extend(body.chunks_exact(size).map(|r| {
+                    let q = xyz.map(|(o, ty)| coord(r, o, ty));
+                    finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
+                    q
+                }));
+            }
+            if !finite {
+                return None;
+            }
+            let rgb = [
+                scalar(b"red", true),
+                scalar(b"green", true),
+                scalar(b"blue", true),
+            ];
+            if let [Some(r), Some(g), Some(b)] = rgb {
+                let (r, g, b) = (offsets[r], offsets[g], offsets[b]);
+                colors = Some(
+                    body.chunks_exact(size)
+                        .map(|x| [x[r], x[g], x[b]])
+                        .collect::<Vec<[u8; 3]>>(),
+                );
+            }
+            stored = Some(stored_of(el));
+            positions = Some(p);
+        }
+        Some(RawMesh {
+            positions: positions?,
+            triangles: triangles?,
+            stored: Some(stored?),
+            colors,
+            face_lines: None,
+        })
+    }
+}
+
 pub fn encode(m: &MeshOut, ascii: bool) -> Vec<u8> {
     let ty = match m.stored {
         Stored::F32 => "float",
@@ -533,6 +727,161 @@ mod tests {
         .unwrap_err();
         assert!(
             e.starts_with("t.ply:4: unknown property type 'fancy'"),
+            "{e}"
+        );
+    }
+
+    /// A binary little-endian file: `vprops` per vertex (name, type), faces
+    /// with `list COUNT ITEM vertex_indices`, and an extra element of scalars.
+    fn binary(
+        vprops: &[(&str, Ty)],
+        count_ty: Ty,
+        item_ty: Ty,
+        verts: &[[f64; 3]],
+        faces: &[[i64; 4]],
+    ) -> Vec<u8> {
+        let tname = |t: Ty| match t {
+            Ty::I8 => "char",
+            Ty::U8 => "uchar",
+            Ty::I16 => "short",
+            Ty::U16 => "ushort",
+            Ty::I32 => "int",
+            Ty::U32 => "uint",
+            Ty::F32 => "float",
+            Ty::F64 => "double",
+        };
+        let mut h = format!(
+            "ply\nformat binary_little_endian 1.0\nelement vertex {}\n",
+            verts.len()
+        );
+        for (n, t) in vprops {
+            h.push_str(&format!("property {} {n}\n", tname(*t)));
+        }
+        h.push_str(&format!(
+            "element face {}\nproperty list {} {} vertex_indices\nelement edge 2\nproperty int a\nproperty uchar b\nend_header\n",
+            faces.len(),
+            tname(count_ty),
+            tname(item_ty)
+        ));
+        let mut b = h.into_bytes();
+        let put = |b: &mut Vec<u8>, t: Ty, v: f64| match t {
+            Ty::I8 | Ty::U8 => b.push(v as i64 as u8),
+            Ty::I16 | Ty::U16 => b.extend_from_slice(&(v as i64 as u16).to_le_bytes()),
+            Ty::I32 | Ty::U32 => b.extend_from_slice(&(v as i64 as u32).to_le_bytes()),
+            Ty::F32 => b.extend_from_slice(&(v as f32).to_le_bytes()),
+            Ty::F64 => b.extend_from_slice(&v.to_le_bytes()),
+        };
+        for (i, p) in verts.iter().enumerate() {
+            for (n, t) in vprops {
+                let v = match *n {
+                    "x" => p[0],
+                    "y" => p[1],
+                    "z" => p[2],
+                    _ => (i * 37 % 256) as f64,
+                };
+                put(&mut b, *t, v);
+            }
+        }
+        for f in faces {
+            put(&mut b, count_ty, f[0] as f64);
+            for &i in &f[1..1 + f[0].clamp(0, 3) as usize] {
+                put(&mut b, item_ty, i as f64);
+            }
+        }
+        b.extend_from_slice(&[7, 0, 0, 0, 1, 8, 0, 0, 0, 2]);
+        b
+    }
+
+    /// The fast binary reader takes the usual layouts and reads exactly what
+    /// the general reader reads; anything wrong goes to the general reader,
+    /// whose message is the same as before.
+    #[test]
+    fn fast_binary_reader_matches_general_reader() {
+        let verts = [
+            [0.1, -2.5, 3.0],
+            [1e-7, 0.0, -0.0],
+            [123456.78, 7.0, 0.5],
+            [0.25, 1.0, 2.0],
+        ];
+        let faces = [[3, 0, 1, 2], [3, 0, 2, 3], [3, 3, 2, 1]];
+        use Ty::*;
+        let layouts: [&[(&str, Ty)]; 5] = [
+            &[("x", F32), ("y", F32), ("z", F32)],
+            &[("x", F64), ("y", F64), ("z", F64)],
+            &[
+                ("nx", F32),
+                ("z", F32),
+                ("y", F32),
+                ("x", F32),
+                ("flags", U8),
+            ],
+            &[
+                ("x", F32),
+                ("y", F64),
+                ("z", F32),
+                ("red", U8),
+                ("green", U8),
+                ("blue", U8),
+            ],
+            &[
+                ("x", F32),
+                ("y", F32),
+                ("z", F32),
+                ("red", U8),
+                ("green", U8),
+                ("blue", I16),
+            ],
+        ];
+        for vprops in layouts {
+            for count_ty in [U8, I8, U16, I16, U32, I32] {
+                for item_ty in [I32, U32] {
+                    let b = binary(vprops, count_ty, item_ty, &verts, &faces);
+                    let header = parse_header(&b, "t.ply").unwrap();
+                    let fast = fast::parse_le(&b, &header).expect("a usual layout");
+                    let general = parse_general(&b, "t.ply", &header).unwrap();
+                    assert_eq!(fast, general, "{vprops:?} {count_ty:?} {item_ty:?}");
+                    assert_eq!(fast.triangles, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
+                    assert_eq!(
+                        fast.colors.is_some(),
+                        vprops.len() == 6 && vprops[5].1 == U8
+                    );
+                }
+            }
+        }
+        // Other index types are left to the general reader.
+        let b = binary(layouts[0], U8, U16, &verts, &faces);
+        assert!(fast::parse_le(&b, &parse_header(&b, "t.ply").unwrap()).is_none());
+        assert_eq!(parse(&b, "t.ply").unwrap().triangles.len(), 3);
+        // Errors: the fast reader declines, the message is the general one.
+        let mut nan = verts;
+        nan[2][1] = f64::NAN;
+        let quad = [[3, 0, 1, 2], [4, 0, 2, 3], [3, 3, 2, 1]];
+        let negative = [[3, 0, 1, 2], [3, 0, -2, 3], [3, 3, 2, 1]];
+        let all_ones = [[3, 0, 1, 2], [3, 0, 2, 3], [3, 3, 2, u32::MAX as i64]];
+        let cases = [
+            (binary(layouts[0], U8, I32, &nan, &faces), "vertex 2 (byte"),
+            (binary(layouts[0], U8, I32, &verts, &quad), "face 1 (byte"),
+            (
+                binary(layouts[0], U8, I32, &verts, &negative),
+                "is not a vertex index",
+            ),
+            (
+                binary(layouts[0], U32, U32, &verts, &all_ones),
+                "is not a vertex index",
+            ),
+        ];
+        for (b, want) in cases {
+            let header = parse_header(&b, "t.ply").unwrap();
+            assert!(fast::parse_le(&b, &header).is_none(), "{want}");
+            let e = parse(&b, "t.ply").unwrap_err();
+            assert_eq!(Err(e.clone()), parse_general(&b, "t.ply", &header));
+            assert!(e.contains(want), "{e}");
+        }
+        let b = binary(layouts[0], U8, I32, &verts, &faces);
+        let end = b.len() - 12;
+        let e = parse(&b[..end], "t.ply").unwrap_err();
+        assert!(
+            e.contains("face 2 (byte") && e.contains("unexpected end of file"),
             "{e}"
         );
     }
