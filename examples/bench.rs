@@ -257,6 +257,14 @@ fn thread_cpu_ms() -> f64 {
     ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
 }
 
+/// Minor page faults of the process so far (each first touch of a fresh page).
+fn minor_faults() -> u64 {
+    // SAFETY: getrusage fills the struct it is given.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    ru.ru_minflt as u64
+}
+
 /// One measurement: median thread CPU time and median wall time (ms) of the
 /// runs, and the peak extra memory (bytes) of the first run.
 #[derive(Clone, Copy)]
@@ -450,6 +458,7 @@ fn main() {
         }
         let t0 = Instant::now();
         let c0 = thread_cpu_ms();
+        let f0 = minor_faults();
         let mut per_call = Vec::with_capacity(n);
         for _ in 0..n {
             let c = thread_cpu_ms();
@@ -472,9 +481,10 @@ fn main() {
         }
         let cpu_mean = (thread_cpu_ms() - c0) / n as f64;
         let wall_mean = t0.elapsed().as_secs_f64() * 1e3 / n as f64;
+        let faults = (minor_faults() - f0) / n as u64;
         let min = per_call.iter().copied().fold(f64::INFINITY, f64::min);
         eprintln!(
-            "{op} on {label} ({} vertices): {cpu_mean:.1} ms CPU, {wall_mean:.1} ms wall per call; CPU median {:.1} ms, min {min:.1} ms",
+            "{op} on {label} ({} vertices): {cpu_mean:.1} ms CPU, {wall_mean:.1} ms wall per call; CPU median {:.1} ms, min {min:.1} ms; {faults} page faults per call",
             mesh.vertex_count(),
             median(per_call),
         );
