@@ -73,6 +73,7 @@ impl Topology {
         // the scatter walks the faces backwards decrementing them, so the lists
         // come out in increasing face order and `vf_start[v]` ends as v's start.
         let mut vf_start = vec![0u32; vertex_count + 1];
+        hint_huge_pages(&vf_start);
         for t in tris {
             if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
                 return None;
@@ -89,9 +90,13 @@ impl Topology {
             *c = acc;
         }
         vf_start[vertex_count] = acc;
+        // Zeroed by the system on first touch (calloc'd), with the hint asked
+        // before that touch.
         let mut vf = vec![0u32; total];
+        hint_huge_pages(&vf);
         // (next, prev) vertex of v in the face of each entry.
         let mut np = vec![[0u32; 2]; total];
+        hint_huge_pages(&np);
         for (f, t) in tris.iter().enumerate().rev() {
             for k in (0..3).rev() {
                 let v = t[k] as usize;
@@ -101,7 +106,9 @@ impl Topology {
                 np[slot as usize] = [t[(k + 1) % 3], t[(k + 2) % 3]];
             }
         }
-        let mut adj = vec![[NONE; 3]; tris.len()];
+        let mut adj = Vec::with_capacity(tris.len());
+        hint_huge_pages(&adj);
+        adj.resize(tris.len(), [NONE; 3]);
         let mut big = BigValence::default();
         for v in 0..vertex_count {
             let (s, e) = (vf_start[v] as usize, vf_start[v + 1] as usize);
@@ -308,7 +315,9 @@ impl Topology {
             return self.face_components_dfs();
         }
         // parent[f] <= f always (the root of a set is its lowest face).
-        let mut parent: Vec<u32> = (0..nf as u32).collect();
+        let mut parent: Vec<u32> = Vec::with_capacity(nf);
+        hint_huge_pages(&parent);
+        parent.extend(0..nf as u32);
         fn root(parent: &mut [u32], mut x: u32) -> u32 {
             while parent[x as usize] != x {
                 let p = parent[x as usize];
@@ -377,6 +386,34 @@ impl Topology {
         }
         (comp, count as usize)
     }
+}
+
+/// Asks Linux to back the buffer of `v` with transparent huge pages (a hint:
+/// no contents change). Filling a fresh buffer of tens of MB otherwise takes
+/// one page fault per 4 KiB, a large part of building a topology at 1M
+/// vertices; where the system allows huge pages (`madvise` mode), one per
+/// 2 MiB. Only the aligned interior of buffers of 4 MiB or more is advised;
+/// pages already touched are left as they are.
+pub(crate) fn hint_huge_pages<T>(v: &Vec<T>) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let bytes = v.capacity() * std::mem::size_of::<T>();
+        if bytes >= 2 * HUGE {
+            let p = v.as_ptr() as usize;
+            let start = p.next_multiple_of(HUGE);
+            let end = (p + bytes) / HUGE * HUGE;
+            if end > start {
+                // SAFETY: the range lies inside the vector's own allocation;
+                // MADV_HUGEPAGE changes no contents, only how pages are backed.
+                unsafe {
+                    libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+                }
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 /// Whether `succ` (the next entry around a vertex, NONE where the edge leaving
