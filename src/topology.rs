@@ -95,7 +95,8 @@ impl Topology {
         let mut vf = vec![0u32; total];
         hint_huge_pages(&vf);
         // (next, prev) vertex of v in the face of each entry.
-        let mut np = vec![[0u32; 2]; total];
+        // (Eight entries of padding, so every list can be read as a window of 8.)
+        let mut np = vec![[0u32; 2]; total + 8];
         hint_huge_pages(&np);
         for (f, t) in tris.iter().enumerate().rev() {
             for k in (0..3).rev() {
@@ -118,9 +119,15 @@ impl Topology {
             let fks = &mut vf[s..e];
             let list = &np[s..e];
             let ok = if list.len() <= 8 {
-                pair_small::<8>(fks, list, &mut adj)
+                let window: &[[u32; 2]; 8] = np[s..s + 8].try_into().unwrap();
+                let prev = Prev8::new(window, list.len());
+                pair_small(fks, |i| prev.matching(list[i][0]), &mut adj)
             } else if list.len() <= SMALL_VALENCE {
-                pair_small::<SMALL_VALENCE>(fks, list, &mut adj)
+                let mut prev = [NONE; SMALL_VALENCE];
+                for (p, r) in prev.iter_mut().zip(list) {
+                    *p = r[1];
+                }
+                pair_small(fks, |i| eq_mask(&prev, list[i][0]), &mut adj)
             } else {
                 big.pair(vertex_count, fks, list, &mut adj)
             };
@@ -453,7 +460,7 @@ fn one_fan(succ: &[u32], ends: usize, start: Option<usize>) -> bool {
     }
 }
 
-/// Bit j set where `a[j] == x`.
+/// Bit j set where `a[j] == x` (fixed-size, branch-free).
 #[inline(always)]
 fn eq_mask<const N: usize>(a: &[u32; N], x: u32) -> u32 {
     let mut m = 0u32;
@@ -463,28 +470,88 @@ fn eq_mask<const N: usize>(a: &[u32; N], x: u32) -> u32 {
     m
 }
 
-/// Pairs the edges leaving one vertex of valence <= `N` (8 or
-/// [`SMALL_VALENCE`]) by comparing each entry's next with every entry's prev
-/// (a fixed-size, branch-free mask); `fks` are its `f << 2 | k` entries, `list`
-/// their (next, prev) vertices. Writes `adj` for those edges; false when
-/// anything is irregular. A directed edge v -> x twice would give two entries
-/// the same successor (or two border ends), so an injective successor map with
-/// one fan also rules that out; a repeated prev is a repeated directed edge at
-/// the other vertex, refused there.
-#[inline(always)]
-fn pair_small<const N: usize>(fks: &[u32], list: &[[u32; 2]], adj: &mut [[u32; 3]]) -> bool {
-    let n = list.len();
-    debug_assert!((1..=N).contains(&n) && N <= 32);
-    // Padding never matches: no vertex index is NONE.
-    let mut prev = [NONE; N];
-    for (p, r) in prev.iter_mut().zip(list) {
-        *p = r[1];
+/// The prevs of a list of at most 8 (next, prev) entries, read as a window
+/// of 8 (entries from `n` on belong to other vertices and are ignored). On
+/// x86_64 they stay in two SSE2 registers: storing them one by one and
+/// loading them as vectors (what the compiler makes of an array) stalls on
+/// every vertex.
+struct Prev8 {
+    #[cfg(target_arch = "x86_64")]
+    lanes: [std::arch::x86_64::__m128i; 2],
+    #[cfg(not(target_arch = "x86_64"))]
+    lanes: [u32; 8],
+}
+
+impl Prev8 {
+    #[inline(always)]
+    fn new(window: &[[u32; 2]; 8], n: usize) -> Prev8 {
+        debug_assert!(n <= 8);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86_64; the four unaligned 16-byte loads
+        // read exactly the 64 bytes of `window`.
+        unsafe {
+            use std::arch::x86_64::*;
+            let p = window.as_ptr().cast::<__m128i>();
+            let odd = |a: __m128i, b: __m128i| {
+                _mm_castps_si128(_mm_shuffle_ps::<0b11_01_11_01>(
+                    _mm_castsi128_ps(a),
+                    _mm_castsi128_ps(b),
+                ))
+            };
+            let lo = odd(_mm_loadu_si128(p), _mm_loadu_si128(p.add(1)));
+            let hi = odd(_mm_loadu_si128(p.add(2)), _mm_loadu_si128(p.add(3)));
+            // Lanes from n on become NONE (all ones), which matches no vertex.
+            let nn = _mm_set1_epi32(n as i32);
+            let ones = _mm_set1_epi32(-1);
+            let pad_lo = _mm_xor_si128(_mm_cmplt_epi32(_mm_setr_epi32(0, 1, 2, 3), nn), ones);
+            let pad_hi = _mm_xor_si128(_mm_cmplt_epi32(_mm_setr_epi32(4, 5, 6, 7), nn), ones);
+            Prev8 {
+                lanes: [_mm_or_si128(lo, pad_lo), _mm_or_si128(hi, pad_hi)],
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut lanes = [NONE; 8];
+            for (p, r) in lanes.iter_mut().zip(&window[..n]) {
+                *p = r[1];
+            }
+            Prev8 { lanes }
+        }
     }
-    let mut succ = [NONE; N];
+
+    /// Bit j set where prev j is `x`.
+    #[inline(always)]
+    fn matching(&self, x: u32) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86_64.
+        unsafe {
+            use std::arch::x86_64::*;
+            let x = _mm_set1_epi32(x as i32);
+            let lo = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(self.lanes[0], x)));
+            let hi = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(self.lanes[1], x)));
+            (lo | hi << 4) as u32
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        eq_mask(&self.lanes, x)
+    }
+}
+
+/// Pairs the edges leaving one vertex of valence <= [`SMALL_VALENCE`];
+/// `fks` are its `f << 2 | k` entries and `matching(i)` the mask of the
+/// entries whose prev is the next of entry i. Writes `adj` for those edges; false when anything is
+/// irregular. A directed edge v -> x twice would give two entries the same
+/// successor (or two border ends), so an injective successor map with one fan
+/// also rules that out; a repeated prev is a repeated directed edge at the
+/// other vertex, refused there.
+#[inline(always)]
+fn pair_small(fks: &[u32], matching: impl Fn(usize) -> u32, adj: &mut [[u32; 3]]) -> bool {
+    let n = fks.len();
+    debug_assert!((1..=SMALL_VALENCE).contains(&n));
+    let mut succ = [NONE; SMALL_VALENCE];
     let mut has_pred = 0u32;
     let mut ends = 0usize;
     for i in 0..n {
-        let m = eq_mask(&prev, list[i][0]);
+        let m = matching(i);
         let fk = fks[i];
         let slot = &mut adj[(fk >> 2) as usize][(fk & 3) as usize];
         if m == 0 {
