@@ -99,7 +99,7 @@ pub(crate) fn big_vec<T>(n: usize) -> Vec<T> {
     {
         const HUGE: usize = 2 << 20;
         let bytes = v.capacity() * std::mem::size_of::<T>();
-        if bytes >= 4 * HUGE {
+        if bytes >= 2 * HUGE {
             let p = v.as_ptr() as usize;
             let start = p.next_multiple_of(HUGE);
             let end = (p + bytes) / HUGE * HUGE;
@@ -226,7 +226,7 @@ impl CoordReader {
         let mut p64 = [0.0f64; 3];
         let mut p32 = [0.0f32; 3];
         for k in 0..3 {
-            let s = std::str::from_utf8(toks[k]).ok();
+            let s = as_str(toks[k]);
             let x64 = s.and_then(|s| s.parse::<f64>().ok());
             let (s, x64) = match (s, x64) {
                 (Some(s), Some(x)) if x.is_finite() => (s, x),
@@ -242,11 +242,12 @@ impl CoordReader {
             };
             p64[k] = x64;
             if self.all_f32 {
-                let x32: f32 = s.parse().unwrap_or(f32::NAN);
-                p32[k] = x32;
-                if !self.is_f32_text(x64, x32) {
-                    self.all_f32 = false;
-                    self.f32s = Vec::new();
+                match self.f32_of(s, x64) {
+                    Some(x32) => p32[k] = x32,
+                    None => {
+                        self.all_f32 = false;
+                        self.f32s = Vec::new();
+                    }
                 }
             }
         }
@@ -257,16 +258,27 @@ impl CoordReader {
         Ok(())
     }
 
-    fn is_f32_text(&mut self, x64: f64, x32: f32) -> bool {
-        if !x32.is_finite() {
-            return false;
+    /// The float32 value of the text `s` (whose f64 value is `x64`) when the
+    /// text is a decimal rendering of it (see the type's documentation).
+    fn f32_of(&mut self, s: &str, x64: f64) -> Option<f32> {
+        // The exact value of a float32: its nearest float32 is itself.
+        if x64 as f32 as f64 == x64 {
+            return Some(x64 as f32);
         }
-        if x32 as f64 == x64 {
-            return true;
+        let x32: f32 = s.parse().ok()?;
+        if !x32.is_finite() {
+            return None;
+        }
+        // At most 6 significant digits, in the normal range: no other decimal
+        // of 6 digits or fewer lies within a float32 step of it (relative
+        // spacing above 1e-6 against 2^-23), so the text is the shortest
+        // rendering of x32 and the check below would succeed.
+        if x32.abs() >= f32::MIN_POSITIVE && significant_digits(s.as_bytes()) <= 6 {
+            return Some(x32);
         }
         self.scratch.clear();
         let _ = write!(self.scratch, "{x32:e}");
-        self.scratch.parse::<f64>().ok() == Some(x64)
+        (self.scratch.parse::<f64>().ok() == Some(x64)).then_some(x32)
     }
 
     pub fn len(&self) -> usize {
@@ -285,6 +297,31 @@ impl CoordReader {
         } else {
             (self.f64s, Stored::F64)
         }
+    }
+}
+
+/// Digits of a decimal number's mantissa from the first non-zero one (an
+/// upper bound of its significant digits: trailing zeros count).
+fn significant_digits(s: &[u8]) -> usize {
+    let mut n = 0;
+    for &b in s {
+        match b {
+            b'e' | b'E' => break,
+            b'1'..=b'9' => n += 1,
+            b'0' if n > 0 => n += 1,
+            _ => {}
+        }
+    }
+    n
+}
+
+/// A token as text: ASCII without a second look, else checked UTF-8.
+pub(crate) fn as_str(tok: &[u8]) -> Option<&str> {
+    if tok.is_ascii() {
+        // SAFETY: ASCII bytes are valid UTF-8.
+        Some(unsafe { std::str::from_utf8_unchecked(tok) })
+    } else {
+        std::str::from_utf8(tok).ok()
     }
 }
 
@@ -337,9 +374,25 @@ pub(crate) fn lossy(b: &[u8]) -> String {
     }
 }
 
-/// Parse a non-negative integer token.
+/// Parse a non-negative integer token (as `u64::from_str`; plain digits
+/// without a second pass).
 pub(crate) fn parse_count(tok: &[u8]) -> Option<u64> {
+    if !tok.is_empty() && tok.len() <= 19 && tok.iter().all(u8::is_ascii_digit) {
+        return Some(tok.iter().fold(0u64, |n, &d| n * 10 + (d - b'0') as u64));
+    }
     std::str::from_utf8(tok).ok()?.parse::<u64>().ok()
+}
+
+/// The first three tokens and how many there were (up to 3), without
+/// allocating.
+pub(crate) fn first_three<'a>(toks: impl Iterator<Item = &'a [u8]>) -> ([&'a [u8]; 3], usize) {
+    let mut t: [&[u8]; 3] = [&[]; 3];
+    let mut n = 0;
+    for (slot, tok) in t.iter_mut().zip(toks) {
+        *slot = tok;
+        n += 1;
+    }
+    (t, n)
 }
 
 #[cfg(test)]
@@ -411,6 +464,52 @@ mod tests {
             .push([b"1,5", b"0", b"0"])
             .unwrap_err()
             .contains("not a number"));
+    }
+
+    /// The shortcuts of `f32_of` (exact float32 values, texts of at most 6
+    /// significant digits) decide as the full check would: the text's value
+    /// is that of the shortest rendering of its nearest float32.
+    #[test]
+    fn f32_shortcuts_agree_with_the_full_check() {
+        let full = |s: &str| -> bool {
+            let x64: f64 = s.parse().unwrap();
+            let x32: f32 = s.parse().unwrap();
+            x32.is_finite()
+                && (x32 as f64 == x64 || format!("{x32:e}").parse::<f64>().ok() == Some(x64))
+        };
+        let mut r = CoordReader::new(1);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut checked = 0;
+        for i in 0..60_000u32 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let x = f32::from_bits(state as u32);
+            if !x.is_finite() {
+                continue;
+            }
+            let y = (state >> 32) as f64 / 4e9 * 10f64.powi((i % 13) as i32 - 6);
+            for s in [
+                format!("{x}"),
+                format!("{x:e}"),
+                format!("{x:.5e}"),
+                format!("{x:.6e}"),
+                format!("{x:.8e}"),
+                format!("{y:.5}"),
+                format!("{y:.6e}"),
+                format!("{y:.7e}"),
+                format!("{}", y as f32),
+                format!("{y}"),
+            ] {
+                let x64: f64 = s.parse().unwrap();
+                if !x64.is_finite() {
+                    continue;
+                }
+                assert_eq!(r.f32_of(&s, x64).is_some(), full(&s), "{s}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 500_000);
     }
 
     #[test]

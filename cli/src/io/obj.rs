@@ -5,7 +5,10 @@
 //! `\` line continuations are not supported. Colours written after `v x y z`
 //! are ignored on read.
 
-use super::{lossy, push_coord, text_lines, tokens, CoordReader, MeshOut, RawMesh, MAX_RESERVE};
+use super::{
+    first_three, lossy, parse_count, push_coord, text_lines, tokens, CoordReader, MeshOut, RawMesh,
+    MAX_RESERVE,
+};
 
 pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
     let at = |line: u32, msg: String| format!("{name}:{line}: {msg}");
@@ -16,30 +19,29 @@ pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
         let mut t = tokens(line);
         match t.next() {
             Some(b"v") => {
-                let c: Vec<&[u8]> = t.take(3).collect();
-                if c.len() < 3 {
+                let (c, found) = first_three(t);
+                if found < 3 {
                     return Err(at(
                         l,
                         format!(
-                            "vertex {} has {} coordinates, expected 3",
+                            "vertex {} has {found} coordinates, expected 3",
                             coords.len(),
-                            c.len()
                         ),
                     ));
                 }
                 coords
-                    .push([c[0], c[1], c[2]])
+                    .push(c)
                     .map_err(|m| at(l, format!("vertex {}: {m}", coords.len())))?;
             }
             Some(b"f") => {
                 let f = triangles.len();
-                let entries: Vec<&[u8]> = t.collect();
-                if entries.len() != 3 {
+                let (entries, found) = first_three(&mut t);
+                let found = found + t.count();
+                if found != 3 {
                     return Err(at(
                         l,
                         format!(
-                            "face {f} has {} vertices: only triangles are supported (triangulate first)",
-                            entries.len()
+                            "face {f} has {found} vertices: only triangles are supported (triangulate first)"
                         ),
                     ));
                 }
@@ -67,10 +69,13 @@ pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
 /// 1-based or negative OBJ index -> 0-based.
 fn resolve(entry: &[u8], vertices_so_far: usize) -> Result<u32, String> {
     let idx = entry.split(|&b| b == b'/').next().unwrap_or_default();
-    let v: i64 = std::str::from_utf8(idx)
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| format!("'{}' is not a vertex index", lossy(entry)))?;
+    let v: i64 = match parse_count(idx) {
+        Some(v) if v <= i64::MAX as u64 => v as i64,
+        _ => std::str::from_utf8(idx)
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| format!("'{}' is not a vertex index", lossy(entry)))?,
+    };
     let zero_based = if v > 0 {
         v - 1
     } else if v < 0 {

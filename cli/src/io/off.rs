@@ -3,7 +3,8 @@
 //! colours) are ignored. Faces must be triangles.
 
 use super::{
-    lossy, parse_count, push_coord, text_lines, tokens, CoordReader, MeshOut, RawMesh, MAX_RESERVE,
+    first_three, lossy, parse_count, push_coord, text_lines, tokens, CoordReader, MeshOut, RawMesh,
+    MAX_RESERVE,
 };
 
 pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
@@ -85,19 +86,18 @@ pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
             )
         })?;
         last = l;
-        let t: Vec<&[u8]> = tokens(line).take(3).collect();
-        if t.len() < 3 {
+        let (t, found) = first_three(tokens(line));
+        if found < 3 {
             return Err(at(
                 l,
                 format!(
-                    "vertex {} has {} coordinates, expected 3",
+                    "vertex {} has {found} coordinates, expected 3",
                     coords.len(),
-                    t.len()
                 ),
             ));
         }
         coords
-            .push([t[0], t[1], t[2]])
+            .push(t)
             .map_err(|m| at(l, format!("vertex {}: {m}", coords.len())))?;
     }
 
