@@ -37,20 +37,15 @@ impl Mesh {
                 triangles.len()
             )));
         }
-        if let Some(v) = positions
-            .iter()
-            .position(|p| !p.iter().all(|c| c.is_finite()))
-        {
-            return Err(Error::NonFiniteCoordinate { vertex: v });
-        }
-        // Beyond this the rounding bounds of verification overflow: refuse.
-        if let Some(v) = positions
-            .iter()
-            .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
-        {
-            return Err(Error::TooLarge(format!(
-                "vertex {v} has a coordinate beyond {MAX_COORDINATE:e}"
-            )));
+        // One branch-free pass for the usual case (NaN fails the comparison,
+        // infinities exceed the bound); the first offending vertex otherwise.
+        let all_in_range = positions.iter().fold(true, |ok, p| {
+            ok & (p[0].abs() <= MAX_COORDINATE)
+                & (p[1].abs() <= MAX_COORDINATE)
+                & (p[2].abs() <= MAX_COORDINATE)
+        });
+        if !all_in_range {
+            return Err(Self::coordinate_error(&positions));
         }
         let n = positions.len();
         let mut used = vec![false; n];
@@ -77,6 +72,25 @@ impl Mesh {
             triangles,
             precision,
         })
+    }
+
+    /// The error for the first non-finite coordinate, else the first too large.
+    #[cold]
+    fn coordinate_error(positions: &[[f64; 3]]) -> Error {
+        if let Some(v) = positions
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return Error::NonFiniteCoordinate { vertex: v };
+        }
+        // Beyond this the rounding bounds of verification overflow: refuse.
+        let v = positions
+            .iter()
+            .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
+            .unwrap_or(0);
+        Error::TooLarge(format!(
+            "vertex {v} has a coordinate beyond {MAX_COORDINATE:e}"
+        ))
     }
 
     /// From float32 positions (precision F32).
