@@ -400,8 +400,10 @@ impl Topology {
 /// one page fault per 4 KiB, a large part of building a topology at 1M
 /// vertices; where the system allows huge pages (`madvise` mode), one per
 /// 2 MiB. Only the aligned interior of buffers of 4 MiB or more is advised;
-/// pages already touched are left as they are.
-pub(crate) fn hint_huge_pages<T>(v: &Vec<T>) {
+/// pages already touched are left as they are. Public (hidden) for the CLI's
+/// read buffers; not part of the library's API.
+#[doc(hidden)]
+pub fn hint_huge_pages<T>(v: &Vec<T>) {
     #[cfg(target_os = "linux")]
     {
         const HUGE: usize = 2 << 20;

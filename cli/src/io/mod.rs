@@ -89,29 +89,12 @@ impl Format {
     }
 }
 
-/// An empty vector with room for `n` elements. Large ones ask Linux for
-/// transparent huge pages (a hint; where the system allows them, the first
-/// touch of the buffer then takes one page fault per 2 MiB instead of one per
-/// 4 KiB, which is most of the cost of filling a fresh buffer of tens of MB).
+/// An empty vector with room for `n` elements; large ones ask Linux for
+/// transparent huge pages (see `meshseal::topology::hint_huge_pages`: filling
+/// a fresh buffer of tens of MB otherwise costs one page fault per 4 KiB).
 pub(crate) fn big_vec<T>(n: usize) -> Vec<T> {
     let v: Vec<T> = Vec::with_capacity(n);
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        let bytes = v.capacity() * std::mem::size_of::<T>();
-        if bytes >= 2 * HUGE {
-            let p = v.as_ptr() as usize;
-            let start = p.next_multiple_of(HUGE);
-            let end = (p + bytes) / HUGE * HUGE;
-            if end > start {
-                // SAFETY: the range lies inside the vector's own allocation;
-                // MADV_HUGEPAGE changes no contents, only how pages are backed.
-                unsafe {
-                    libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
-                }
-            }
-        }
-    }
+    meshseal::topology::hint_huge_pages(&v);
     v
 }
 
