@@ -16,13 +16,17 @@
 //! * `--no-openmesh`      skip the OpenMesh baseline (otherwise it is built
 //!   with cmake into `$CARGO_TARGET_DIR/openmesh_read`, or taken from
 //!   `$MESHSEAL_OPENMESH_READ`; missing cmake/OpenMesh only prints n/a).
-//! * `--profile OP SIZE [N]`  run only OP (`decompose`, `seal`, `verify`,
-//!   `import`) N times on SIZE, for `perf record`.
+//! * `--keep-ply DIR`     keep the sealed binary PLY files the OpenMesh
+//!   baseline reads, as DIR/SIZE.ply (sealed with the key of 32 bytes 0x2a),
+//!   e.g. to time whole `meshseal verify` processes against `openmesh_read`.
+//! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`, `seal`,
+//!   `verify`, `import`) N times on SIZE, for `perf record`.
 //!
 //! Peak extra memory is measured with a counting global allocator: the peak
 //! of live heap bytes during one call, minus what was live before it (the
 //! input `Mesh` and the f32/u32 buffers are not counted; the call's result is).
 
+use meshseal::topology::Topology;
 use meshseal::{decompose, seal, verify, KeySet, Mesh, Params};
 use sha2::{Digest, Sha256};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -253,6 +257,14 @@ fn thread_cpu_ms() -> f64 {
     ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
 }
 
+/// Minor page faults of the process so far (each first touch of a fresh page).
+fn minor_faults() -> u64 {
+    // SAFETY: getrusage fills the struct it is given.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    ru.ru_minflt as u64
+}
+
 /// One measurement: median thread CPU time and median wall time (ms) of the
 /// runs, and the peak extra memory (bytes) of the first run.
 #[derive(Clone, Copy)]
@@ -393,6 +405,7 @@ fn main() {
     let mut with_openmesh = true;
     let mut profile: Option<(String, String, usize)> = None;
     let mut threads = 1u32;
+    let mut keep_ply: Option<PathBuf> = None;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
@@ -405,6 +418,7 @@ fn main() {
                     .collect();
             }
             "--no-openmesh" => with_openmesh = false,
+            "--keep-ply" => keep_ply = Some(PathBuf::from(args.next().expect("--keep-ply DIR"))),
             // The parallel path: with N > 1 only the wall-clock table is meaningful
             // (thread CPU time counts the calling thread alone).
             "--threads" => {
@@ -420,7 +434,7 @@ fn main() {
                 profile = Some((op, size, n));
             }
             "-h" | "--help" => {
-                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--threads N] [--profile OP SIZE [N]]");
+                println!("usage: bench [--quick] [--runs N] [--sizes 10k,100k,1m,4m] [--no-openmesh] [--keep-ply DIR] [--threads N] [--profile OP SIZE [N]]");
                 return;
             }
             "--bench" => {} // passed by `cargo bench`-style harnesses
@@ -439,15 +453,23 @@ fn main() {
         let case = make_case(label);
         let mesh = Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap();
         let mut sealed = mesh.clone();
-        seal(&mut sealed, &keys, &params).unwrap();
+        if op == "verify" {
+            seal(&mut sealed, &keys, &params).unwrap();
+        }
         let t0 = Instant::now();
         let c0 = thread_cpu_ms();
+        let f0 = minor_faults();
+        let mut per_call = Vec::with_capacity(n);
         for _ in 0..n {
+            let c = thread_cpu_ms();
             match op.as_str() {
                 "import" => drop(black_box(
                     Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap(),
                 )),
                 "decompose" => drop(black_box(decompose(&mesh).unwrap())),
+                "topology" => drop(black_box(
+                    Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap(),
+                )),
                 "seal" => {
                     let mut m = mesh.clone();
                     black_box(seal(&mut m, &keys, &params).unwrap());
@@ -455,12 +477,16 @@ fn main() {
                 "verify" => drop(black_box(verify(&sealed, &keys, &params).unwrap())),
                 _ => panic!("unknown op {op}"),
             }
+            per_call.push(thread_cpu_ms() - c);
         }
+        let cpu_mean = (thread_cpu_ms() - c0) / n as f64;
+        let wall_mean = t0.elapsed().as_secs_f64() * 1e3 / n as f64;
+        let faults = (minor_faults() - f0) / n as u64;
+        let min = per_call.iter().copied().fold(f64::INFINITY, f64::min);
         eprintln!(
-            "{op} on {label} ({} vertices): {:.1} ms CPU, {:.1} ms wall per call",
+            "{op} on {label} ({} vertices): {cpu_mean:.1} ms CPU, {wall_mean:.1} ms wall per call; CPU median {:.1} ms, min {min:.1} ms; {faults} page faults per call",
             mesh.vertex_count(),
-            (thread_cpu_ms() - c0) / n as f64,
-            t0.elapsed().as_secs_f64() * 1e3 / n as f64
+            median(per_call),
         );
         return;
     }
@@ -516,10 +542,15 @@ fn main() {
         drop(case);
         let sha = measure(runs.max(5), || (), |_| sha256(&xyz, &idx));
         let openmesh = tool.as_ref().and_then(|tool| {
-            let ply = data_dir.join(format!("{label}.ply"));
+            let ply = keep_ply
+                .as_ref()
+                .unwrap_or(&data_dir)
+                .join(format!("{label}.ply"));
             write_ply(&ply, &xyz, &idx).expect("write PLY");
             let r = openmesh_read_ms(tool, &ply, runs, nv);
-            let _ = std::fs::remove_file(&ply);
+            if keep_ply.is_none() {
+                let _ = std::fs::remove_file(&ply);
+            }
             r
         });
         let row = Row {
