@@ -49,7 +49,9 @@ pub use mesh::Mesh;
 pub use params::{Normalization, Params, Precision, Primitives};
 pub use report::{Region, Report, SealStats, Steps};
 pub use seal::seal;
-pub use subdivision::{decompose, CoarseEdge, Decomposition};
+pub use subdivision::{
+    decompose, decompose_partial, CoarseEdge, Damage, DamageReason, Decomposition,
+};
 pub use topology::ShapeInfo;
 pub use verify::verify;
 

@@ -30,6 +30,9 @@ use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::topology::{Topology, NONE};
 
+pub mod partial;
+pub use partial::{Damage, DamageReason};
+
 /// One coarse edge e_i = (a, b) of M1 and its odd vertex.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CoarseEdge {
@@ -53,7 +56,10 @@ impl CoarseEdge {
 /// The decomposition M0 -> (M1, odd vertices).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Decomposition {
-    /// Per fine vertex: kept in M1 (even) or inserted (odd).
+    /// Per fine vertex: kept in M1 (even) or inserted (odd). In a partial
+    /// decomposition a damaged vertex is `true` when a complete 1-to-4 block
+    /// makes it even (and `false` otherwise); only explained vertices are
+    /// certainly one or the other, see [`Decomposition::damage`].
     pub is_even: Vec<bool>,
     /// Coarse edges, sorted by their odd vertex index.
     pub edges: Vec<CoarseEdge>,
@@ -63,6 +69,13 @@ pub struct Decomposition {
     pub components: usize,
     /// Components with more than one valid labeling (chosen by the tie rule).
     pub tie_broken_components: usize,
+    /// Regions where the 1-to-4 structure could not be recovered (only from
+    /// [`decompose_partial`]; always empty from the strict functions). Their
+    /// vertices have no entry in `edges`, or are even vertices with an
+    /// unexplained incident coarse edge.
+    pub damage: Vec<Damage>,
+    /// Made by [`decompose_partial`] (alternatives are rebuilt the same way).
+    pub(crate) partial: bool,
     /// Face roles of the chosen labeling (internal).
     pub(crate) roles: Vec<u8>,
     /// The valid labelings of each ambiguous component, lowest energy first.
@@ -82,6 +95,19 @@ impl Decomposition {
         self.alternatives.iter().map(|a| a.options.len()).collect()
     }
 
+    /// The decomposition with labeling `choice[i]` (an index below
+    /// `alternative_counts()[i]`) for ambiguous component i; all zeros gives
+    /// `self` back. The key-based choice of verification goes through this.
+    pub fn alternative(
+        &self,
+        positions: &[[f64; 3]],
+        tris: &[[u32; 3]],
+        topo: &Topology,
+        choice: &[usize],
+    ) -> Result<Decomposition> {
+        self.with_choice(positions, tris, topo, choice)
+    }
+
     /// The decomposition with option `choice[i]` for ambiguous component i.
     pub(crate) fn with_choice(
         &self,
@@ -96,6 +122,33 @@ impl Decomposition {
                 role[f as usize] = alt.options[c][i];
             }
         }
+        if self.partial {
+            let strict = if role.contains(&UNSET) {
+                None
+            } else {
+                build_output(
+                    positions,
+                    tris,
+                    topo,
+                    role.clone(),
+                    self.components,
+                    self.alternatives.clone(),
+                )
+                .ok()
+            };
+            let mut d = strict.unwrap_or_else(|| {
+                partial::build(
+                    positions,
+                    tris,
+                    topo,
+                    role,
+                    self.components,
+                    self.alternatives.clone(),
+                )
+            });
+            d.partial = true;
+            return Ok(d);
+        }
         build_output(
             positions,
             tris,
@@ -108,6 +161,17 @@ impl Decomposition {
 
     pub fn even_count(&self) -> usize {
         self.is_even.iter().filter(|&&e| e).count()
+    }
+
+    /// Per fine vertex: in some damage region.
+    pub fn damaged_vertices(&self) -> Vec<bool> {
+        let mut out = vec![false; self.is_even.len()];
+        for d in &self.damage {
+            for &v in &d.vertices {
+                out[v as usize] = true;
+            }
+        }
+        out
     }
 }
 
@@ -137,55 +201,151 @@ pub fn decompose_parts(
     tris: &[[u32; 3]],
     topo: &Topology,
 ) -> Result<Decomposition> {
-    let nv = positions.len();
-    let (comp, ncomp) = topo.face_components();
-
-    // A vertex can be odd only with valence 6 inside or 4 (three faces) on a border.
-    let mut on_border = vec![false; nv];
-    for (f, t) in tris.iter().enumerate() {
-        for k in 0..3 {
-            if topo.adj[f][k] == NONE {
-                on_border[t[k] as usize] = true;
-                on_border[t[(k + 1) % 3] as usize] = true;
-            }
+    let (mut prep, comps) = Prep::new(positions.len(), tris, topo);
+    let mut alternatives = Vec::new();
+    for c in 0..prep.ncomp {
+        let faces = comps.of(c);
+        let valid = prep.labelings(c, faces, tris, topo)?;
+        let chosen = choose(valid, faces, tris, positions, &mut alternatives);
+        for (i, &f) in faces.iter().enumerate() {
+            prep.role[f as usize] = chosen[i];
         }
     }
-    let can_be_odd: Vec<bool> = (0..nv)
-        .map(|v| {
-            let n = topo.faces_of(v as u32).len();
-            if on_border[v] {
-                n == 3
-            } else {
-                n == 6
-            }
-        })
-        .collect();
+    let Prep { role, ncomp, .. } = prep;
+    build_output(positions, tris, topo, role, ncomp, alternatives)
+}
 
-    // Faces of each component, in face order (CSR by counting sort).
-    let mut comp_start = vec![0usize; ncomp + 1];
-    for &c in &comp {
-        comp_start[c as usize + 1] += 1;
-    }
-    for c in 0..ncomp {
-        comp_start[c + 1] += comp_start[c];
-    }
-    let mut comp_faces = vec![0u32; tris.len()];
-    let mut fill = comp_start.clone();
-    for (f, &c) in comp.iter().enumerate() {
-        comp_faces[fill[c as usize]] = f as u32;
-        fill[c as usize] += 1;
-    }
-
-    let mut role = vec![UNSET; tris.len()];
-    let mut label = vec![L_UNSET; nv];
+/// Partial decomposition: never an error for a mesh that [`Topology::build`]
+/// accepts (manifold, consistently oriented).
+///
+/// Where the 1-to-4 structure holds the result is the strict one: an intact
+/// mesh gives exactly what [`decompose_parts`] gives, with `damage` empty.
+/// Where it breaks (a flipped edge, deleted or added faces, a remeshed patch,
+/// a hole, a part from another mesh) the faces and vertices that no
+/// consistent labeling explains are returned in [`Decomposition::damage`],
+/// one [`Damage`] per connected region with its [`DamageReason`], and the rest
+/// is decomposed as before: same coarse edges, same even/odd labels. See
+/// [`partial`](self::partial) for the method.
+///
+/// Guarantees: every vertex is either explained (even, or odd with exactly one
+/// entry in `edges`) or in exactly one damage region; every edge in `edges`
+/// has both its coarse triangles complete (or is on a true coarse boundary);
+/// the result as a set does not depend on vertex order, face order or index
+/// rotation; time is linear in the mesh size.
+pub fn decompose_partial(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+) -> Decomposition {
+    let (mut prep, comps) = Prep::new(positions.len(), tris, topo);
     let mut alternatives = Vec::new();
-    let mut scratch = Scratch::default();
+    let mut labeler = partial::Labeler::default();
+    let mut damaged = false;
+    for c in 0..prep.ncomp {
+        let faces = comps.of(c);
+        let chosen = match prep.labelings(c, faces, tris, topo) {
+            Ok(valid) => choose(valid, faces, tris, positions, &mut alternatives),
+            Err(_) => {
+                damaged = true;
+                labeler.label(
+                    faces,
+                    tris,
+                    topo,
+                    &prep.can_be_odd,
+                    positions,
+                    &mut alternatives,
+                )
+            }
+        };
+        for (i, &f) in faces.iter().enumerate() {
+            prep.role[f as usize] = chosen[i];
+        }
+    }
+    let Prep { role, ncomp, .. } = prep;
+    let mut dec = if damaged {
+        None
+    } else {
+        build_output(
+            positions,
+            tris,
+            topo,
+            role.clone(),
+            ncomp,
+            alternatives.clone(),
+        )
+        .ok()
+    }
+    .unwrap_or_else(|| partial::build(positions, tris, topo, role, ncomp, alternatives));
+    dec.partial = true;
+    dec
+}
 
-    for c in 0..ncomp {
-        let faces = &comp_faces[comp_start[c]..comp_start[c + 1]];
-        precheck(c, faces, tris, &can_be_odd)?;
+/// What both the strict and the partial decomposition need first.
+struct Prep {
+    /// A vertex can be odd only with valence 6 inside or 4 (three faces) on a border.
+    can_be_odd: Vec<bool>,
+    ncomp: usize,
+    role: Vec<u8>,
+    label: Vec<u8>,
+    scratch: Scratch,
+}
+
+impl Prep {
+    fn new(nv: usize, tris: &[[u32; 3]], topo: &Topology) -> (Prep, Components) {
+        let (comp, ncomp) = topo.face_components();
+        let on_border = on_border(nv, tris, topo);
+        let can_be_odd: Vec<bool> = (0..nv)
+            .map(|v| {
+                let n = topo.faces_of(v as u32).len();
+                if on_border[v] {
+                    n == 3
+                } else {
+                    n == 6
+                }
+            })
+            .collect();
+        // Faces of each component, in face order (CSR by counting sort).
+        let mut comp_start = vec![0usize; ncomp + 1];
+        for &c in &comp {
+            comp_start[c as usize + 1] += 1;
+        }
+        for c in 0..ncomp {
+            comp_start[c + 1] += comp_start[c];
+        }
+        let mut comp_faces = vec![0u32; tris.len()];
+        let mut fill = comp_start.clone();
+        for (f, &c) in comp.iter().enumerate() {
+            comp_faces[fill[c as usize]] = f as u32;
+            fill[c as usize] += 1;
+        }
+        let prep = Prep {
+            can_be_odd,
+            ncomp,
+            role: vec![UNSET; tris.len()],
+            label: vec![L_UNSET; nv],
+            scratch: Scratch::default(),
+        };
+        (
+            prep,
+            Components {
+                start: comp_start,
+                faces: comp_faces,
+            },
+        )
+    }
+
+    /// The valid labelings of one component (roles in the order of `faces`),
+    /// or the strict decomposition's error.
+    fn labelings(
+        &mut self,
+        c: usize,
+        faces: &[u32],
+        tris: &[[u32; 3]],
+        topo: &Topology,
+    ) -> Result<Vec<Vec<u8>>> {
+        precheck(c, faces, tris, &self.can_be_odd)?;
         let seed = faces[0];
-        let mut valid: Vec<(u8, Vec<u8>)> = Vec::new();
+        let mut valid: Vec<Vec<u8>> = Vec::new();
         let mut best_failure: (usize, String) = (0, String::new());
         // Propagate each hypothesis in face order (cache-friendly). Which
         // hypotheses are valid does not depend on the order; only the reason a
@@ -196,16 +356,13 @@ pub fn decompose_parts(
                 hyp,
                 tris,
                 topo,
-                &can_be_odd,
-                &mut role,
-                &mut label,
-                &mut scratch,
+                &self.can_be_odd,
+                &mut self.role,
+                &mut self.label,
+                &mut self.scratch,
             );
             match run {
-                Ok(()) => {
-                    let roles: Vec<u8> = faces.iter().map(|&f| role[f as usize]).collect();
-                    valid.push((hyp, roles));
-                }
+                Ok(()) => valid.push(faces.iter().map(|&f| self.role[f as usize]).collect()),
                 Err((reached, why)) => {
                     if reached >= best_failure.0 {
                         best_failure = (reached, why);
@@ -213,39 +370,74 @@ pub fn decompose_parts(
                 }
             }
             // Reset what this hypothesis touched.
-            for &f in &scratch.faces {
-                role[f as usize] = UNSET;
+            for &f in &self.scratch.faces {
+                self.role[f as usize] = UNSET;
             }
-            for &v in &scratch.verts {
-                label[v as usize] = L_UNSET;
+            for &v in &self.scratch.verts {
+                self.label[v as usize] = L_UNSET;
             }
         }
-        let chosen = match valid.len() {
-            0 => {
-                return Err(Error::NotSemiRegular(format!(
-                    "component {c} ({} faces, containing face {seed}): no consistent 1-to-4 labeling: {}",
-                    faces.len(),
-                    best_failure.1
-                )))
+        if valid.is_empty() {
+            return Err(Error::NotSemiRegular(format!(
+                "component {c} ({} faces, containing face {seed}): no consistent 1-to-4 labeling: {}",
+                faces.len(),
+                best_failure.1
+            )));
+        }
+        Ok(valid)
+    }
+}
+
+/// Faces of each component, in face order (CSR).
+struct Components {
+    start: Vec<usize>,
+    faces: Vec<u32>,
+}
+
+impl Components {
+    fn of(&self, c: usize) -> &[u32] {
+        &self.faces[self.start[c]..self.start[c + 1]]
+    }
+}
+
+/// Vertices on a border edge.
+fn on_border(nv: usize, tris: &[[u32; 3]], topo: &Topology) -> Vec<bool> {
+    let mut on_border = vec![false; nv];
+    for (f, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            if topo.adj[f][k] == NONE {
+                on_border[t[k] as usize] = true;
+                on_border[t[(k + 1) % 3] as usize] = true;
             }
-            1 => valid.pop().unwrap().1,
-            _ => {
-                let mut scored: Vec<(f64, Vec<u8>)> = valid
-                    .into_iter()
-                    .map(|(_, roles)| (labeling_energy(faces, &roles, tris, positions), roles))
-                    .collect();
-                scored.sort_by(|x, y| x.0.total_cmp(&y.0));
-                let options: Vec<Vec<u8>> = scored.into_iter().map(|(_, r)| r).collect();
-                let first = options[0].clone();
-                alternatives.push(Alternative { faces: faces.to_vec(), options });
-                first
-            }
-        };
-        for (i, &f) in faces.iter().enumerate() {
-            role[f as usize] = chosen[i];
         }
     }
-    build_output(positions, tris, topo, role, ncomp, alternatives)
+    on_border
+}
+
+/// The tie rule: one valid labeling is taken; several are ordered by energy,
+/// the lowest taken and all kept as an alternative.
+fn choose(
+    mut valid: Vec<Vec<u8>>,
+    faces: &[u32],
+    tris: &[[u32; 3]],
+    positions: &[[f64; 3]],
+    alternatives: &mut Vec<Alternative>,
+) -> Vec<u8> {
+    if valid.len() == 1 {
+        return valid.pop().unwrap();
+    }
+    let mut scored: Vec<(f64, Vec<u8>)> = valid
+        .into_iter()
+        .map(|roles| (labeling_energy(faces, &roles, tris, positions), roles))
+        .collect();
+    scored.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let options: Vec<Vec<u8>> = scored.into_iter().map(|(_, r)| r).collect();
+    let first = options[0].clone();
+    alternatives.push(Alternative {
+        faces: faces.to_vec(),
+        options,
+    });
+    first
 }
 
 #[derive(Default)]
@@ -566,6 +758,8 @@ fn build_output(
         coarse_triangles,
         components,
         tie_broken_components: alternatives.len(),
+        damage: Vec::new(),
+        partial: false,
         roles: role,
         alternatives,
     })

@@ -1,0 +1,860 @@
+//! Partial decomposition (issue 13): connectivity damage is located, the rest
+//! is decomposed exactly as before. Fixed seeds; every case prints its figures.
+
+#![allow(clippy::needless_range_loop)]
+mod common;
+use common::*;
+use meshseal::subdivision::{decompose_partial, decompose_parts};
+use meshseal::topology::Topology;
+use meshseal::{shapes, Decomposition, Mesh, Precision};
+use std::collections::{HashMap, HashSet};
+
+const NONE: u32 = u32::MAX;
+
+fn partial(mesh: &Mesh) -> Decomposition {
+    let topo = Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap();
+    decompose_partial(mesh.positions(), mesh.triangles(), &topo)
+}
+
+fn strict(mesh: &Mesh) -> Decomposition {
+    let topo = Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap();
+    decompose_parts(mesh.positions(), mesh.triangles(), &topo).unwrap()
+}
+
+fn generated() -> Vec<(String, Mesh)> {
+    vec![
+        ("tetrasphere".into(), shapes::tetrasphere(4, 0.04, 11)),
+        ("octasphere".into(), shapes::octasphere(4, 0.05, 12)),
+        ("icosphere".into(), shapes::icosphere(4, 0.05, 13)),
+        ("patch".into(), shapes::patch(6, 3, 0.08, 14)),
+        ("torus".into(), shapes::torus(10, 6, 3, 0.05, 15, true)),
+        (
+            "regular torus".into(),
+            shapes::torus(8, 6, 3, 0.05, 16, false),
+        ),
+        (
+            "two components".into(),
+            shapes::union(
+                &shapes::icosphere(3, 0.05, 17),
+                &shapes::patch(4, 3, 0.05, 18),
+                [3.0, 0.0, 0.0],
+            ),
+        ),
+    ]
+}
+
+fn all_meshes() -> Vec<(String, Mesh)> {
+    generated().into_iter().chain(shared_meshes()).collect()
+}
+
+/// A damaged mesh: which of its vertices were changed, and each vertex's index
+/// in the intact mesh (NONE for new vertices).
+struct Attack {
+    mesh: Mesh,
+    changed: Vec<u32>,
+    old_of: Vec<u32>,
+}
+
+fn border_vertices(n: usize, tris: &[[u32; 3]]) -> Vec<bool> {
+    let set: HashSet<(u32, u32)> = tris
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .collect();
+    let mut b = vec![false; n];
+    for &(u, v) in &set {
+        if !set.contains(&(v, u)) {
+            b[u as usize] = true;
+            b[v as usize] = true;
+        }
+    }
+    b
+}
+
+fn neighbours(n: usize, tris: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for t in tris {
+        for k in 0..3 {
+            adj[t[k] as usize].push(t[(k + 1) % 3]);
+            adj[t[(k + 1) % 3] as usize].push(t[k]);
+        }
+    }
+    for a in adj.iter_mut() {
+        a.sort_unstable();
+        a.dedup();
+    }
+    adj
+}
+
+/// Drop vertices without faces; `old_of` maps the kept ones back.
+fn compact(pos: &[[f64; 3]], tris: &[[u32; 3]], old_of: &[u32]) -> (Mesh, Vec<u32>, Vec<u32>) {
+    let mut used = vec![false; pos.len()];
+    for t in tris {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    let mut new_of = vec![NONE; pos.len()];
+    let mut p = Vec::new();
+    let mut back = Vec::new();
+    for v in 0..pos.len() {
+        if used[v] {
+            new_of[v] = p.len() as u32;
+            p.push(pos[v]);
+            back.push(old_of[v]);
+        }
+    }
+    let t = tris.iter().map(|t| t.map(|v| new_of[v as usize])).collect();
+    (Mesh::new(p, t, Precision::F64).unwrap(), back, new_of)
+}
+
+/// Flip one interior fine edge (no end on a border), chosen by `seed`.
+fn flip(mesh: &Mesh, seed: u64) -> Attack {
+    let tris = mesh.triangles();
+    let n = mesh.vertex_count();
+    let border = border_vertices(n, tris);
+    let adj = neighbours(n, tris);
+    let face_of: HashMap<(u32, u32), usize> = tris
+        .iter()
+        .enumerate()
+        .flat_map(|(f, t)| (0..3).map(move |k| ((t[k], t[(k + 1) % 3]), f)))
+        .collect();
+    let mut r = rng(seed);
+    loop {
+        let f = below(&mut r, tris.len());
+        let k = below(&mut r, 3);
+        let t = tris[f];
+        let (u, v, w) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+        let Some(&g) = face_of.get(&(v, u)) else {
+            continue;
+        };
+        let x = *tris[g].iter().find(|&&x| x != u && x != v).unwrap();
+        if [u, v, w, x].iter().any(|&y| border[y as usize])
+            || adj[w as usize].contains(&x)
+            || adj[u as usize].len() <= 3
+            || adj[v as usize].len() <= 3
+        {
+            continue;
+        }
+        let mut out = tris.to_vec();
+        out[f] = [w, u, x];
+        out[g] = [x, v, w];
+        return Attack {
+            mesh: Mesh::new(mesh.positions().to_vec(), out, Precision::F64).unwrap(),
+            changed: vec![u, v, w, x],
+            old_of: (0..n as u32).collect(),
+        };
+    }
+}
+
+/// Delete one face whose vertices are all interior.
+fn delete_face(mesh: &Mesh, seed: u64) -> Attack {
+    let tris = mesh.triangles();
+    let n = mesh.vertex_count();
+    let border = border_vertices(n, tris);
+    let mut r = rng(seed);
+    loop {
+        let f = below(&mut r, tris.len());
+        if tris[f].iter().any(|&v| border[v as usize]) {
+            continue;
+        }
+        let mut out = tris.to_vec();
+        out.remove(f);
+        return Attack {
+            mesh: Mesh::new(mesh.positions().to_vec(), out, Precision::F64).unwrap(),
+            changed: tris[f].to_vec(),
+            old_of: (0..n as u32).collect(),
+        };
+    }
+}
+
+/// A disk of faces: the faces touching the vertices within `rings - 1` edges of
+/// a random vertex, away from any border, whose rim is one simple loop.
+/// Returns (patch faces, interior vertices, rim half-edges u -> v of patch faces).
+fn disk(mesh: &Mesh, rings: usize, seed: u64) -> (Vec<usize>, Vec<u32>, Vec<(u32, u32)>) {
+    let tris = mesh.triangles();
+    let n = mesh.vertex_count();
+    let border = border_vertices(n, tris);
+    let adj = neighbours(n, tris);
+    let mut r = rng(seed);
+    'retry: loop {
+        let s = below(&mut r, n) as u32;
+        let mut dist = vec![usize::MAX; n];
+        dist[s as usize] = 0;
+        let mut q = vec![s];
+        let mut i = 0;
+        while i < q.len() {
+            let v = q[i];
+            i += 1;
+            if dist[v as usize] + 1 < rings {
+                for &w in &adj[v as usize] {
+                    if dist[w as usize] == usize::MAX {
+                        dist[w as usize] = dist[v as usize] + 1;
+                        q.push(w);
+                    }
+                }
+            }
+        }
+        let inner: HashSet<u32> = q.iter().copied().collect();
+        let faces: Vec<usize> = (0..tris.len())
+            .filter(|&f| tris[f].iter().any(|v| inner.contains(v)))
+            .collect();
+        let fset: HashSet<usize> = faces.iter().copied().collect();
+        let half: HashSet<(u32, u32)> = faces
+            .iter()
+            .flat_map(|&f| (0..3).map(move |k| (tris[f][k], tris[f][(k + 1) % 3])))
+            .collect();
+        let rim: Vec<(u32, u32)> = half
+            .iter()
+            .copied()
+            .filter(|&(u, v)| !half.contains(&(v, u)))
+            .collect();
+        for &f in &faces {
+            if tris[f].iter().any(|&v| border[v as usize]) {
+                continue 'retry;
+            }
+        }
+        // One simple loop, and the interior is exactly the inner vertices.
+        let mut next = HashMap::new();
+        for &(u, v) in &rim {
+            if next.insert(u, v).is_some() {
+                continue 'retry;
+            }
+        }
+        let mut u = rim[0].0;
+        let mut len = 0;
+        loop {
+            u = next[&u];
+            len += 1;
+            if u == rim[0].0 {
+                break;
+            }
+        }
+        if len != rim.len() {
+            continue 'retry;
+        }
+        let mut interior: Vec<u32> = Vec::new();
+        for v in 0..n as u32 {
+            let all_in = (0..tris.len())
+                .filter(|&f| tris[f].contains(&v))
+                .all(|f| fset.contains(&f));
+            let touches = tris.iter().any(|t| t.contains(&v));
+            if touches && all_in {
+                interior.push(v);
+            }
+        }
+        if interior.len() != inner.len() {
+            continue 'retry;
+        }
+        return (faces, interior, rim);
+    }
+}
+
+/// Follow rim half-edges into one loop.
+fn rim_loop(rim: &[(u32, u32)]) -> Vec<u32> {
+    let next: HashMap<u32, u32> = rim.iter().copied().collect();
+    let mut out = vec![rim[0].0];
+    loop {
+        let v = next[out.last().unwrap()];
+        if v == out[0] {
+            return out;
+        }
+        out.push(v);
+    }
+}
+
+/// Delete a disk of faces (and the vertices left without faces).
+fn hole(mesh: &Mesh, rings: usize, seed: u64) -> Attack {
+    let (faces, _, rim) = disk(mesh, rings, seed);
+    let fset: HashSet<usize> = faces.into_iter().collect();
+    let tris: Vec<[u32; 3]> = (0..mesh.face_count())
+        .filter(|f| !fset.contains(f))
+        .map(|f| mesh.triangles()[f])
+        .collect();
+    let id: Vec<u32> = (0..mesh.vertex_count() as u32).collect();
+    let (m, old_of, new_of) = compact(mesh.positions(), &tris, &id);
+    let changed = rim_loop(&rim).iter().map(|&v| new_of[v as usize]).collect();
+    Attack {
+        mesh: m,
+        changed,
+        old_of,
+    }
+}
+
+/// Replace a disk by a fan around one new vertex (its interior vertices removed).
+fn remesh(mesh: &Mesh, rings: usize, seed: u64) -> Attack {
+    let (faces, interior, rim) = disk(mesh, rings, seed);
+    let fset: HashSet<usize> = faces.into_iter().collect();
+    let mut pos = mesh.positions().to_vec();
+    let c = pos.len() as u32;
+    let mut centre = [0.0; 3];
+    for &v in &interior {
+        for k in 0..3 {
+            centre[k] += pos[v as usize][k] / interior.len() as f64;
+        }
+    }
+    pos.push(centre);
+    let mut tris: Vec<[u32; 3]> = (0..mesh.face_count())
+        .filter(|f| !fset.contains(f))
+        .map(|f| mesh.triangles()[f])
+        .collect();
+    tris.extend(rim.iter().map(|&(u, v)| [u, v, c]));
+    let mut id: Vec<u32> = (0..mesh.vertex_count() as u32).collect();
+    id.push(NONE);
+    let (m, old_of, new_of) = compact(&pos, &tris, &id);
+    let mut changed: Vec<u32> = rim_loop(&rim).iter().map(|&v| new_of[v as usize]).collect();
+    changed.push(new_of[c as usize]);
+    Attack {
+        mesh: m,
+        changed,
+        old_of,
+    }
+}
+
+/// Cut a disk out and stitch a disk of `other` into the hole with a band of
+/// triangles between the two rims.
+fn stitch(mesh: &Mesh, other: &Mesh, rings: usize, seed: u64) -> Attack {
+    let (faces, _, rim) = disk(mesh, rings, seed);
+    let fset: HashSet<usize> = faces.into_iter().collect();
+    let host_loop: Vec<u32> = {
+        // The hole's border half-edges run opposite to the rim half-edges.
+        let rev: Vec<(u32, u32)> = rim.iter().map(|&(u, v)| (v, u)).collect();
+        rim_loop(&rev)
+    };
+    let (ofaces, _, orim) = disk(other, rings, seed + 7);
+    let mut pos = mesh.positions().to_vec();
+    let base = pos.len() as u32;
+    // Foreign vertices placed over the hole.
+    let used: Vec<u32> = {
+        let mut u: Vec<u32> = ofaces.iter().flat_map(|&f| other.triangles()[f]).collect();
+        u.sort_unstable();
+        u.dedup();
+        u
+    };
+    let centroid = |vs: &[u32], p: &[[f64; 3]]| {
+        let mut c = [0.0; 3];
+        for &v in vs {
+            for k in 0..3 {
+                c[k] += p[v as usize][k] / vs.len() as f64;
+            }
+        }
+        c
+    };
+    let radius = |vs: &[u32], p: &[[f64; 3]], c: [f64; 3]| {
+        vs.iter()
+            .map(|&v| {
+                let q = p[v as usize];
+                ((q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2) + (q[2] - c[2]).powi(2)).sqrt()
+            })
+            .sum::<f64>()
+            / vs.len() as f64
+    };
+    let foreign_loop_old = rim_loop(&orim);
+    let (ch, cf) = (
+        centroid(&host_loop, mesh.positions()),
+        centroid(&foreign_loop_old, other.positions()),
+    );
+    let scale = 0.8 * radius(&host_loop, mesh.positions(), ch)
+        / radius(&foreign_loop_old, other.positions(), cf);
+    let mut new_of = HashMap::new();
+    for &v in &used {
+        new_of.insert(v, pos.len() as u32);
+        let p = other.positions()[v as usize];
+        pos.push([
+            ch[0] + scale * (p[0] - cf[0]),
+            ch[1] + scale * (p[1] - cf[1]),
+            ch[2] + scale * (p[2] - cf[2]),
+        ]);
+    }
+    let mut tris: Vec<[u32; 3]> = (0..mesh.face_count())
+        .filter(|f| !fset.contains(f))
+        .map(|f| mesh.triangles()[f])
+        .collect();
+    tris.extend(
+        ofaces
+            .iter()
+            .map(|&f| other.triangles()[f].map(|v| new_of[&v])),
+    );
+    // Zip host loop (forward) and foreign loop (backward).
+    let h = &host_loop;
+    let fl: Vec<u32> = foreign_loop_old.iter().map(|v| new_of[v]).collect();
+    let (l1, l2) = (h.len(), fl.len());
+    let (mut a, mut b) = (0usize, 0usize);
+    let fj = |b: usize| fl[(l2 - b % l2) % l2];
+    while a < l1 || b < l2 {
+        let host = b == l2 || (a < l1 && (a + 1) * l2 <= (b + 1) * l1);
+        if host {
+            tris.push([h[(a + 1) % l1], h[a], fj(b)]);
+            a += 1;
+        } else {
+            tris.push([h[a % l1], fj(b), fj(b + 1)]);
+            b += 1;
+        }
+    }
+    let mut id: Vec<u32> = (0..base).collect();
+    id.extend(std::iter::repeat(NONE).take(pos.len() - base as usize));
+    let (m, old_of, nw) = compact(&pos, &tris, &id);
+    let mut changed: Vec<u32> = host_loop.iter().map(|&v| nw[v as usize]).collect();
+    changed.extend(new_of.values().map(|&v| nw[v as usize]));
+    changed.sort_unstable();
+    Attack {
+        mesh: m,
+        changed,
+        old_of,
+    }
+}
+
+/// Over all combinations of alternatives, the one sharing the most edges with
+/// the intact decomposition.
+fn closest_alternative(d: &Decomposition, intact: &Decomposition, at: &Attack) -> Decomposition {
+    let topo = Topology::build(at.mesh.vertex_count(), at.mesh.triangles()).unwrap();
+    let key = |o: u32, a: u32, b: u32| (o, a.min(b), a.max(b));
+    let want: HashSet<(u32, u32, u32)> =
+        intact.edges.iter().map(|e| key(e.odd, e.a, e.b)).collect();
+    let counts = d.alternative_counts();
+    let mut choice = vec![0usize; counts.len()];
+    let mut best = (0, d.clone());
+    loop {
+        let c = d
+            .alternative(at.mesh.positions(), at.mesh.triangles(), &topo, &choice)
+            .unwrap();
+        let same = c
+            .edges
+            .iter()
+            .filter(|e| {
+                let m = |v: u32| at.old_of[v as usize];
+                want.contains(&key(m(e.odd), m(e.a), m(e.b)))
+            })
+            .count();
+        if same > best.0 {
+            best = (same, c);
+        }
+        // Next combination.
+        let mut i = 0;
+        while i < counts.len() {
+            choice[i] += 1;
+            if choice[i] < counts[i] {
+                break;
+            }
+            choice[i] = 0;
+            i += 1;
+        }
+        if i == counts.len() {
+            return best.1;
+        }
+    }
+}
+
+/// The structural guarantees of any partial decomposition.
+fn check_invariants(name: &str, mesh: &Mesh, d: &Decomposition) {
+    let n = mesh.vertex_count();
+    let mut in_damage = vec![0u32; n];
+    for r in &d.damage {
+        for &v in &r.vertices {
+            in_damage[v as usize] += 1;
+        }
+        assert!(!r.vertices.is_empty(), "{name}: empty damage region");
+    }
+    assert!(
+        in_damage.iter().all(|&c| c <= 1),
+        "{name}: vertex in two regions"
+    );
+    let mut odd_of = vec![0u32; n];
+    let faces_of = {
+        let mut c = vec![0usize; n];
+        for t in mesh.triangles() {
+            for &v in t {
+                c[v as usize] += 1;
+            }
+        }
+        c
+    };
+    let border = border_vertices(n, mesh.triangles());
+    for e in &d.edges {
+        odd_of[e.odd as usize] += 1;
+        assert_eq!(
+            in_damage[e.odd as usize], 0,
+            "{name}: edge of a damaged odd vertex"
+        );
+        assert!(e.tris[0] != NONE && (e.tris[0] as usize) < d.coarse_triangles.len());
+        if e.tris[1] == NONE {
+            assert!(border[e.odd as usize] && faces_of[e.odd as usize] == 3);
+        } else {
+            assert_eq!(faces_of[e.odd as usize], 6, "{name}: interior odd vertex");
+        }
+        assert!(d.is_even[e.a as usize] && d.is_even[e.b as usize]);
+    }
+    for v in 0..n {
+        if in_damage[v] == 0 {
+            assert!(
+                (d.is_even[v] && odd_of[v] == 0) || (!d.is_even[v] && odd_of[v] == 1),
+                "{name}: vertex {v} neither explained nor damaged"
+            );
+        }
+    }
+}
+
+/// Ring distance (fine edges) of every vertex from a set.
+fn ring_distance(mesh: &Mesh, from: &[u32]) -> Vec<u32> {
+    let adj = neighbours(mesh.vertex_count(), mesh.triangles());
+    let mut dist = vec![u32::MAX; mesh.vertex_count()];
+    let mut q: Vec<u32> = from.to_vec();
+    for &v in from {
+        dist[v as usize] = 0;
+    }
+    let mut i = 0;
+    while i < q.len() {
+        let v = q[i];
+        i += 1;
+        for &w in &adj[v as usize] {
+            if dist[w as usize] == u32::MAX {
+                dist[w as usize] = dist[v as usize] + 1;
+                q.push(w);
+            }
+        }
+    }
+    dist
+}
+
+struct Figures {
+    changed: usize,
+    covered: usize,
+    damaged: usize,
+    max_ring: u32,
+    beyond_2: usize,
+    kept_edges: usize,
+    expected_edges: usize,
+    /// Edges that are not edges of the intact mesh.
+    wrong: usize,
+}
+
+/// Measure one attack against the intact decomposition; asserts that no wrong
+/// edge appears, that every intact edge outside the damage is kept, and the
+/// structural invariants.
+fn measure(name: &str, intact: &Decomposition, at: &Attack) -> (Figures, Decomposition) {
+    let mut d = partial(&at.mesh);
+    if intact.tie_broken_components > 0 {
+        // Ambiguous: verification picks the labeling with the key; here, the
+        // alternative closest to the intact one.
+        d = closest_alternative(&d, intact, at);
+    }
+    check_invariants(name, &at.mesh, &d);
+    let damaged = d.damaged_vertices();
+    let covered = at.changed.iter().filter(|&&v| damaged[v as usize]).count();
+    let dist = ring_distance(&at.mesh, &at.changed);
+    let far: Vec<u32> = (0..at.mesh.vertex_count())
+        .filter(|&v| damaged[v])
+        .map(|v| dist[v])
+        .collect();
+    let key = |o: u32, a: u32, b: u32| (o, a.min(b), a.max(b));
+    let want: HashSet<(u32, u32, u32)> =
+        intact.edges.iter().map(|e| key(e.odd, e.a, e.b)).collect();
+    let mut new_of = vec![NONE; intact.is_even.len()];
+    for (v, &o) in at.old_of.iter().enumerate() {
+        if o != NONE {
+            new_of[o as usize] = v as u32;
+        }
+    }
+    let mut got = HashSet::new();
+    let mut wrong = 0;
+    for e in &d.edges {
+        let (o, a, b) = (
+            at.old_of[e.odd as usize],
+            at.old_of[e.a as usize],
+            at.old_of[e.b as usize],
+        );
+        if o != NONE && a != NONE && b != NONE && want.contains(&key(o, a, b)) {
+            got.insert(key(o, a, b));
+        } else {
+            wrong += 1;
+        }
+    }
+
+    for v in 0..at.mesh.vertex_count() {
+        if !damaged[v] && at.old_of[v] != NONE {
+            assert_eq!(
+                d.is_even[v], intact.is_even[at.old_of[v] as usize],
+                "{name}: explained vertex {v} changed parity"
+            );
+        }
+    }
+    let mut expected = 0;
+    for e in &intact.edges {
+        let [o, a, b] = [e.odd, e.a, e.b].map(|v| new_of[v as usize]);
+        if [o, a, b].iter().all(|&v| v != NONE && !damaged[v as usize]) {
+            expected += 1;
+            assert!(
+                got.contains(&key(e.odd, e.a, e.b)),
+                "{name}: intact edge of odd vertex {} lost outside the damage",
+                e.odd
+            );
+        }
+    }
+    let f = Figures {
+        changed: at.changed.len(),
+        covered,
+        damaged: far.len(),
+        max_ring: far.iter().copied().max().unwrap_or(0),
+        beyond_2: far.iter().filter(|&&x| x > 2).count(),
+        kept_edges: d.edges.len(),
+        expected_edges: expected,
+        wrong,
+    };
+    (f, d)
+}
+
+fn report(mesh: &str, case: &str, f: &Figures, d: &Decomposition) {
+    let mut reasons: Vec<String> = d.damage.iter().map(|r| format!("{:?}", r.reason)).collect();
+    reasons.sort();
+    reasons.dedup();
+    eprintln!(
+        "{mesh:>32} {case:<12} changed {:>4} covered {:>4} ({:>5.1}%) damaged {:>5} max ring {} beyond 2: {:>3} regions {} [{}] edges {} (outside damage {}, wrong {})",
+        f.changed,
+        f.covered,
+        100.0 * f.covered as f64 / f.changed.max(1) as f64,
+        f.damaged,
+        f.max_ring,
+        f.beyond_2,
+        d.damage.len(),
+        reasons.join(","),
+        f.kept_edges,
+        f.expected_edges,
+        f.wrong,
+    );
+}
+
+#[test]
+fn intact_meshes_give_no_damage_and_the_strict_decomposition() {
+    for (name, mesh) in all_meshes() {
+        let s = strict(&mesh);
+        let p = partial(&mesh);
+        assert!(p.damage.is_empty(), "{name}");
+        assert_eq!(p.is_even, s.is_even, "{name}");
+        assert_eq!(p.edges, s.edges, "{name}");
+        assert_eq!(p.coarse_triangles, s.coarse_triangles, "{name}");
+        assert_eq!(p.alternative_counts(), s.alternative_counts(), "{name}");
+        assert_eq!(p.tie_broken_components, s.tie_broken_components, "{name}");
+    }
+}
+
+/// Runs `attack` on every mesh and checks coverage and localisation: each
+/// trial covers at least `min_cover` of the changed vertices, all trials
+/// together at least 95%, each trial has at most `max_wrong` edges that are
+/// not intact edges, and over all
+/// trials at most `max_beyond` of the damaged vertices lie beyond 2 rings of
+/// the change (printed per trial: where the damage cuts a part off the rest,
+/// that part has no labeling tied to the rest and is damaged too).
+fn run_case(
+    case: &str,
+    trials: u64,
+    min_cover: f64,
+    max_beyond: f64,
+    max_wrong: usize,
+    attack: impl Fn(&Mesh, u64) -> Attack,
+) {
+    let mut worst_cover: f64 = 1.0;
+    let mut total_beyond = 0;
+    let mut total_damaged = 0;
+    let mut failures = Vec::new();
+    let mut undetectable = 0;
+    let mut runs = 0;
+    let (mut all_covered, mut all_changed) = (0, 0);
+    for (name, mesh) in all_meshes() {
+        runs += trials;
+        let intact = strict(&mesh);
+        for seed in 0..trials {
+            let at = attack(&mesh, seed);
+            let topo = Topology::build(at.mesh.vertex_count(), at.mesh.triangles()).unwrap();
+            if decompose_parts(at.mesh.positions(), at.mesh.triangles(), &topo).is_ok() {
+                // The change left a valid semi-regular mesh (e.g. a hole that
+                // is exactly a coarse vertex's star under another labeling of
+                // a regular torus): connectivity cannot show it, only the seal.
+                eprintln!("{name:>32} {case:<12} seed {seed}: still semi-regular, undetectable by connectivity");
+                undetectable += 1;
+                continue;
+            }
+            let (f, d) = measure(&format!("{name} {case} {seed}"), &intact, &at);
+            report(&name, case, &f, &d);
+            let cover = f.covered as f64 / f.changed.max(1) as f64;
+            all_covered += f.covered;
+            all_changed += f.changed;
+            worst_cover = worst_cover.min(cover);
+            total_beyond += f.beyond_2;
+            total_damaged += f.damaged;
+            if f.wrong > max_wrong {
+                failures.push(format!(
+                    "{name} {case} {seed}: {} edges that are not intact edges",
+                    f.wrong
+                ));
+            }
+            if d.damage.is_empty() {
+                failures.push(format!("{name} {case} {seed}: no damage found"));
+            }
+            if cover < min_cover {
+                failures.push(format!(
+                    "{name} {case} {seed}: {} of {} changed vertices damaged",
+                    f.covered, f.changed
+                ));
+            }
+        }
+    }
+    eprintln!(
+        "{case}: worst coverage {:.1}%, {total_beyond} of {total_damaged} damaged vertices beyond 2 rings, {undetectable} of {runs} still semi-regular",
+        100.0 * worst_cover
+    );
+    let overall = all_covered as f64 / all_changed.max(1) as f64;
+    eprintln!(
+        "{case}: {all_covered} of {all_changed} changed vertices damaged ({:.1}%)",
+        100.0 * overall
+    );
+    if overall < 0.95 {
+        failures.push(format!("{case}: overall coverage {:.1}%", 100.0 * overall));
+    }
+    if undetectable * 10 > runs {
+        failures.push(format!(
+            "{case}: {undetectable} of {runs} changes left a semi-regular mesh"
+        ));
+    }
+    if total_beyond as f64 > max_beyond * total_damaged as f64 {
+        failures.push(format!(
+            "{case}: {total_beyond} of {total_damaged} damaged vertices beyond 2 rings"
+        ));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn one_flipped_edge_is_located_within_two_rings() {
+    run_case("flip", 4, 1.0, 0.01, 0, flip);
+}
+
+#[test]
+fn one_deleted_face_is_located_within_two_rings() {
+    run_case("delete face", 4, 1.0, 0.01, 0, delete_face);
+}
+
+#[test]
+fn a_hole_is_located() {
+    run_case("hole", 3, 0.8, 0.05, 0, |m, s| hole(m, 2 + s as usize, s));
+}
+
+#[test]
+fn a_remeshed_patch_is_located() {
+    run_case("remesh", 3, 0.8, 0.05, 0, |m, s| {
+        remesh(m, 2 + s as usize, s)
+    });
+}
+
+#[test]
+fn a_patch_from_another_mesh_is_located() {
+    let other = shapes::icosphere(4, 0.05, 99);
+    run_case("stitch", 3, 0.8, 0.05, 8, |m, s| {
+        stitch(m, &other, 2 + s as usize, s)
+    });
+}
+
+/// The partial result as a set, in the original vertex numbering.
+type Canon = (Vec<bool>, Vec<(u32, u32, u32)>, Vec<(Vec<u32>, String)>);
+
+fn canonical(d: &Decomposition, inv: &[u32]) -> Canon {
+    let n = d.is_even.len();
+    let damaged = d.damaged_vertices();
+    let mut even = vec![false; n];
+    for v in 0..n {
+        even[inv[v] as usize] = d.is_even[v] && !damaged[v];
+    }
+    let mut edges: Vec<(u32, u32, u32)> = d
+        .edges
+        .iter()
+        .map(|e| {
+            let (a, b) = (inv[e.a as usize], inv[e.b as usize]);
+            (inv[e.odd as usize], a.min(b), a.max(b))
+        })
+        .collect();
+    edges.sort_unstable();
+    let mut regions: Vec<(Vec<u32>, String)> = d
+        .damage
+        .iter()
+        .map(|r| {
+            let mut v: Vec<u32> = r.vertices.iter().map(|&v| inv[v as usize]).collect();
+            v.sort_unstable();
+            (v, format!("{:?}", r.reason))
+        })
+        .collect();
+    regions.sort();
+    (even, edges, regions)
+}
+
+#[test]
+fn damaged_decomposition_is_order_invariant() {
+    let other = shapes::icosphere(4, 0.05, 99);
+    let mut meshes = generated();
+    for name in [
+        "wtt_cut_ico_645.off",
+        "wtt_bunny_16386.off",
+        "elephant_holes_butterfly_22k.off",
+    ] {
+        if let Some(m) = shared_mesh(name) {
+            meshes.push((name.into(), m));
+        }
+    }
+    for (name, mesh) in meshes {
+        let attacks = [
+            ("flip", flip(&mesh, 1)),
+            ("delete face", delete_face(&mesh, 1)),
+            ("hole", hole(&mesh, 3, 1)),
+            ("remesh", remesh(&mesh, 3, 1)),
+            ("stitch", stitch(&mesh, &other, 3, 1)),
+        ];
+        for (case, at) in attacks {
+            let base = partial(&at.mesh);
+            let id: Vec<u32> = (0..at.mesh.vertex_count() as u32).collect();
+            let want = canonical(&base, &id);
+            for seed in 0..2 {
+                let (s, perm) = shuffle(&at.mesh, 40 + seed);
+                let mut inv = vec![0u32; perm.len()];
+                for (v, &p) in perm.iter().enumerate() {
+                    inv[p as usize] = v as u32;
+                }
+                assert!(
+                    canonical(&partial(&s), &inv) == want,
+                    "{name} {case}: shuffle {seed} changes the result"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn ambiguous_torus_keeps_its_alternatives_when_damaged() {
+    let mesh = shapes::torus(8, 6, 3, 0.05, 16, false);
+    let s = strict(&mesh);
+    assert_eq!(s.tie_broken_components, 1);
+    let at = flip(&mesh, 3);
+    let d = partial(&at.mesh);
+    check_invariants("regular torus flip", &at.mesh, &d);
+    eprintln!(
+        "regular torus with a flipped edge: {} damaged vertices, alternatives {:?}",
+        d.damaged_vertices().iter().filter(|&&x| x).count(),
+        d.alternative_counts()
+    );
+    assert_eq!(d.tie_broken_components, 1);
+    assert!(d.alternative_counts()[0] >= 2);
+}
+
+#[test]
+fn every_face_of_a_non_subdivided_mesh_is_damaged() {
+    // The base icosahedron: no 1-to-4 structure anywhere.
+    let ico = shapes::icosphere(1, 0.0, 1);
+    let base = Mesh::new(
+        ico.positions()[..12].to_vec(),
+        shapes::icosahedron_faces().to_vec(),
+        Precision::F64,
+    )
+    .unwrap();
+    let d = partial(&base);
+    check_invariants("icosahedron", &base, &d);
+    assert!(d.edges.is_empty());
+    assert_eq!(d.damage.len(), 1);
+    assert_eq!(d.damage[0].vertices.len(), 12);
+    assert_eq!(d.damage[0].faces.len(), 20);
+}
