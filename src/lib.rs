@@ -56,7 +56,9 @@ pub use report::{
     EdgeState, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
 };
 pub use seal::{seal, seal_with, seal_with_payload, SealOptions};
-pub use subdivision::{decompose, CoarseEdge, Decomposition};
+pub use subdivision::{
+    decompose, decompose_partial, CoarseEdge, Damage, DamageReason, Decomposition,
+};
 pub use topology::ShapeInfo;
 pub use verify::verify;
 
