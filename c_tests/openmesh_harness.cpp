@@ -445,7 +445,9 @@ static void cli_round_trip(const std::string& bin, const std::string& path, cons
     std::printf("%s (CLI <-> OpenMesh)\n", name.c_str());
     EXPECT(run("'" + bin + "' keygen --force --out '" + key + "'") == 0, "keygen failed");
     for (const char* ext : {".ply", ".off"})
-        EXPECT(run("'" + bin + "' seal --key '" + key + "' '" + path + "' '" + base + ext + "' >/dev/null") == 0,
+        // One fixed identity: both seals are then the same mesh.
+        EXPECT(run("'" + bin + "' seal --identity 0123456789abcdef --key '" + key + "' '" + path + "' '" + base + ext +
+                   "' >/dev/null") == 0,
                "meshseal seal to %s failed", ext);
     Mesh ply, off;
     EXPECT(read(ply, base + ".ply") && read(off, base + ".off"), "OpenMesh cannot read the CLI's files");

@@ -507,7 +507,9 @@ static void test_seal_verify(void) {
     CHECK(st.rms_displacement > 0 && st.rms_displacement <= st.max_displacement);
     CHECK(st.mean_displacement > 0 && st.mean_displacement <= st.max_displacement);
     CHECK(st.diagonal > 3 && st.diagonal < 4);
-    CHECK(st.step_theta_deg > 0 && st.step_theta_deg <= step_theta && st.step_r > 0);
+    /* The keyed code book (the default) reports its cell size in step_r; the
+     * paper's steps (theta, phi) are 0 there. */
+    CHECK(st.step_theta_deg == 0 && step_theta > 0 && st.step_r > 0);
     int32_t prec = -1;
     OK(meshseal_mesh_precision(m, &prec));
     CHECK(prec == MESHSEAL_PRECISION_F32);
@@ -655,8 +657,9 @@ static void test_seal_verify(void) {
     CHECK(auth);
     FREED(meshseal_report_free(r));
     FREED(meshseal_mesh_free(mp));
+    /* Primitive counts are a setting of the paper's code book. */
     meshseal_params *two = NULL;
-    OK(meshseal_params_new_calibrated(&two));
+    OK(meshseal_params_new_paper(&two));
     OK(meshseal_params_set_primitives(two, MESHSEAL_PRIMITIVES_TWO));
     mp = sphere_mesh(&s);
     OK(meshseal_seal(mp, k, two, &st));
@@ -668,7 +671,7 @@ static void test_seal_verify(void) {
     FREED(meshseal_mesh_free(mp));
     FREED(meshseal_params_free(two));
     meshseal_params *three = NULL;
-    OK(meshseal_params_new_calibrated(&three));
+    OK(meshseal_params_new_paper(&three));
     OK(meshseal_params_set_primitives(three, MESHSEAL_PRIMITIVES_THREE));
     mp = sphere_mesh(&s);
     OK(meshseal_seal(mp, k, three, &st));

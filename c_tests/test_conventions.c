@@ -12,6 +12,7 @@
  *   - the error family helper and the named sizes.
  * Exit status 0 when every check passes. */
 #define _POSIX_C_SOURCE 200809L /* dup, dup2, fileno */
+#include <stddef.h>
 #include "common/check.h"
 #include "common/test_sphere.h"
 
@@ -241,9 +242,17 @@ static void test_struct_size(void) {
     sum.struct_size = 0;
     EXPECT(meshseal_report_get_summary(r, &sum), MESHSEAL_E_INVALID_ARGUMENT);
     CHECK(contains(meshseal_last_error_message(), "struct_size"));
-    sum.struct_size = sizeof sum - 1;
+    /* The 0.1 struct ended before `verdict`: smaller than that is refused. */
+    const size_t v1 = offsetof(meshseal_report_summary, verdict);
+    sum.struct_size = v1 - 1;
     EXPECT(meshseal_report_get_summary(r, &sum), MESHSEAL_E_INVALID_ARGUMENT);
     CHECK(all_canary((const unsigned char *)&sum + sizeof(size_t), sizeof sum - sizeof(size_t)));
+    /* An older caller's 0.1 struct: filled up to its end, nothing written past it. */
+    memset(&sum, CANARY, sizeof sum);
+    sum.struct_size = v1;
+    OK(meshseal_report_get_summary(r, &sum));
+    CHECK(sum.vertex_count == s.vertex_count);
+    CHECK(all_canary((const unsigned char *)&sum + v1, sizeof sum - v1));
     /* A newer caller's larger struct: the library writes its own fields and not past them. */
     struct {
         meshseal_report_summary s;

@@ -189,6 +189,16 @@ impl KeyedBook {
         (h & ((1u64 << self.bits) - 1)) as u32
     }
 
+    /// A keyed 32-bit value of (round, index, words): the round function of the
+    /// header's mixing.
+    pub fn round_value(&self, round: u64, index: u64, words: &[u64]) -> u32 {
+        let s = Sip::new(self.mac.0, self.mac.1)
+            .absorb(0x6d69_7800 | round)
+            .absorb(index)
+            .absorb_all(words);
+        (s.finish() & 0xffff_ffff) as u32
+    }
+
     /// Keyed 32-bit tag of a bit string (the header's and payload's MAC).
     pub fn mac(&self, domain: u64, bytes: &[u8]) -> u32 {
         let mut s = Sip::new(self.mac.0, self.mac.1).absorb(domain);
@@ -375,7 +385,12 @@ impl EdgeBook {
         };
         let dist2 = |p: [f64; 3]| -> f64 { (0..3).map(|k| (p[k] - u[k]).powi(2)).sum() };
         let mut best: Option<(f64, [f64; 3], [i64; 3])> = None;
-        for radius in 0..=MAX_SEARCH_RADIUS {
+        let max_radius = if fixed_z {
+            MAX_FLAT_RADIUS
+        } else {
+            MAX_SEARCH_RADIUS
+        };
+        for radius in 0..=max_radius {
             // Every cell of this shell is at least (radius - 1) cells away.
             let shell_min = (radius as f64 - 1.0).max(0.0) * self.cell;
             if let Some((d2, _, _)) = best {
@@ -428,13 +443,17 @@ impl EdgeBook {
 /// Cells searched in each direction before the seal gives up on an edge
 /// (the nearest of 1024 equally likely cells is about 6 away).
 pub const MAX_SEARCH_RADIUS: i64 = 24;
+/// The same for a flat frame (two coordinates, the second a length: the
+/// nearest of 1024 cells of a half-plane is about 25 away).
+pub const MAX_FLAT_RADIUS: i64 = 80;
 
 impl KeyedBook {
     /// The code book of an edge with descriptor key `desc_key` at `level`. A
-    /// flat frame has two free coordinates, so its valid density is 1/M (half
-    /// the bits must match), not 1/M^2: its nearest valid cell stays near.
+    /// flat frame has the same valid density 1/M^2 over its two free
+    /// coordinates (its nearest valid cell is farther: [`MAX_FLAT_RADIUS`]).
     pub fn edge_book(&self, desc_key: u64, level: u32, flat: bool) -> EdgeBook {
-        let bits = if flat { self.bits / 2 } else { self.bits };
+        let _ = flat;
+        let bits = self.bits;
         EdgeBook {
             state: self.edge_state(desc_key, level),
             dither: self.dither(desc_key, level),

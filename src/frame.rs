@@ -199,10 +199,17 @@ fn triangle(
     let po = (v3(pos[o as usize]), delta(o));
     let nm = (pw.0 - pu.0).cross(po.0 - pu.0);
     let len = nm.length();
-    let (du, dw, dx) = (pu.1, pw.1, po.1);
-    let dn = (du + dw) * (po.0 - pu.0).length()
-        + (pw.0 - pu.0).length() * (dx + du)
-        + (du + dw) * (dx + du);
+    // The bound of |dN| over the three ways to write N = (p - b) x (q - b):
+    // the largest, so that it does not depend on which corner comes first
+    // (re-winding the faces changes that, and kappa must not change).
+    let bound = |b: (DVec3, f64), p: (DVec3, f64), q: (DVec3, f64)| {
+        (b.1 + p.1) * (q.0 - b.0).length()
+            + (p.0 - b.0).length() * (q.1 + b.1)
+            + (b.1 + p.1) * (q.1 + b.1)
+    };
+    let dn = bound(pu, pw, po)
+        .max(bound(pw, po, pu))
+        .max(bound(po, pu, pw));
     let (s0, s1) = if sigma > 0.0 { (pu, pw) } else { (pw, pu) };
     Tri {
         s0,

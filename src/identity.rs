@@ -224,15 +224,46 @@ pub fn encode(header: &SealHeader, payload: &[u8], book: &KeyedBook) -> Vec<u32>
         book.mac(DOMAIN_HEADER, &fields),
         book.bits,
     );
+    mix(&mut out, book, false);
     if !payload.is_empty() {
-        out.extend(chunks_of(
+        let mut p = chunks_of(
             payload,
             8 * payload.len() as u32,
             book.mac(DOMAIN_PAYLOAD, payload),
             book.bits,
-        ));
+        );
+        mask_payload(&mut p, header.id, book);
+        out.extend(p);
     }
     out
+}
+
+/// Keyed invertible mixing of the header chunks (a four-round Feistel network
+/// over the two halves), so that every chunk depends on every header bit: two
+/// seals of one mesh share their precision, budget, level and counts, and
+/// without mixing the edges carrying those fields would be interchangeable
+/// between them. `inverse` undoes it.
+fn mix(chunks: &mut [u32], book: &KeyedBook, inverse: bool) {
+    let half = chunks.len() / 2;
+    let mask = (1u32 << book.bits) - 1;
+    let rounds: [u64; 4] = if inverse { [3, 2, 1, 0] } else { [0, 1, 2, 3] };
+    for r in rounds {
+        let (a, b) = chunks.split_at_mut(half);
+        let (dst, src): (&mut [u32], &[u32]) = if r % 2 == 0 { (a, b) } else { (b, a) };
+        let words: Vec<u64> = src.iter().map(|&c| c as u64).collect();
+        for (i, d) in dst.iter_mut().enumerate() {
+            *d ^= book.round_value(r, i as u64, &words) & mask;
+        }
+    }
+}
+
+/// Payload chunks masked by the seal's identity: two seals with the same
+/// payload carry different chunks.
+fn mask_payload(chunks: &mut [u32], id: u64, book: &KeyedBook) {
+    let mask = (1u32 << book.bits) - 1;
+    for (i, c) in chunks.iter_mut().enumerate() {
+        *c ^= book.round_value(0x7061_796c, id ^ (i as u64).rotate_left(32), &[]) & mask;
+    }
 }
 
 /// Per chunk, the values seen and how often, most frequent first.
@@ -339,7 +370,9 @@ pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
     let bits = book.bits;
     let h = header_chunk_count(bits) as usize;
     let header_of = |chunks: &[u32]| -> Option<SealHeader> {
-        let (fields, mac) = bytes_of(chunks, HEADER_FIELD_BITS, bits);
+        let mut plain = chunks.to_vec();
+        mix(&mut plain, book, true);
+        let (fields, mac) = bytes_of(&plain, HEADER_FIELD_BITS, bits);
         if mac != book.mac(DOMAIN_HEADER, &fields) {
             return None;
         }
@@ -379,8 +412,11 @@ pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
         let layout = Layout::new(header.payload_len, bits);
         let tally = Tally::new(votes, &layout);
         let n = header.payload_len;
+        let id = header.id;
         let payload_of = |c: &[u32]| -> Option<Vec<u8>> {
-            let (bytes, mac) = bytes_of(c, 8 * n, bits);
+            let mut plain = c.to_vec();
+            mask_payload(&mut plain, id, book);
+            let (bytes, mac) = bytes_of(&plain, 8 * n, bits);
             (mac == book.mac(DOMAIN_PAYLOAD, &bytes)).then_some(bytes)
         };
         let decided = tally.decide(h..layout.chunks(), payload_of);

@@ -5,6 +5,9 @@
 use crate::error::{Error, Result};
 use crate::params::Precision;
 
+/// Coordinates examined to recognise a text precision.
+const DIGITS_SAMPLE: usize = 4096;
+
 /// Largest coordinate magnitude accepted.
 pub const MAX_COORDINATE: f64 = 1e30;
 
@@ -142,7 +145,14 @@ impl Mesh {
 
     /// The precision verification assumes: F32 when the positions were given in
     /// f32, or when every f64 coordinate is exactly representable in f32 (data
-    /// that was stored in float32 and widened on the way).
+    /// that was stored in float32 and widened on the way); `Digits(N)` when the
+    /// coordinates read like text with N significant digits (6..=15: N is the
+    /// fewest digits that reproduce every coordinate of an evenly spread sample
+    /// of up to 4096); F64 otherwise.
+    ///
+    /// Assuming a coarser precision than the data has only widens the
+    /// verifier's tolerance boxes, which can make edges undecidable but never
+    /// valid, so a crafted mix of coordinates buys an attacker nothing.
     pub fn effective_precision(&self) -> Precision {
         if self.precision == Precision::F32
             || self
@@ -151,10 +161,18 @@ impl Mesh {
                 .flatten()
                 .all(|&c| c as f32 as f64 == c)
         {
-            Precision::F32
-        } else {
-            Precision::F64
+            return Precision::F32;
         }
+        let coords: Vec<f64> = self.positions.iter().flatten().copied().collect();
+        let step = (coords.len() / DIGITS_SAMPLE).max(1);
+        let sample: Vec<f64> = coords.iter().step_by(step).copied().collect();
+        (6..=15u8)
+            .find(|&n| {
+                sample
+                    .iter()
+                    .all(|&x| crate::params::round_digits(x, n) == x)
+            })
+            .map_or(Precision::F64, Precision::Digits)
     }
 
     /// Replace all positions (same count), keeping the connectivity.

@@ -113,8 +113,11 @@ pub struct Params {
     /// copies stay decidable (authentic when unchanged) for every similarity
     /// that keeps every vertex within |p_sealed| + T diagonals of the origin.
     pub translation_budget: f64,
-    /// Keyed scheme: quantisation step of the descriptor angles, in degrees.
-    pub descriptor_step_deg: f64,
+    /// Keyed scheme: quantisation step of an edge's descriptor (its coarse
+    /// triangles' angles, radians, and fold ratio) in cells of that edge: as
+    /// fine as the tolerance allows, so that moving an even vertex (and fixing
+    /// up the odd ones) changes the code books around it.
+    pub descriptor_cells: f64,
     /// D_theta in degrees: distance between two code words of one symbol (0, 90].
     pub step_theta_deg: f64,
     /// D_r: distance between two code words of one symbol, in units of L (0, 1].
@@ -174,7 +177,7 @@ impl Params {
         Params {
             scheme: Scheme::Keyed,
             translation_budget: 2.0,
-            descriptor_step_deg: 0.5,
+            descriptor_cells: 8.0,
             symbols: 32,
             step_theta_deg: 15.0,
             step_r: 0.006,
@@ -201,7 +204,7 @@ impl Params {
         Params {
             scheme: Scheme::Paper,
             translation_budget: 0.0,
-            descriptor_step_deg: 0.5,
+            descriptor_cells: 8.0,
             symbols: 32,
             step_theta_deg: 60.0,
             step_r: 0.004,
@@ -253,13 +256,7 @@ impl Params {
             63.0,
             false,
         )?;
-        in_range(
-            "descriptor_step_deg",
-            self.descriptor_step_deg,
-            1e-3,
-            30.0,
-            false,
-        )?;
+        in_range("descriptor_cells", self.descriptor_cells, 1.0, 1e6, false)?;
         if let Precision::Digits(n) = self.target_precision {
             if !(6..=17).contains(&n) {
                 return bad(

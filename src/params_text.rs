@@ -92,10 +92,10 @@ const FIELDS: &[(&str, Get, Set)] = &[
         },
     ),
     (
-        "descriptor_step_deg",
-        |p| p.descriptor_step_deg.to_string(),
+        "descriptor_cells",
+        |p| p.descriptor_cells.to_string(),
         |p, v| {
-            p.descriptor_step_deg = num(v)?;
+            p.descriptor_cells = num(v)?;
             Ok(())
         },
     ),

@@ -55,6 +55,9 @@ pub struct Region {
     pub bbox_max: [f64; 3],
     /// True when no vertex of the region is invalid, only undecidable.
     pub undecidable: bool,
+    /// Set when the region holds vertices whose subdivision connectivity is
+    /// broken (faces missing, an irregular patch, a local connectivity change).
+    pub damage: Option<crate::subdivision::DamageReason>,
 }
 
 /// The result of [`crate::verify`].

@@ -28,6 +28,8 @@ pub struct SealArgs {
     pub write: WriteOptions,
     /// Bytes to embed (--payload-hex or --payload-file).
     pub payload: Vec<u8>,
+    /// A fixed seal identity (--identity HEX), for reproducible tests.
+    pub identity: Option<u64>,
 }
 
 pub struct VerifyArgs {
@@ -203,6 +205,7 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
     let mut pos: Vec<PathBuf> = Vec::new();
     let (mut json, mut write) = (false, WriteOptions::default());
     let mut payload: Option<Vec<u8>> = None;
+    let mut identity: Option<u64> = None;
     while let Some(arg) = p.next().map_err(lex)? {
         match arg {
             Long(n) if ParamArgs::is_param(n) => {
@@ -212,6 +215,15 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
             Long("key") | Short('k') => key = Some(p.value().map_err(lex)?.into()),
             Long("json") => json = true,
             Long("ply-ascii") => write.ply_ascii = true,
+            Long("identity") => {
+                let v = p.value().map_err(lex)?.string().map_err(lex)?;
+                identity = Some(u64::from_str_radix(v.trim(), 16).or_else(|_| {
+                    bad(
+                        "seal",
+                        format!("--identity: '{v}' is not 1 to 16 hex digits"),
+                    )
+                })?);
+            }
             Long(opt @ ("payload-hex" | "payload-file")) => {
                 if payload.is_some() {
                     return bad("seal", "give one of --payload-hex and --payload-file");
@@ -262,6 +274,7 @@ fn seal(p: &mut lexopt::Parser) -> Res<Command> {
         json,
         write,
         payload,
+        identity,
     }))
 }
 

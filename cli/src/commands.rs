@@ -193,7 +193,7 @@ pub fn seal(a: &SealArgs) -> Res<u8> {
     let mut mesh = load_mesh(&a.input)?;
     let options = meshseal::SealOptions {
         payload: a.payload.clone(),
-        identity: None,
+        identity: a.identity,
     };
     let stats = meshseal::seal_with(&mut mesh, &keys, &a.params, &options)
         .map_err(|e| format!("{name}: {e}"))?;
@@ -315,6 +315,18 @@ pub fn report_json(r: &Report, file: &str) -> Json {
                 ("bbox_min", Json::nums(&g.bbox_min)),
                 ("bbox_max", Json::nums(&g.bbox_max)),
                 ("undecidable", Json::Bool(g.undecidable)),
+                (
+                    "reason",
+                    match g.damage {
+                        None => Json::Null,
+                        Some(d) => Json::str(match d {
+                            meshseal::DamageReason::FacesMissing => "faces_missing",
+                            meshseal::DamageReason::IrregularPatch => "irregular_patch",
+                            meshseal::DamageReason::ConnectivityChanged => "connectivity_changed",
+                            meshseal::DamageReason::DegenerateEdge => "degenerate_edge",
+                        }),
+                    },
+                ),
             ])
         })
         .collect();

@@ -87,7 +87,6 @@ pub(super) fn seal(
     let dec = decompose_parts(&pos, tris, &topo)?;
     let book = KeyedBook::new(keys, params);
     let diagonal = mesh.diagonal();
-    let step = params.descriptor_step_deg.to_radians();
 
     let (tri_comp, signs) = orientations(&pos, &dec, &|_| 0.0);
     let sigma = |e: &CoarseEdge| {
@@ -123,19 +122,15 @@ pub(super) fn seal(
             .max_by(|a, b| a.err_base.total_cmp(&b.err_base))
             .copied()
             .unwrap_or(f);
-        let mut keys = Vec::with_capacity(1);
-        let n = f.feature_count;
-        let zero = [0.0; crate::frame::FEATURES];
-        book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
         EdgeRead {
             frame: f,
             budget,
-            desc: keys[0],
+            desc: 0,
             steps: steps_of(e, &f),
             symmetric: frames.len() > 1,
         }
     };
-    let edges = crate::parallel::map(&dec.edges, threads, read);
+    let mut edges = crate::parallel::map(&dec.edges, threads, read);
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
     // further out).
@@ -166,6 +161,17 @@ pub(super) fn seal(
                 target.name()
             ))
         })?;
+
+    // Descriptor keys on a grid of `descriptor_cells` cells of each edge.
+    for r in edges.iter_mut() {
+        let f = &r.frame;
+        let mut keys = Vec::with_capacity(1);
+        let n = f.feature_count;
+        let zero = [0.0; crate::frame::FEATURES];
+        let step = params.descriptor_cells * cell_size(level + r.steps);
+        book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
+        r.desc = keys[0];
+    }
 
     let id = match identity {
         Some(id) => id,

@@ -11,15 +11,17 @@
 //!    invalid when none does, undecidable otherwise (or when the box is too
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
-use crate::codebook::{scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS};
+use crate::codebook::{
+    cell_size, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
+};
 use crate::error::Result;
-use crate::frame::{component_scales, edge_frames, orientations};
+use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
 use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision};
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
-use crate::subdivision::{decompose_with, CoarseEdge, Decomposition};
+use crate::subdivision::{decompose_partial, CoarseEdge, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
@@ -52,70 +54,110 @@ impl Candidates {
     }
 }
 
-fn candidates(
+/// The candidate frames of every edge (CSR), each with its scale q and window.
+struct EdgeFrames {
+    start: Vec<u32>,
+    list: Vec<(EdgeFrame, f64, f64)>,
+    /// Edges with two candidate frames.
+    symmetric: usize,
+}
+
+fn edge_frame_lists(
     pos: &[[f64; 3]],
     edges: &[CoarseEdge],
     sigma: &(dyn Fn(&CoarseEdge) -> f64 + Sync),
     scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
-    book: &KeyedBook,
     params: &Params,
     delta: &(impl Fn(u32) -> f64 + Sync),
-) -> Candidates {
-    let step = params.descriptor_step_deg.to_radians();
-    let per_edge = |e: &CoarseEdge| -> (Vec<Candidate>, bool, bool) {
+) -> EdgeFrames {
+    let per_edge = |e: &CoarseEdge| -> Vec<(EdgeFrame, f64, f64)> {
         let mut frames = Vec::with_capacity(2);
         edge_frames(pos, e, sigma(e), delta, &mut frames);
-        let mut out = Vec::with_capacity(2);
-        let mut keys = Vec::with_capacity(4);
-        let mut overflow = false;
-        for f in &frames {
-            keys.clear();
-            let n = f.feature_count;
-            if !book.desc_keys(
-                &f.features[..n],
-                &f.feature_err[..n],
-                step,
-                MAX_COMBOS,
-                &mut keys,
-            ) {
-                overflow = true;
-                continue;
-            }
-            let (lambda, window) = scale(e);
-            for j in scale_steps(f.kappa * lambda / f.l, window) {
-                for &k in &keys {
-                    out.push(Candidate {
-                        u: f.u,
-                        err: f.err,
-                        desc_key: k,
-                        slot: book.slot_hash(k),
-                        kappa_steps: j,
-                        flat: f.flat,
-                    });
-                }
-            }
-        }
-        overflow |= out.len() > 2 * MAX_COMBOS;
-        (out, overflow, frames.len() > 1)
+        let (lambda, window) = scale(e);
+        frames
+            .into_iter()
+            .map(|f| {
+                let q = f.kappa * lambda / f.l;
+                (f, q, window)
+            })
+            .collect()
     };
     let threads = crate::parallel::thread_count(params.threads);
     let all = crate::parallel::map(edges, threads, per_edge);
     let mut start = Vec::with_capacity(edges.len() + 1);
     let mut list = Vec::with_capacity(edges.len());
-    let mut overflow = Vec::with_capacity(edges.len());
     let mut symmetric = 0;
     start.push(0u32);
-    for (c, o, s) in all {
-        list.extend(c);
+    for f in all {
+        symmetric += (f.len() > 1) as usize;
+        list.extend(f);
         start.push(list.len() as u32);
-        overflow.push(o);
-        symmetric += s as usize;
+    }
+    EdgeFrames {
+        start,
+        list,
+        symmetric,
+    }
+}
+
+/// The candidates of every `stride`-th edge at `level` (the others get none):
+/// each frame, each scale step its q may take, each descriptor key its
+/// features may quantise to (the descriptor grid is `descriptor_cells` cells
+/// of the edge's own size, so it is as fine as the tolerance allows).
+fn candidates(
+    frames: &EdgeFrames,
+    book: &KeyedBook,
+    params: &Params,
+    level: u32,
+    stride: usize,
+) -> Candidates {
+    let n = frames.start.len() - 1;
+    let mut start = Vec::with_capacity(n + 1);
+    let mut list = Vec::with_capacity(n / stride.max(1) + 1);
+    let mut overflow = vec![false; n];
+    let mut keys = Vec::with_capacity(4);
+    start.push(0u32);
+    for i in 0..n {
+        if stride <= 1 || i % stride == 0 {
+            let before = list.len();
+            for (f, q, window) in
+                &frames.list[frames.start[i] as usize..frames.start[i + 1] as usize]
+            {
+                for j in scale_steps(*q, *window) {
+                    keys.clear();
+                    let nf = f.feature_count;
+                    let step = params.descriptor_cells * cell_size(level + j);
+                    if !book.desc_keys(
+                        &f.features[..nf],
+                        &f.feature_err[..nf],
+                        step,
+                        MAX_COMBOS,
+                        &mut keys,
+                    ) {
+                        overflow[i] = true;
+                        continue;
+                    }
+                    for &k in &keys {
+                        list.push(Candidate {
+                            u: f.u,
+                            err: f.err,
+                            desc_key: k,
+                            slot: book.slot_hash(k),
+                            kappa_steps: j,
+                            flat: f.flat,
+                        });
+                    }
+                }
+            }
+            overflow[i] |= list.len() - before > 2 * MAX_COMBOS;
+        }
+        start.push(list.len() as u32);
     }
     Candidates {
         start,
         list,
         overflow,
-        symmetric,
+        symmetric: frames.symmetric,
     }
 }
 
@@ -250,7 +292,8 @@ fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> J
 
 pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
-    let dec = decompose_with(mesh, &topo)?;
+    // Where the 1-to-4 structure is broken the damage is located, the rest judged.
+    let dec = decompose_partial(mesh.positions(), mesh.triangles(), &topo);
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = params.tolerance_factor * precision.unit_roundoff();
@@ -322,29 +365,35 @@ fn judge_decomposition(
         let c = tri_comp[e.tris[0] as usize] as usize;
         (lambda[c], scale_window(counts[c]))
     };
-    let plus = candidates(
+    let plus = edge_frame_lists(
         pos,
         &dec.edges,
         &|e| if sign_of(e) < 0 { -1.0 } else { 1.0 },
         &scale,
-        book,
         params,
         delta,
     );
     // Components whose orientation is not decided: the other sign too.
     let ambiguous = signs.contains(&0);
     let minus = ambiguous.then(|| {
-        candidates(
+        edge_frame_lists(
             pos,
             &dec.edges,
             &|e| if sign_of(e) > 0 { 1.0 } else { -1.0 },
             &scale,
-            book,
             params,
             delta,
         )
     });
-    let sets: Vec<&Candidates> = std::iter::once(&plus).chain(minus.as_ref()).collect();
+    let frame_sets: Vec<&EdgeFrames> = std::iter::once(&plus).chain(minus.as_ref()).collect();
+    let n = dec.edges.len();
+    let stride = (n / LEVEL_SAMPLE).max(1);
+    let at = |level: u32, stride: usize| -> Vec<Candidates> {
+        frame_sets
+            .iter()
+            .map(|f| candidates(f, book, params, level, stride))
+            .collect()
+    };
 
     // The level: among those under which a keyed sample of cell values agrees
     // best, the first whose votes decode to a header with a valid MAC that
@@ -352,26 +401,31 @@ fn judge_decomposition(
     // share code books, so agreement alone cannot tell).
     let mut scored: Vec<(u32, u32)> = (0..LEVELS)
         .map(|k| {
+            let c = at(k, stride);
+            let refs: Vec<&Candidates> = c.iter().collect();
             (
-                level_score(&votes(&sets, book, k, LEVEL_SAMPLE), book.bits),
+                level_score(&votes(&refs, book, k, usize::MAX), book.bits),
                 k,
             )
         })
         .filter(|s| s.0 > 0)
         .collect();
     scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    let n = dec.edges.len();
     let mut level = scored.first().map_or(0, |s| s.1);
     let mut found = None;
     let mut decidable_share = 0.0;
+    let mut sets_owned: Vec<Candidates> = Vec::new();
     for &(_, k) in scored.iter().take(LEVEL_TRIES) {
-        let all_votes = votes(&sets, book, k, usize::MAX);
+        let c = at(k, 1);
+        let refs: Vec<&Candidates> = c.iter().collect();
+        let all_votes = votes(&refs, book, k, usize::MAX);
         if k == level {
-            decidable_share = all_votes.len() as f64 / (sets.len() * n).max(1) as f64;
+            decidable_share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
         }
         if let Some(rec) = decode(&all_votes, book).filter(|r| r.header.level == k) {
             level = k;
             found = Some(rec);
+            sets_owned = c;
             break;
         }
     }
@@ -379,7 +433,11 @@ fn judge_decomposition(
     if anonymous {
         // No header at any level: an anonymous seal (small or symmetric mesh)?
         let (hits, k) = (0..LEVELS)
-            .map(|k| (anonymous_hits(&sets, book, k, LEVEL_SAMPLE), k))
+            .map(|k| {
+                let c = at(k, stride);
+                let refs: Vec<&Candidates> = c.iter().collect();
+                (anonymous_hits(&refs, book, k, usize::MAX), k)
+            })
             .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
             .unwrap_or((0, 0));
         let sampled = (n / (n / LEVEL_SAMPLE).max(1)).max(1);
@@ -403,13 +461,14 @@ fn judge_decomposition(
             };
         }
         level = k;
+        sets_owned = at(level, 1);
     }
     let expect = match &found {
         Some(rec) => Expect::Header(rec),
         None => Expect::Anonymous,
     };
-    let mut state = judge(&plus, book, level, &expect).state;
-    if let Some(minus) = &minus {
+    let mut state = judge(&sets_owned[0], book, level, &expect).state;
+    if let Some(minus) = sets_owned.get(1) {
         // Per undecided component, the orientation with more valid edges.
         let other = judge(minus, book, level, &expect).state;
         let k = signs.len();
@@ -492,8 +551,24 @@ fn report(
         }
     }
     let edge_state = out.state;
-    let vertex_state = super::vertex_states(mesh.vertex_count(), &dec.edges, &edge_state);
+    let mut vertex_state = super::vertex_states(mesh.vertex_count(), &dec.edges, &edge_state);
+    // Vertices the subdivision structure cannot explain: connectivity tampering.
+    for d in &dec.damage {
+        for &v in &d.vertices {
+            vertex_state[v as usize] = EdgeState::Invalid;
+        }
+    }
+    if !dec.damage.is_empty() {
+        reasons.push(format!(
+            "the subdivision connectivity is broken in {} region(s) ({} vertices)",
+            dec.damage.len(),
+            dec.damage.iter().map(|d| d.vertices.len()).sum::<usize>()
+        ));
+    }
     let mut verdict = super::verdict_of(&edge_state);
+    if !dec.damage.is_empty() {
+        verdict = Verdict::Tampered;
+    }
     let undecidable_edges = edge_state
         .iter()
         .filter(|&&s| s == EdgeState::Undecidable)
@@ -523,7 +598,7 @@ fn report(
     {
         verdict = Verdict::Tampered;
     }
-    let regions = super::regions(mesh, &vertex_state);
+    let regions = super::regions_with_damage(mesh, &vertex_state, &dec);
     let _ = out.decidable_share;
     Report {
         authentic: verdict == Verdict::Authentic,

@@ -64,6 +64,29 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
+/// [`regions`], each with the reason of the first damage region (broken
+/// subdivision connectivity) it holds a vertex of.
+pub(crate) fn regions_with_damage(
+    mesh: &Mesh,
+    state: &[EdgeState],
+    dec: &crate::subdivision::Decomposition,
+) -> Vec<Region> {
+    let mut out = regions(mesh, state);
+    if dec.damage.is_empty() {
+        return out;
+    }
+    let mut reason_of = vec![None; state.len()];
+    for d in &dec.damage {
+        for &v in &d.vertices {
+            reason_of[v as usize].get_or_insert(d.reason);
+        }
+    }
+    for r in &mut out {
+        r.damage = r.vertices.iter().find_map(|&v| reason_of[v as usize]);
+    }
+    out
+}
+
 /// Connected components of not-valid vertices along fine-mesh edges, ordered
 /// by their lowest vertex.
 pub(crate) fn regions(mesh: &Mesh, state: &[EdgeState]) -> Vec<Region> {
@@ -98,6 +121,7 @@ pub(crate) fn regions(mesh: &Mesh, state: &[EdgeState]) -> Vec<Region> {
                 bbox_min: [f64::INFINITY; 3],
                 bbox_max: [f64::NEG_INFINITY; 3],
                 undecidable: true,
+                damage: None,
             });
         }
         let r = &mut out[index_of_root[root as usize] as usize];
