@@ -141,7 +141,7 @@ using MeshHandle = detail::Handle<meshseal_mesh, meshseal_mesh_free>;
 
 /** Between vcg container positions and meshseal indices (the live vertices in order). */
 struct IndexMap {
-    static constexpr uint32_t none = std::numeric_limits<uint32_t>::max();
+    enum : uint32_t { none = 0xffffffffu };  // an enumerator: no out-of-line definition needed before C++17
     std::vector<uint32_t> to_meshseal;  ///< per m.vert slot: meshseal index, or none if deleted
     std::vector<size_t> to_mesh;        ///< per meshseal vertex: its m.vert slot
     size_t live_faces = 0;

@@ -1,0 +1,228 @@
+// A small helper for scripts/meshlab.sh (no dependencies beyond the C++ library):
+//
+//   meshtool move-patch IN.off OUT.off SEED RINGS FRACTION
+//       moves the vertices within RINGS rings of vertex SEED by FRACTION of the
+//       bounding-box diagonal (a deterministic direction per vertex) and writes OUT.off
+//       with the shortest text that reads back to each float32 coordinate (so the CLI
+//       and MeshLab both read the same float32 positions). Prints the moved indices.
+//   meshtool red-vertices IN.ply
+//       prints the indices of the vertices whose colour is pure red (255 0 0), as
+//       "i, j, k" (the layout of the CLI's JSON arrays), and on stderr the counts of
+//       red, white and other vertices. ascii and binary_little_endian PLY.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+[[noreturn]] static void die(const std::string& m) {
+    std::cerr << "meshtool: " << m << "\n";
+    std::exit(2);
+}
+
+static std::string shortest(float x) {
+    char buf[64];
+    for (int p = 1; p <= 9; ++p) {
+        std::snprintf(buf, sizeof buf, "%.*g", p, double(x));
+        if (std::strtof(buf, nullptr) == x) break;
+    }
+    return buf;
+}
+
+static int move_patch(const char* in, const char* out, long seed, int rings, double fraction) {
+    std::ifstream f(in);
+    if (!f) die(std::string(in) + ": cannot open");
+    std::string tok;
+    auto next = [&]() -> std::string {
+        for (;;) {
+            if (!(f >> tok)) die(std::string(in) + ": unexpected end of file");
+            if (tok[0] == '#') {
+                std::getline(f, tok);
+                continue;
+            }
+            return tok;
+        }
+    };
+    if (next() != "OFF") die(std::string(in) + ": not an OFF file");
+    const long nv = std::stol(next()), nf = std::stol(next());
+    next();
+    std::vector<float> p(3 * size_t(nv));
+    for (auto& c : p) c = std::strtof(next().c_str(), nullptr);
+    std::vector<long> idx;
+    for (long i = 0; i < nf; ++i) {
+        if (std::stol(next()) != 3) die("face " + std::to_string(i) + " is not a triangle");
+        for (int k = 0; k < 3; ++k) idx.push_back(std::stol(next()));
+        std::getline(f, tok);  // face colours, if any
+    }
+    if (seed < 0 || seed >= nv) die("seed out of range");
+    std::vector<std::vector<long>> adj(static_cast<size_t>(nv));
+    for (size_t t = 0; t < idx.size(); t += 3)
+        for (int k = 0; k < 3; ++k) {
+            adj[size_t(idx[t + k])].push_back(idx[t + (k + 1) % 3]);
+            adj[size_t(idx[t + (k + 1) % 3])].push_back(idx[t + k]);
+        }
+    std::vector<int> d(size_t(nv), -1);
+    std::vector<long> front{seed}, patch{seed};
+    d[size_t(seed)] = 0;
+    for (int r = 1; r <= rings; ++r) {
+        std::vector<long> nxt;
+        for (long v : front)
+            for (long w : adj[size_t(v)])
+                if (d[size_t(w)] < 0) {
+                    d[size_t(w)] = r;
+                    nxt.push_back(w);
+                    patch.push_back(w);
+                }
+        front.swap(nxt);
+    }
+    float lo[3] = {p[0], p[1], p[2]}, hi[3] = {p[0], p[1], p[2]};
+    for (long i = 0; i < nv; ++i)
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = std::fmin(lo[k], p[3 * size_t(i) + k]);
+            hi[k] = std::fmax(hi[k], p[3 * size_t(i) + k]);
+        }
+    const double diag = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                  double(hi[2] - lo[2]) * (hi[2] - lo[2]));
+    uint64_t state = 0x9E3779B97F4A7C15ull;
+    auto rnd = [&]() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        return double(state >> 11) / double(1ull << 53) * 2.0 - 1.0;
+    };
+    for (long v : patch)
+        for (int k = 0; k < 3; ++k) p[3 * size_t(v) + k] = float(p[3 * size_t(v) + k] + fraction * diag * rnd());
+    std::ofstream o(out);
+    o << "OFF\n" << nv << " " << nf << " 0\n";
+    for (long i = 0; i < nv; ++i)
+        o << shortest(p[3 * size_t(i)]) << " " << shortest(p[3 * size_t(i) + 1]) << " "
+          << shortest(p[3 * size_t(i) + 2]) << "\n";
+    for (size_t t = 0; t < idx.size(); t += 3) o << "3 " << idx[t] << " " << idx[t + 1] << " " << idx[t + 2] << "\n";
+    if (!o.flush()) die(std::string(out) + ": cannot write");
+    std::cout << patch.size() << " vertices moved\n";
+    return 0;
+}
+
+static size_t type_size(const std::string& t) {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    die("unknown PLY type " + t);
+}
+
+static double read_binary(const unsigned char* b, const std::string& t) {
+    if (t == "uchar" || t == "uint8") return b[0];
+    if (t == "char" || t == "int8") return double(int8_t(b[0]));
+    if (t == "float" || t == "float32") {
+        float x;
+        std::memcpy(&x, b, 4);
+        return x;
+    }
+    if (t == "double" || t == "float64") {
+        double x;
+        std::memcpy(&x, b, 8);
+        return x;
+    }
+    if (t == "int" || t == "int32") {
+        int32_t x;
+        std::memcpy(&x, b, 4);
+        return x;
+    }
+    if (t == "uint" || t == "uint32") {
+        uint32_t x;
+        std::memcpy(&x, b, 4);
+        return x;
+    }
+    if (t == "short" || t == "int16") {
+        int16_t x;
+        std::memcpy(&x, b, 2);
+        return x;
+    }
+    uint16_t x;
+    std::memcpy(&x, b, 2);
+    return x;
+}
+
+static int red_vertices(const char* in) {
+    std::ifstream f(in, std::ios::binary);
+    if (!f) die(std::string(in) + ": cannot open");
+    std::string line, format;
+    long nv = -1;
+    bool in_vertex = false;
+    std::vector<std::string> types, names;
+    while (std::getline(f, line)) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::istringstream s(line);
+        std::string w;
+        s >> w;
+        if (w == "format") s >> format;
+        if (w == "element") {
+            std::string name;
+            long n;
+            s >> name >> n;
+            in_vertex = name == "vertex";
+            if (in_vertex) nv = n;
+            else if (nv < 0) die("the vertex element must come first");
+        }
+        if (w == "property" && in_vertex) {
+            std::string t, name;
+            s >> t;
+            if (t == "list") die("list property in the vertex element");
+            s >> name;
+            types.push_back(t);
+            names.push_back(name);
+        }
+        if (w == "end_header") break;
+    }
+    if (nv < 0) die(std::string(in) + ": no vertex element");
+    int ir = -1, ig = -1, ib = -1;
+    for (size_t i = 0; i < names.size(); ++i) {
+        if (names[i] == "red") ir = int(i);
+        if (names[i] == "green") ig = int(i);
+        if (names[i] == "blue") ib = int(i);
+    }
+    if (ir < 0 || ig < 0 || ib < 0) die(std::string(in) + ": no vertex colours");
+    size_t stride = 0;
+    for (auto& t : types) stride += type_size(t);
+    std::vector<long> red;
+    long white = 0, other = 0;
+    std::vector<unsigned char> rec(stride);
+    std::vector<double> val(types.size());
+    for (long v = 0; v < nv; ++v) {
+        if (format == "ascii") {
+            for (auto& x : val)
+                if (!(f >> x)) die("truncated vertex list");
+        } else if (format == "binary_little_endian") {
+            if (!f.read(reinterpret_cast<char*>(rec.data()), std::streamsize(stride))) die("truncated vertex list");
+            size_t off = 0;
+            for (size_t i = 0; i < types.size(); ++i) {
+                val[i] = read_binary(rec.data() + off, types[i]);
+                off += type_size(types[i]);
+            }
+        } else {
+            die("unsupported PLY format " + format);
+        }
+        const double r = val[size_t(ir)], g = val[size_t(ig)], b = val[size_t(ib)];
+        if (r == 255 && g == 0 && b == 0) red.push_back(v);
+        else if (r == 255 && g == 255 && b == 255) ++white;
+        else ++other;
+    }
+    for (size_t i = 0; i < red.size(); ++i) std::cout << (i ? ", " : "") << red[i];
+    std::cout << "\n";
+    std::cerr << "red " << red.size() << " white " << white << " other " << other << "\n";
+    return 0;
+}
+
+int main(int argc, char** argv) {
+    const std::string mode = argc > 1 ? argv[1] : "";
+    if (mode == "move-patch" && argc == 7) return move_patch(argv[2], argv[3], std::atol(argv[4]), std::atoi(argv[5]), std::atof(argv[6]));
+    if (mode == "red-vertices" && argc == 3) return red_vertices(argv[2]);
+    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | meshtool red-vertices IN.ply\n";
+    return 2;
+}
