@@ -32,6 +32,10 @@ if [ -x scripts/ctest.sh ]; then
   step "C and C++ suites (plain, ASan+UBSan, valgrind, CMake and pkg-config consumers)"
   scripts/ctest.sh
 fi
+if [ -x scripts/meshlab.sh ]; then
+  step "MeshLab plugin"
+  scripts/meshlab.sh
+fi
 if [ -x scripts/fuzz-smoke.sh ]; then
   step "fuzz smoke"
   scripts/fuzz-smoke.sh

@@ -1,0 +1,181 @@
+#!/bin/sh
+# The MeshLab plugin and the vcglib adapter, end to end, in the real MeshLab 2020.09
+# (Debian's meshlab package) run headless under xvfb-run:
+#   1. plugins/meshlab/make-prefix.sh builds the plugin and the private prefix
+#      (cached in <cargo target dir>/meshlab/prefix; as root it installs its apt packages)
+#   2. meshlabserver lists the three filters; Generate Key writes a 0600 key and refuses
+#      to overwrite it
+#   3. per mesh (wtt_bunny_16386 and wtt_cut_ico_645 from $MESHSEAL_MESHES, default
+#      <repo>/../shared/meshes; without them the CLI demo's generated icosphere):
+#      seal in MeshLab, save binary PLY and OFF, reload each, verify: authentic, all white
+#      (and the CLI agrees on MeshLab's files); move a patch, verify: the red vertices of
+#      MeshLab's output PLY are exactly the CLI's invalid_vertices for the same file and
+#      key, and the plugin's JSON report is byte for byte the CLI's `verify --json`
+#   4. errors: missing key file, a mesh that is not semi-regular, float64 in a float32
+#      MeshLab: MeshLab's error, exit status 255 (exit(-1)), no crash
+#   5. the vcglib adapter harness (c_tests, -DMESHSEAL_VCGLIB) plain and with ASan+UBSan
+# Honours CARGO_TARGET_DIR (default <repo>/target), MESHSEAL_MESHES, MESHSEAL_CACHE, JOBS.
+set -eu
+
+repo=$(cd "$(dirname "$0")/.." && pwd)
+target=${CARGO_TARGET_DIR:-$repo/target}
+case $target in /*) ;; *) target=$repo/$target ;; esac
+export CARGO_TARGET_DIR="$target"
+meshes=${MESHSEAL_MESHES:-$repo/../shared/meshes}
+jobs=${JOBS:-2}
+base=$target/meshlab
+prefix=$base/prefix
+work=$base/run
+t0=$(date +%s)
+
+step() { printf '\n==== %s (at %s s)\n' "$*" $(($(date +%s) - t0)); }
+die() { echo "meshlab.sh: FAIL: $*" >&2; exit 1; }
+
+step "1. plugin and private prefix"
+mkdir -p "$base"
+"$repo/plugins/meshlab/make-prefix.sh" "$prefix" >"$base/make-prefix.log" 2>&1 || { cat "$base/make-prefix.log"; die "make-prefix.sh"; }
+grep -v '^MESHLAB_SOURCE=' "$base/make-prefix.log"
+src=$(sed -n 's/^MESHLAB_SOURCE=//p' "$base/make-prefix.log")
+[ -d "$src/vcglib" ] || die "make-prefix.sh gave no MeshLab source"
+(cd "$repo" && cargo build --release -q -p meshseal-cli --bin meshseal)
+cli=$target/release/meshseal
+tool=$base/meshtool
+if [ ! -x "$tool" ] || [ "$repo/plugins/meshlab/tools/meshtool.cpp" -nt "$tool" ]; then
+    g++ -O2 -std=c++17 -Wall -Wextra -Werror -o "$tool" "$repo/plugins/meshlab/tools/meshtool.cpp"
+fi
+rm -rf "$work"
+mkdir -p "$work"
+cd "$work"
+
+# meshlabserver under Xvfb; output in LOG, exit status in $rc (never aborts the script).
+ml() {
+    log=$1
+    shift
+    rc=0
+    xvfb-run -a -s "-screen 0 1024x768x24" "$prefix/bin/meshlabserver" "$@" >"$log" 2>&1 || rc=$?
+}
+# An .mlx of plugins/meshlab/scripts with the key and report paths replaced.
+script() { # NAME KEY [REPORT] > file
+    sed -e "s#value=\"meshseal.key.hex\"#value=\"$2\"#" -e "s#value=\"report.json\"#value=\"${3:-}\"#" \
+        "$repo/plugins/meshlab/scripts/$1.mlx"
+}
+expect_ok() { # LOG WHAT
+    [ "$rc" = 0 ] || { cat "$1"; die "$2: meshlabserver exit status $rc"; }
+}
+expect_error() { # LOG WHAT PATTERN: MeshLab's error, exit(-1), not a signal
+    [ "$rc" = 255 ] || { cat "$1"; die "$2: exit status $rc, expected 255 (MeshLab's exit(-1))"; }
+    grep -q "Problem with filter" "$1" || { cat "$1"; die "$2: no MeshLab filter error"; }
+    grep -q -- "$3" "$1" || { cat "$1"; die "$2: the log lacks '$3'"; }
+    printf '  %-44s exit %s: %s\n' "$2" "$rc" "$(grep -m1 -o "meshseal: .*$3.*" "$1" | sed 's/^.*meshseal: //' | cut -c1-90)"
+}
+red() { "$tool" red-vertices "$1" 2>"$1.counts"; }
+cli_invalid() { sed -n 's/^  "invalid_vertices": \[\(.*\)\],$/\1/p' "$1"; }
+
+step "2. filters and keys"
+ml dump.log -d filters.txt
+expect_ok dump.log "meshlabserver -d"
+for f in "meshseal: Generate Key" "meshseal: Seal Mesh" "meshseal: Verify Mesh"; do
+    grep -q "section f[0-9]* $f" filters.txt || die "the filter list lacks '$f' (plugin not loaded?)"
+done
+echo "  the plugin is loaded: $(grep -c 'section f[0-9]* meshseal:' filters.txt) meshseal filters of $(grep -c '^\\section' filters.txt)"
+key=$work/k.hex
+script generate-key "$key" >genkey.mlx
+ml genkey.log -s genkey.mlx
+expect_ok genkey.log "Generate Key"
+[ "$(stat -c %a "$key")" = 600 ] || die "key mode $(stat -c %a "$key"), expected 600"
+grep -qx '[0-9a-f]\{64\}' "$key" || die "the key file is not 64 hex digits"
+sum=$(sha256sum "$key")
+ml genkey2.log -s genkey.mlx
+expect_error genkey2.log "Generate Key over an existing file" "never replaced"
+[ "$(sha256sum "$key")" = "$sum" ] || die "the existing key file was changed"
+echo "  Generate Key: $key, mode 600, 64 hex digits; a second run refuses and leaves it unchanged"
+
+step "3. seal, save, reload, verify; move a patch, verify, compare with the CLI"
+inputs=
+for m in wtt_bunny_16386 wtt_cut_ico_645; do
+    [ -f "$meshes/$m.off" ] && inputs="$inputs $meshes/$m.off"
+done
+if [ -z "$inputs" ]; then
+    echo "  SKIPPED the shared meshes: none of wtt_bunny_16386.off, wtt_cut_ico_645.off in $meshes"
+    echo "  (set MESHSEAL_MESHES); using the CLI demo's generated icosphere instead"
+    "$cli" demo --out demo --level 5 >/dev/null
+    inputs=$work/demo/original.ply
+fi
+script seal "$key" >seal.mlx
+for input in $inputs; do
+    name=$(basename "${input%.*}")
+    ml "$name.seal.log" -i "$input" -o "$work/$name.sealed.ply" -o "$work/$name.sealed.off" -s seal.mlx
+    expect_ok "$name.seal.log" "$name: Seal Mesh"
+    echo "  $name: $(grep -m1 '^LOG: [0-9] meshseal: sealed' "$name.seal.log" | sed 's/^.*meshseal: sealed [^:]*: //')"
+    echo "  $name: $(grep -m1 '^LOG: [0-9] meshseal: displacement' "$name.seal.log" | sed 's/^.*meshseal: //')"
+    head -c 200 "$name.sealed.ply" | grep -q 'format binary_little_endian' || die "$name.sealed.ply is not binary PLY"
+    for kind in ply off; do
+        f=$work/$name.sealed.$kind
+        script verify "$key" "$work/$name.sealed.$kind.json" >verify.mlx
+        ml "$name.verify.$kind.log" -i "$f" -o "$work/$name.sealed.$kind.map.ply" -m vc vq -s verify.mlx
+        expect_ok "$name.verify.$kind.log" "$name: Verify Mesh ($kind)"
+        grep -q "is AUTHENTIC" "$name.verify.$kind.log" || { cat "$name.verify.$kind.log"; die "$name.sealed.$kind not authentic in MeshLab"; }
+        reds=$(red "$name.sealed.$kind.map.ply")
+        [ -z "$reds" ] && grep -q ' other 0$' "$name.sealed.$kind.map.ply.counts" ||
+            die "$name.sealed.$kind: red or uncoloured vertices in MeshLab's map: $(cat "$name.sealed.$kind.map.ply.counts")"
+        "$cli" verify --key "$key" "$f" >/dev/null || die "the CLI finds MeshLab's $name.sealed.$kind not authentic"
+        echo "  $name.sealed.$kind (MeshLab's file, reloaded): authentic in MeshLab ($(cat "$name.sealed.$kind.map.ply.counts")) and for the CLI"
+    done
+    nv=$(sed -n '2s/ .*//p' "$name.sealed.off")
+    patch=$("$tool" move-patch "$name.sealed.off" "$name.tampered.off" $((nv / 3)) 2 0.002)
+    t=$work/$name.tampered.off
+    script verify "$key" "$t.json" >verify.mlx
+    ml "$name.verify.tampered.log" -i "$t" -o "$t.map.ply" -m vc vq -s verify.mlx
+    expect_ok "$name.verify.tampered.log" "$name: Verify Mesh (tampered)"
+    grep -q "is TAMPERED" "$name.verify.tampered.log" || die "$name.tampered.off not flagged in MeshLab"
+    reds=$(red "$t.map.ply")
+    rc=0
+    "$cli" verify --json --key "$key" "$t" >"$t.cli.json" || rc=$?
+    [ "$rc" = 1 ] || die "the CLI's exit status on $name.tampered.off is $rc, expected 1"
+    [ -n "$reds" ] && [ "$reds" = "$(cli_invalid "$t.cli.json")" ] ||
+        die "$name.tampered.off: MeshLab's red vertices [$reds] are not the CLI's invalid_vertices [$(cli_invalid "$t.cli.json")]"
+    cmp -s "$t.json" "$t.cli.json" || { diff "$t.cli.json" "$t.json" | head -20; die "$name: the plugin's JSON report differs from the CLI's"; }
+    rc=0
+    "$cli" verify --json --key "$key" "$t.map.ply" >"$t.map.cli.json" || rc=$?
+    [ "$(cli_invalid "$t.map.cli.json")" = "$reds" ] || die "the CLI on MeshLab's map PLY disagrees"
+    nred=$(echo "$reds" | tr ',' '\n' | wc -l)
+    echo "  $name.tampered.off ($patch): MeshLab $nred red ($(cat "$t.map.ply.counts")) = CLI $nred invalid_vertices, same indices"
+    echo "  $name: the plugin's JSON report is byte for byte the CLI's verify --json; $(grep -m1 '^LOG: [0-9] meshseal: *region 1:' "$name.verify.tampered.log" | sed 's/^.*meshseal: *//')"
+done
+
+step "4. errors reach MeshLab's error message, no crash"
+script verify "$work/no-such-key.hex" "" >nokey.mlx
+ml nokey.log -i "$work/$name.sealed.ply" -s nokey.mlx
+expect_error nokey.log "Verify Mesh, missing key file" "cannot open the key file"
+script seal "$work/no-such-key.hex" >nokey-seal.mlx
+ml nokey-seal.log -i "$work/$name.sealed.ply" -s nokey-seal.mlx
+expect_error nokey-seal.log "Seal Mesh, missing key file" "cannot open the key file"
+printf 'OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n' >tetrahedron.off
+ml tet.log -i "$work/tetrahedron.off" -s seal.mlx
+expect_error tet.log "Seal Mesh, a tetrahedron" "not_semi_regular"
+script seal "$key" | sed 's/name="Precision" value="0"/name="Precision" value="1"/' >seal64.mlx
+ml seal64.log -i "$work/$name.sealed.ply" -s seal64.mlx
+expect_error seal64.log "Seal Mesh, float64 in a float32 MeshLab" "float32"
+printf 'not a key\n' >bad.hex
+script verify "$work/bad.hex" "" >badkey.mlx
+ml badkey.log -i "$work/$name.sealed.ply" -s badkey.mlx
+expect_error badkey.log "Verify Mesh, malformed key file" "invalid_key"
+
+step "5. the vcglib adapter harness, plain and with ASan+UBSan"
+for mode in plain sanitize; do
+    b=$base/vcg-$mode
+    san=OFF
+    [ $mode = sanitize ] && san=ON
+    cmake -S "$repo/c_tests" -B "$b" -DMESHSEAL_OPENMESH=OFF -DMESHSEAL_SANITIZE=$san -DMESHSEAL_VCGLIB="$src/vcglib" \
+        -DMESHSEAL_MESHES="$meshes" -DMESHSEAL_CARGO_TARGET_DIR="$target" >"$b.configure.log" 2>&1 ||
+        { cat "$b.configure.log"; die "cmake ($mode)"; }
+    cmake --build "$b" --target vcg_harness -j "$jobs" >"$b.build.log" 2>&1 || { cat "$b.build.log"; die "build ($mode)"; }
+    if ctest --test-dir "$b" -L vcg --output-on-failure -j "$jobs" >"$b.ctest.log" 2>&1; then
+        echo "  $mode: $(grep -E 'tests passed' "$b.ctest.log")"
+    else
+        cat "$b.ctest.log"
+        die "vcglib harness ($mode)"
+    fi
+done
+echo
+echo "MeshLab plugin and vcglib adapter: all checks passed in $(($(date +%s) - t0)) s"
