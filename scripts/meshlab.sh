@@ -11,6 +11,9 @@
 #      (and the CLI agrees on MeshLab's files); move a patch, verify: the red vertices of
 #      MeshLab's output PLY are exactly the CLI's invalid_vertices for the same file and
 #      key, and the plugin's JSON report is byte for byte the CLI's `verify --json`
+#   3b. deleted vertices: unreferenced vertices spread through the mesh are refused; after
+#      MeshLab's Remove Unreferenced Vertices (which only flags them deleted) the seal skips
+#      them and gives byte for byte the file of the clean mesh's seal
 #   4. errors: missing key file, a mesh that is not semi-regular, float64 in a float32
 #      MeshLab: MeshLab's error, exit status 255 (exit(-1)), no crash
 #   5. the vcglib adapter harness (c_tests, -DMESHSEAL_VCGLIB) plain and with ASan+UBSan
@@ -142,6 +145,44 @@ for input in $inputs; do
     echo "  $name.tampered.off ($patch): MeshLab $nred red ($(cat "$t.map.ply.counts")) = CLI $nred invalid_vertices, same indices"
     echo "  $name: the plugin's JSON report is byte for byte the CLI's verify --json; $(grep -m1 '^LOG: [0-9] meshseal: *region 1:' "$name.verify.tampered.log" | sed 's/^.*meshseal: *//')"
 done
+
+step "3b. deleted vertices inside MeshLab's vertex vector"
+# shellcheck disable=SC2086
+set -- $inputs
+first=$1
+fname=$(basename "${first%.*}")
+if [ "${first##*.}" = off ]; then
+    clean=$first
+else
+    clean=$work/$fname.off
+    ml convert.log -i "$first" -o "$clean"
+    expect_ok convert.log "conversion of $first to OFF"
+fi
+junk=$("$tool" add-junk "$clean" "$work/$fname.junk.off" 7)
+ml junk-seal.log -i "$work/$fname.junk.off" -s seal.mlx
+expect_error junk-seal.log "Seal Mesh, unreferenced vertices" "unreferenced"
+{
+    echo '<!DOCTYPE FilterScript>'
+    echo '<FilterScript>'
+    echo ' <filter name="Remove Unreferenced Vertices"/>'
+    sed -n '/<filter/,/<\/filter>/p' seal.mlx
+    script verify "$key" "$work/$fname.junk.json" | sed -n '/<filter/,/<\/filter>/p'
+    echo '</FilterScript>'
+} >junk.mlx
+ml junk.log -i "$work/$fname.junk.off" -o "$work/$fname.junk.sealed.ply" -o "$work/$fname.junk.map.ply" -m vc -s junk.mlx
+expect_ok junk.log "Remove Unreferenced Vertices + Seal + Verify"
+grep -q "Removed 7 unreferenced vertices" junk.log || { cat junk.log; die "MeshLab removed no vertex"; }
+grep -q "is AUTHENTIC" junk.log || { cat junk.log; die "not authentic with deleted vertices"; }
+reds=$(red "$work/$fname.junk.map.ply")
+[ -z "$reds" ] && grep -q ' other 0$' "$work/$fname.junk.map.ply.counts" || die "junk map: $(cat "$work/$fname.junk.map.ply.counts")"
+ml clean.log -i "$clean" -o "$work/$fname.clean.sealed.ply" -s seal.mlx
+expect_ok clean.log "Seal Mesh (clean)"
+cmp -s "$work/$fname.junk.sealed.ply" "$work/$fname.clean.sealed.ply" ||
+    die "sealing with deleted vertices in the vector gave another file than sealing the clean mesh"
+"$cli" verify --key "$key" "$work/$fname.junk.sealed.ply" >/dev/null || die "the CLI finds $fname.junk.sealed.ply not authentic"
+echo "  $fname + $junk: Seal refuses them ($(grep -m1 -o 'unreferenced_vertex' junk-seal.log || echo unreferenced));"
+echo "  after Remove Unreferenced Vertices (deleted, still in the vector) Seal + Verify: authentic, all white"
+echo "  ($(cat "$work/$fname.junk.map.ply.counts")), the saved file is byte for byte the seal of the clean mesh, the CLI agrees"
 
 step "4. errors reach MeshLab's error message, no crash"
 script verify "$work/no-such-key.hex" "" >nokey.mlx

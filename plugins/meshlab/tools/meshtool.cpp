@@ -5,6 +5,10 @@
 //       bounding-box diagonal (a deterministic direction per vertex) and writes OUT.off
 //       with the shortest text that reads back to each float32 coordinate (so the CLI
 //       and MeshLab both read the same float32 positions). Prints the moved indices.
+//   meshtool add-junk IN.off OUT.off K
+//       inserts K unreferenced vertices spread through the vertex list (the faces are
+//       renumbered): MeshLab's "Remove Unreferenced Vertices" then leaves deleted
+//       vertices inside its vertex vector, which the plugin must skip.
 //   meshtool red-vertices IN.ply
 //       prints the indices of the vertices whose colour is pure red (255 0 0), as
 //       "i, j, k" (the layout of the CLI's JSON arrays), and on stderr the counts of
@@ -34,7 +38,13 @@ static std::string shortest(float x) {
     return buf;
 }
 
-static int move_patch(const char* in, const char* out, long seed, int rings, double fraction) {
+struct Off {
+    std::vector<float> p;
+    std::vector<long> idx;
+    long nv = 0, nf = 0;
+};
+
+static Off read_off(const char* in) {
     std::ifstream f(in);
     if (!f) die(std::string(in) + ": cannot open");
     std::string tok;
@@ -59,6 +69,49 @@ static int move_patch(const char* in, const char* out, long seed, int rings, dou
         for (int k = 0; k < 3; ++k) idx.push_back(std::stol(next()));
         std::getline(f, tok);  // face colours, if any
     }
+    Off o;
+    o.p = std::move(p);
+    o.idx = std::move(idx);
+    o.nv = nv;
+    o.nf = nf;
+    return o;
+}
+
+static void write_off(const char* out, const std::vector<float>& p, const std::vector<long>& idx) {
+    std::ofstream o(out);
+    o << "OFF\n" << p.size() / 3 << " " << idx.size() / 3 << " 0\n";
+    for (size_t i = 0; i < p.size(); i += 3)
+        o << shortest(p[i]) << " " << shortest(p[i + 1]) << " " << shortest(p[i + 2]) << "\n";
+    for (size_t t = 0; t < idx.size(); t += 3) o << "3 " << idx[t] << " " << idx[t + 1] << " " << idx[t + 2] << "\n";
+    if (!o.flush()) die(std::string(out) + ": cannot write");
+}
+
+static int add_junk(const char* in, const char* out, long k) {
+    Off m = read_off(in);
+    if (k < 1 || k > m.nv) die("K out of range");
+    std::vector<float> p;
+    std::vector<long> where(static_cast<size_t>(m.nv));
+    const long every = m.nv / k;
+    long added = 0;
+    for (long i = 0; i < m.nv; ++i) {
+        if (i % every == 0 && added < k) {
+            p.insert(p.end(), {1000.0f + float(added), -1000.0f, 0.5f});
+            ++added;
+        }
+        where[size_t(i)] = long(p.size() / 3);
+        p.insert(p.end(), {m.p[3 * size_t(i)], m.p[3 * size_t(i) + 1], m.p[3 * size_t(i) + 2]});
+    }
+    for (auto& v : m.idx) v = where[size_t(v)];
+    write_off(out, p, m.idx);
+    std::cout << added << " unreferenced vertices added\n";
+    return 0;
+}
+
+static int move_patch(const char* in, const char* out, long seed, int rings, double fraction) {
+    Off m = read_off(in);
+    std::vector<float>& p = m.p;
+    const std::vector<long>& idx = m.idx;
+    const long nv = m.nv;
     if (seed < 0 || seed >= nv) die("seed out of range");
     std::vector<std::vector<long>> adj(static_cast<size_t>(nv));
     for (size_t t = 0; t < idx.size(); t += 3)
@@ -97,13 +150,7 @@ static int move_patch(const char* in, const char* out, long seed, int rings, dou
     };
     for (long v : patch)
         for (int k = 0; k < 3; ++k) p[3 * size_t(v) + k] = float(p[3 * size_t(v) + k] + fraction * diag * rnd());
-    std::ofstream o(out);
-    o << "OFF\n" << nv << " " << nf << " 0\n";
-    for (long i = 0; i < nv; ++i)
-        o << shortest(p[3 * size_t(i)]) << " " << shortest(p[3 * size_t(i) + 1]) << " "
-          << shortest(p[3 * size_t(i) + 2]) << "\n";
-    for (size_t t = 0; t < idx.size(); t += 3) o << "3 " << idx[t] << " " << idx[t + 1] << " " << idx[t + 2] << "\n";
-    if (!o.flush()) die(std::string(out) + ": cannot write");
+    write_off(out, p, idx);
     std::cout << patch.size() << " vertices moved\n";
     return 0;
 }
@@ -222,7 +269,8 @@ static int red_vertices(const char* in) {
 int main(int argc, char** argv) {
     const std::string mode = argc > 1 ? argv[1] : "";
     if (mode == "move-patch" && argc == 7) return move_patch(argv[2], argv[3], std::atol(argv[4]), std::atoi(argv[5]), std::atof(argv[6]));
+    if (mode == "add-junk" && argc == 5) return add_junk(argv[2], argv[3], std::atol(argv[4]));
     if (mode == "red-vertices" && argc == 3) return red_vertices(argv[2]);
-    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | meshtool red-vertices IN.ply\n";
+    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | add-junk IN.off OUT.off K | red-vertices IN.ply\n";
     return 2;
 }
