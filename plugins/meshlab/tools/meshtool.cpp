@@ -1,7 +1,8 @@
 // A small helper for scripts/meshlab.sh (no dependencies beyond the C++ library):
 //
 //   meshtool move-patch IN.off OUT.off SEED RINGS FRACTION
-//       moves the vertices within RINGS rings of vertex SEED by FRACTION of the
+//       moves the vertices within RINGS rings of vertex SEED (an index, or "front": the
+//       vertex of largest z, which faces MeshLab's default camera) by FRACTION of the
 //       bounding-box diagonal (a deterministic direction per vertex) and writes OUT.off
 //       with the shortest text that reads back to each float32 coordinate (so the CLI
 //       and MeshLab both read the same float32 positions). Prints the moved indices.
@@ -107,11 +108,18 @@ static int add_junk(const char* in, const char* out, long k) {
     return 0;
 }
 
-static int move_patch(const char* in, const char* out, long seed, int rings, double fraction) {
+static int move_patch(const char* in, const char* out, const std::string& seed_arg, int rings, double fraction) {
     Off m = read_off(in);
     std::vector<float>& p = m.p;
     const std::vector<long>& idx = m.idx;
     const long nv = m.nv;
+    long seed = 0;
+    if (seed_arg == "front") {
+        for (long i = 1; i < nv; ++i)
+            if (p[3 * size_t(i) + 2] > p[3 * size_t(seed) + 2]) seed = i;
+    } else {
+        seed = std::atol(seed_arg.c_str());
+    }
     if (seed < 0 || seed >= nv) die("seed out of range");
     std::vector<std::vector<long>> adj(static_cast<size_t>(nv));
     for (size_t t = 0; t < idx.size(); t += 3)
@@ -268,7 +276,7 @@ static int red_vertices(const char* in) {
 
 int main(int argc, char** argv) {
     const std::string mode = argc > 1 ? argv[1] : "";
-    if (mode == "move-patch" && argc == 7) return move_patch(argv[2], argv[3], std::atol(argv[4]), std::atoi(argv[5]), std::atof(argv[6]));
+    if (mode == "move-patch" && argc == 7) return move_patch(argv[2], argv[3], argv[4], std::atoi(argv[5]), std::atof(argv[6]));
     if (mode == "add-junk" && argc == 5) return add_junk(argv[2], argv[3], std::atol(argv[4]));
     if (mode == "red-vertices" && argc == 3) return red_vertices(argv[2]);
     std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | add-junk IN.off OUT.off K | red-vertices IN.ply\n";
