@@ -374,6 +374,8 @@ bool FilterMeshsealPlugin::verify(MeshDocument& md, const RichParameterList& par
     mv::Keys keys = read_key(par.getOpenFileName("KeyFile"));
     progress(cb, 10, "meshseal: verifying");
     mv::Verdict v = mv::verify(m->cm, keys);
+    // The report first: if it cannot be written the filter fails with the mesh unchanged.
+    if (!report_path.isEmpty()) write_file(report_path, report_json(v, m->fullName().toStdString()));
     progress(cb, 90, "meshseal: marking the vertices");
     m->updateDataMask(MeshModel::MM_VERTCOLOR | MeshModel::MM_VERTQUALITY);
     mv::mark(m->cm, v);
@@ -397,10 +399,7 @@ bool FilterMeshsealPlugin::verify(MeshDocument& md, const RichParameterList& par
             r.bbox_max[2]);
     }
     if (v.regions.size() > shown) Log("meshseal:   ... and %zu more region(s)", v.regions.size() - shown);
-    if (!report_path.isEmpty()) {
-        write_file(report_path, report_json(v, m->fullName().toStdString()));
-        Log("meshseal: wrote the JSON report to %s", qUtf8Printable(report_path));
-    }
+    if (!report_path.isEmpty()) Log("meshseal: wrote the JSON report to %s", qUtf8Printable(report_path));
     progress(cb, 100, "meshseal: verified");
     return true;
 }
