@@ -1,12 +1,13 @@
 # C and C++ tests of the meshseal C ABI.
 #
 #   cmake -S c_tests -B build/c_tests [-DMESHSEAL_SANITIZE=ON] [-DMESHSEAL_MESHES=/path/to/meshes]
+#         [-DMESHSEAL_VCGLIB=/path/to/vcglib]   (builds the vcglib harness, label `vcg`)
 #   cmake --build build/c_tests && ctest --test-dir build/c_tests --output-on-failure
 #
 # The library is built by cargo (`cargo build --release`, run here as part of
 # the build unless -DMESHSEAL_CARGO_BUILD=OFF) and staged into the build tree
 # as libmeshseal.so.0 (its soname) + libmeshseal.so and libmeshseal.a.
-# Labels: `c`, `openmesh`, `valgrind` (the C test under valgrind memcheck;
+# Labels: `c`, `openmesh`, `vcg`, `valgrind` (the C test under valgrind memcheck;
 # only without sanitizers): e.g. `ctest -L valgrind` or `ctest -LE valgrind`.
 cmake_minimum_required(VERSION 3.16)
 project(meshseal_c_tests LANGUAGES C CXX)

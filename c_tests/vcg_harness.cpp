@@ -249,10 +249,12 @@ static void tamper(const M& sealed, const mv::Keys& keys, const std::string& out
     EXPECT(far == 0, "%zu invalid vertices more than %d rings from the patch", far, slack);
     EXPECT(red == v.invalid_vertices.size() && selected == red && bad == 0,
            "%zu red, %zu selected, %zu invalid, %zu wrongly marked", red, selected, v.invalid_vertices.size(), bad);
-    if (!out_ply.empty()) {
-        const int mask = vcg::tri::io::Mask::IOM_VERTCOLOR | vcg::tri::io::Mask::IOM_VERTQUALITY;
-        EXPECT(vcg::tri::io::ExporterPLY<M>::Save(t, out_ply.c_str(), mask, true) == 0, "cannot write %s",
-               out_ply.c_str());
+    if constexpr (std::is_same<M, FMesh>::value) {
+        if (!out_ply.empty()) {
+            const int mask = vcg::tri::io::Mask::IOM_VERTCOLOR | vcg::tri::io::Mask::IOM_VERTQUALITY;
+            EXPECT(vcg::tri::io::ExporterPLY<M>::Save(t, out_ply.c_str(), mask, true) == 0, "cannot write %s",
+                   out_ply.c_str());
+        }
     }
     std::printf("  %-30s %zu/%zu patch vertices flagged, %zu red = %zu selected = %zu invalid, %zu region(s), none far away: %s\n",
                 "local patch moved", flagged, patch, red, selected, v.invalid_vertices.size(), v.regions.size(),
@@ -379,8 +381,16 @@ static void pipeline(const M& original, const std::string& name, const std::stri
            v.authentic, red, bad);
     std::printf("  %-30s authentic=%d, all white, quality 1, none selected: %s\n", "verify sealed", v.authentic,
                 red == 0 && bad == 0 ? "yes" : "NO");
-    if (files) file_round_trip(sealed, outdir + "/" + name, keys);
-    tamper(sealed, keys, files ? outdir + "/" + name + ".tampered.ply" : std::string());
+    // vcglib's PLY/OFF I/O is instantiated for the float mesh only (what MeshLab stores),
+    // which keeps the harness quick to compile under the sanitizers.
+    if constexpr (std::is_same<M, FMesh>::value) {
+        if (files) file_round_trip(sealed, outdir + "/" + name, keys);
+    }
+    std::string tampered_ply;
+    if constexpr (std::is_same<M, FMesh>::value) {
+        if (files) tampered_ply = outdir + "/" + name + ".tampered.ply";
+    }
+    tamper(sealed, keys, tampered_ply);
     deleted_elements(original, sealed, keys);
 }
 

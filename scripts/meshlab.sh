@@ -205,9 +205,12 @@ expect_error badkey.log "Verify Mesh, malformed key file" "invalid_key"
 step "5. the vcglib adapter harness, plain and with ASan+UBSan"
 for mode in plain sanitize; do
     b=$base/vcg-$mode
-    san=OFF
-    [ $mode = sanitize ] && san=ON
-    cmake -S "$repo/c_tests" -B "$b" -DMESHSEAL_OPENMESH=OFF -DMESHSEAL_SANITIZE=$san -DMESHSEAL_VCGLIB="$src/vcglib" \
+    # The sanitized build is a Debug build (-O0 -g, vcglib's asserts on): under ASan+UBSan
+    # it compiles in a quarter of the time of -O2 and still runs in seconds.
+    san="-DMESHSEAL_SANITIZE=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo"
+    [ $mode = sanitize ] && san="-DMESHSEAL_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug"
+    # shellcheck disable=SC2086
+    cmake -S "$repo/c_tests" -B "$b" -DMESHSEAL_OPENMESH=OFF $san -DMESHSEAL_VCGLIB="$src/vcglib" \
         -DMESHSEAL_MESHES="$meshes" -DMESHSEAL_CARGO_TARGET_DIR="$target" >"$b.configure.log" 2>&1 ||
         { cat "$b.configure.log"; die "cmake ($mode)"; }
     cmake --build "$b" --target vcg_harness -j "$jobs" >"$b.build.log" 2>&1 || { cat "$b.build.log"; die "build ($mode)"; }
