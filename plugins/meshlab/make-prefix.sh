@@ -15,7 +15,10 @@
 # As root it installs the Debian packages it needs when they are missing (apt).
 # The MeshLab source of the installed version (for its headers and vcglib) is
 # fetched once with `apt-get source` from a private deb-src list (the system's apt
-# configuration is not touched) into $MESHSEAL_CACHE (default ~/.cache/meshseal).
+# configuration is not touched) into $MESHSEAL_CACHE (default ~/.cache/meshseal);
+# $MESHSEAL_DEBIAN_MIRROR (default http://deb.debian.org/debian) and
+# $MESHSEAL_DEBIAN_SUITE (default: this system's codename) choose where from. apt checks
+# the downloaded files against the signed Sources index.
 # libmeshseal.a comes from `cargo build --release --lib` in $CARGO_TARGET_DIR
 # (default <repo>/target). Only the plugin is compiled (incrementally, in
 # PREFIX/build). Prints the MeshLab source directory as its last line:
@@ -67,10 +70,12 @@ if [ ! -f "$src/.meshseal-complete" ]; then
     say "fetching the MeshLab $version source into $src_root"
     rm -rf "$src_root"
     mkdir -p "$src_root/apt/sources.list.d" "$src_root/apt/lists/partial"
+    # shellcheck disable=SC1091
+    suite=${MESHSEAL_DEBIAN_SUITE:-$(. /etc/os-release && echo "${VERSION_CODENAME:-bookworm}")}
     cat >"$src_root/apt/sources.list.d/meshseal-deb-src.sources" <<EOF
 Types: deb-src
-URIs: http://deb.debian.org/debian
-Suites: bookworm
+URIs: ${MESHSEAL_DEBIAN_MIRROR:-http://deb.debian.org/debian}
+Suites: $suite
 Components: main
 EOF
     aptopt="-o Dir::Etc::SourceList=/dev/null -o Dir::Etc::SourceParts=$src_root/apt/sources.list.d
