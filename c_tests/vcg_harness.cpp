@@ -435,6 +435,24 @@ static void error_cases(const std::string& outdir) {
     }
     EXPECT(v.authentic && code == MESHSEAL_E_INVALID_ARGUMENT, "mesh without colours: authentic %d, code %d",
            v.authentic, code);
+    // The OpenMesh adapter's names, and a key from raw bytes.
+    {
+        uint8_t secret[32];
+        for (int i = 0; i < 32; ++i) secret[i] = uint8_t(7 * i + 1);
+        mv::Keys raw = mv::Keys::from_secret(secret);
+        test_sphere_make(2, &s);
+        FMesh f;
+        build(f, std::vector<double>(s.xyz, s.xyz + 3 * s.vertex_count),
+              std::vector<uint32_t>(s.indices, s.indices + 3 * s.face_count));
+        test_sphere_free(&s);
+        mv::seal(f, raw);
+        f.vert[5].P()[0] += 0.05f;
+        mv::Verdict c = mv::verify_and_colour(f, raw);
+        size_t bad = 0;
+        const size_t red = count_marked(f, c, &bad);
+        EXPECT(!c.authentic && red == c.invalid_vertices.size() && bad == 0 && !mv::verify(f, keys).authentic,
+               "from_secret/verify_and_colour: authentic %d, %zu red, %zu bad", c.authentic, red, bad);
+    }
     // A bad key.
     code = MESHSEAL_OK;
     try {
@@ -452,7 +470,7 @@ static void error_cases(const std::string& outdir) {
         code = e.code();
     }
     EXPECT(code == MESHSEAL_E_EMPTY_MESH, "empty mesh: code %d", code);
-    std::printf("errors: not semi-regular, no colour to mark, short key, empty mesh: %s\n",
+    std::printf("errors: not semi-regular, no colour to mark, short key, empty mesh; from_secret + verify_and_colour: %s\n",
                 failures == 0 ? "as expected" : "see above");
     (void)outdir;
 }

@@ -113,6 +113,11 @@ public:
         check(meshseal_keys_from_hex(hex.c_str(), &k));
         return Keys(k);
     }
+    static Keys from_secret(const uint8_t (&secret)[32]) {
+        meshseal_keys* k = nullptr;
+        check(meshseal_keys_from_secret(secret, 32, &k));
+        return Keys(k);
+    }
     static Keys generate() {
         meshseal_keys* k = nullptr;
         check(meshseal_keys_generate(&k));
@@ -341,6 +346,16 @@ Verdict verify_and_mark(Mesh& mesh, const meshseal_keys* keys, const meshseal_pa
     Verdict v = verify(mesh, keys, params);
     mark(mesh, v);
     return v;
+}
+
+/** The names of the OpenMesh adapter: colour() is mark(), verify_and_colour() is verify_and_mark(). */
+template <class Mesh>
+void colour(Mesh& mesh, const Verdict& v) {
+    mark(mesh, v);
+}
+template <class Mesh>
+Verdict verify_and_colour(Mesh& mesh, const meshseal_keys* keys, const meshseal_params* params = nullptr) {
+    return verify_and_mark(mesh, keys, params);
 }
 
 }  // namespace vcglib
