@@ -197,7 +197,7 @@ QString FilterMeshsealPlugin::filterInfo(FilterIDType filter) const {
                    ref;
         case FP_SEAL:
             return "Seals the current mesh in place with a fragile watermark: only the odd vertices of its 1-to-4 "
-                   "subdivision structure move, by a fraction of a per mille of the bounding-box diagonal; "
+                   "subdivision structure move, by less than about 0.1% of the bounding-box diagonal; "
                    "connectivity and vertex order are kept. The mesh must be a semi-regular triangle mesh (manifold, "
                    "consistently oriented, every vertex used). <i>Precision</i> is the precision the positions are "
                    "rounded to and re-verified at; this MeshLab stores float32, so choose float32 unless it was "
