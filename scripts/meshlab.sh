@@ -1,6 +1,6 @@
 #!/bin/sh
 # The MeshLab plugin and the vcglib adapter, end to end, in the real MeshLab 2020.09
-# (Debian's meshlab package) run headless under xvfb-run:
+# (Debian's meshlab package) run headless on an Xvfb server:
 #   1. plugins/meshlab/make-prefix.sh builds the plugin and the private prefix
 #      (cached in <cargo target dir>/meshlab/prefix; as root it installs its apt packages)
 #   2. meshlabserver lists the three filters; Generate Key writes a 0600 key and refuses
@@ -50,12 +50,28 @@ rm -rf "$work"
 mkdir -p "$work"
 cd "$work"
 
-# meshlabserver under Xvfb; output in LOG, exit status in $rc (never aborts the script).
+# One Xvfb for the whole script (xvfb-run per call costs a server start each time, and
+# its temporary-directory cleanup occasionally fails with status 5). -displayfd makes
+# Xvfb pick a free display itself, so parallel runs do not collide.
+Xvfb -displayfd 3 -screen 0 1024x768x24 -nolisten tcp 3>"$work/display" >"$work/xvfb.log" 2>&1 &
+xvfb=$!
+trap 'kill $xvfb 2>/dev/null || true' EXIT
+trap 'exit 130' INT TERM
+for _ in $(seq 100); do
+    [ -s "$work/display" ] && break
+    kill -0 $xvfb 2>/dev/null || { cat "$work/xvfb.log"; die "Xvfb did not start"; }
+    sleep 0.1
+done
+[ -s "$work/display" ] || die "Xvfb gave no display number"
+DISPLAY=:$(cat "$work/display")
+export DISPLAY
+echo "  Xvfb on $DISPLAY"
+# meshlabserver on it; output in LOG, exit status in $rc (never aborts the script).
 ml() {
     log=$1
     shift
     rc=0
-    xvfb-run -a -s "-screen 0 1024x768x24" "$prefix/bin/meshlabserver" "$@" >"$log" 2>&1 || rc=$?
+    "$prefix/bin/meshlabserver" "$@" >"$log" 2>&1 || rc=$?
 }
 # An .mlx of plugins/meshlab/scripts with the key and report paths replaced.
 script() { # NAME KEY [REPORT] > file
