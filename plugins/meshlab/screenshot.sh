@@ -6,7 +6,8 @@
 #
 # Builds the prefix with make-prefix.sh (cached in <cargo target dir>/meshlab/prefix),
 # runs the plugin's filters with meshlabserver (Generate Key, Seal Mesh, Verify Mesh),
-# opens the verified mesh in PREFIX/bin/meshlab and grabs the X screen with xwd.
+# opens the verified mesh in PREFIX/bin/meshlab and grabs the X screen with xwd, all on
+# one private Xvfb server.
 # As root it installs x11-apps, netpbm and xdotool when missing. Uses
 # $MESHSEAL_MESHES/wtt_bunny_16386.off (default <repo>/../shared/meshes), or the CLI
 # demo's icosphere when it is absent.
@@ -41,9 +42,20 @@ rm -rf "$work"
 mkdir -p "$work"
 cd "$work"
 
+# One Xvfb (a free display, chosen by Xvfb itself) for meshlabserver and the GUI.
+Xvfb -displayfd 3 -screen 0 1280x960x24 -nolisten tcp 3>display >xvfb.log 2>&1 &
+xvfb=$!
+trap 'kill $xvfb 2>/dev/null || true' EXIT
+trap 'exit 130' INT TERM
+for _ in $(seq 100); do
+    [ -s display ] && break
+    sleep 0.1
+done
+[ -s display ] || { cat xvfb.log; echo "Xvfb did not start" >&2; exit 1; }
+DISPLAY=:$(cat display)
+export DISPLAY
 ml() {
-    xvfb-run -a -s "-screen 0 1024x768x24" "$prefix/bin/meshlabserver" "$@" >>meshlabserver.log 2>&1 ||
-        { cat meshlabserver.log; exit 1; }
+    "$prefix/bin/meshlabserver" "$@" >>meshlabserver.log 2>&1 || { cat meshlabserver.log; exit 1; }
 }
 mlx() { # NAME KEY REPORT
     sed -e "s#value=\"meshseal.key.hex\"#value=\"$2\"#" -e "s#value=\"report.json\"#value=\"$3\"#" \
@@ -66,24 +78,20 @@ ml -i "$mesh" -o "$work/sealed.off" -s seal.mlx
 ml -i "$work/tampered.off" -o "$work/tampered-verified.ply" -m vc vq -s verify.mlx
 grep 'meshseal: .*TAMPERED' meshlabserver.log | grep '^LOG' | sed 's/^LOG: [0-9] //'
 
-# The GUI on its own X server; wait for its window, size it, let it render, grab.
-cat >gui.sh <<EOF
-set -eu
+# The GUI: wait for its window, size it, let it render, grab the screen.
 "$prefix/bin/meshlab" "$work/tampered-verified.ply" >gui.log 2>&1 &
-pid=\$!
+gui=$!
 w=
-for i in \$(seq 60); do
-    w=\$(xdotool search --name '^MeshLab 20' 2>/dev/null | head -n 1 || true)
-    [ -n "\$w" ] && break
+for _ in $(seq 60); do
+    w=$(xdotool search --name '^MeshLab 20' 2>/dev/null | head -n 1 || true)
+    [ -n "$w" ] && break
     sleep 0.5
 done
-[ -n "\$w" ] || { kill \$pid; echo "no MeshLab window" >&2; exit 1; }
+[ -n "$w" ] || { kill $gui; cat gui.log; echo "no MeshLab window" >&2; exit 1; }
 sleep 3   # a resize before MeshLab has laid out its window is lost
-xdotool windowmove "\$w" 0 0 windowsize "\$w" 1280 960
+xdotool windowmove "$w" 0 0 windowsize "$w" 1280 960
 sleep 4
 xwd -root -silent | xwdtopnm 2>/dev/null | pnmtopng >"$out"
-kill \$pid
-wait \$pid 2>/dev/null || true
-EOF
-xvfb-run -a -s "-screen 0 1280x960x24" sh gui.sh
+kill $gui
+wait $gui 2>/dev/null || true
 echo "wrote $out"
