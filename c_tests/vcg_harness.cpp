@@ -1,15 +1,17 @@
 // vcglib harness for the meshseal C API (through include/meshseal_vcg.hpp).
 //
 // For each mesh (float and double vcg meshes):
-//   - the adapter's seal gives exactly the positions of the C API on the same arrays;
+//   - the adapter hands the C API exactly the mesh's arrays and writes back exactly the
+//     handle's sealed positions;
 //   - the sealed mesh verifies authentic: every vertex white, quality 1, unselected;
 //   - vcglib's binary PLY and its OFF writer (7 significant digits for float) are read
 //     back and verified;
 //   - a local patch moved along the normals is flagged (red, quality 0, selected), the
 //     colours are exactly the report's invalid vertices, nothing far from the patch;
 //   - the same mesh with deleted vertices and faces interleaved in the containers
-//     (vcglib's lazy deletion) seals to exactly the same positions, leaves the deleted
-//     elements untouched and marks the live vertices through the index map;
+//     (vcglib's lazy deletion): meshseal gets exactly the live part through the index map,
+//     the seal leaves the deleted elements untouched and verifies, a moved vertex flags
+//     the same vertices as in the compacted mesh, marked through the map;
 //   - errors: a mesh that is not semi-regular, a live face on a deleted vertex, a mesh
 //     without colours to mark, all thrown as meshseal::vcglib::Error.
 //
@@ -150,36 +152,46 @@ static size_t count_marked(const M& m, const mv::Verdict& v, size_t* bad_marks) 
     return red;
 }
 
-// Seal with the adapter and with the C API directly on the same arrays: identical positions.
+// The adapter's two transfers, checked against the C API on the same handle (a seal draws
+// a fresh random identity, so two seals of one mesh need not agree): to_meshseal() hands
+// over exactly the mesh's coordinates and triangles, copy_positions() writes back exactly
+// the handle's sealed positions.
 template <class M>
-static void seal_matches_c_api(const M& original, const M& sealed, const mv::Keys& keys, const char* what) {
+static void transfer_matches_c_api(const M& original, const mv::Keys& keys, const char* what) {
     using S = typename M::ScalarType;
     std::vector<double> xyz;
     std::vector<uint32_t> idx;
     flat(original, xyz, idx);
-    std::vector<S> in(xyz.begin(), xyz.end());
-    meshseal_mesh* m = nullptr;
+    M copy;
+    copy_mesh(copy, original);
+    mv::IndexMap map;
+    mv::MeshHandle h = mv::to_meshseal(copy, map);
+    std::vector<S> in(xyz.size());
+    std::vector<uint32_t> tri(idx.size());
     int32_t rc = std::is_same<S, float>::value
-                     ? meshseal_mesh_new_f32(reinterpret_cast<const float*>(in.data()), xyz.size() / 3, idx.data(),
-                                             idx.size() / 3, &m)
-                     : meshseal_mesh_new_f64(reinterpret_cast<const double*>(in.data()), xyz.size() / 3, idx.data(),
-                                             idx.size() / 3, &m);
-    EXPECT(rc == MESHSEAL_OK, "%s: mesh_new: %s", what, meshseal_last_error_message());
-    rc = meshseal_seal(m, keys, nullptr, nullptr);
+                     ? meshseal_mesh_positions_f32(h, reinterpret_cast<float*>(in.data()), in.size())
+                     : meshseal_mesh_positions_f64(h, reinterpret_cast<double*>(in.data()), in.size());
+    EXPECT(rc == MESHSEAL_OK, "%s: positions: %s", what, meshseal_last_error_message());
+    EXPECT(meshseal_mesh_triangles(h, tri.data(), tri.size()) == MESHSEAL_OK, "%s: triangles", what);
+    size_t differ = 0;
+    for (size_t i = 0; i < xyz.size(); ++i) differ += in[i] != S(xyz[i]);
+    EXPECT(differ == 0 && tri == idx, "%s: to_meshseal: %zu coordinates differ, triangles %s", what, differ,
+           tri == idx ? "equal" : "differ");
+    rc = meshseal_seal(h, keys, nullptr, nullptr);
     EXPECT(rc == MESHSEAL_OK, "%s: seal: %s", what, meshseal_last_error_message());
     std::vector<S> out(in.size());
     rc = std::is_same<S, float>::value
-             ? meshseal_mesh_positions_f32(m, reinterpret_cast<float*>(out.data()), out.size())
-             : meshseal_mesh_positions_f64(m, reinterpret_cast<double*>(out.data()), out.size());
+             ? meshseal_mesh_positions_f32(h, reinterpret_cast<float*>(out.data()), out.size())
+             : meshseal_mesh_positions_f64(h, reinterpret_cast<double*>(out.data()), out.size());
     EXPECT(rc == MESHSEAL_OK, "%s: positions: %s", what, meshseal_last_error_message());
-    meshseal_mesh_free(m);
-    size_t differ = 0, moved = 0;
-    for (size_t i = 0; i < sealed.vert.size(); ++i)
+    mv::copy_positions(h.get(), copy, map);
+    size_t back = 0, moved = 0;
+    for (size_t i = 0; i < copy.vert.size(); ++i)
         for (int k = 0; k < 3; ++k) {
-            differ += sealed.vert[i].cP()[k] != out[3 * i + k];
-            moved += sealed.vert[i].cP()[k] != original.vert[i].cP()[k];
+            back += copy.vert[i].cP()[k] != out[3 * i + k];
+            moved += copy.vert[i].cP()[k] != original.vert[i].cP()[k];
         }
-    EXPECT(differ == 0, "%s: %zu coordinates differ from the C API's seal", what, differ);
+    EXPECT(back == 0, "%s: copy_positions: %zu coordinates differ from the handle's", what, back);
     EXPECT(moved > 0, "%s: the seal moved nothing", what);
 }
 
@@ -263,7 +275,7 @@ static void tamper(const M& sealed, const mv::Keys& keys, const std::string& out
 
 // The same mesh, with dead vertices and faces interleaved in the containers.
 template <class M>
-static void deleted_elements(const M& original, const M& sealed_compact, const mv::Keys& keys) {
+static void deleted_elements(const M& original, const mv::Keys& keys) {
     using P = typename M::CoordType;
     std::vector<double> xyz;
     std::vector<uint32_t> idx;
@@ -312,20 +324,36 @@ static void deleted_elements(const M& original, const M& sealed_compact, const m
     for (size_t v : dead_v) m.vert[v].C() = vcg::Color4b(vcg::Color4b::Blue);
     EXPECT(size_t(m.vn) == nv && size_t(m.fn) == nf, "vn %d fn %d", m.vn, m.fn);
 
+    // meshseal gets exactly the live part, in order, through the index map.
+    {
+        mv::IndexMap map;
+        mv::MeshHandle h = mv::to_meshseal(m, map);
+        std::vector<uint32_t> tri(idx.size());
+        EXPECT(meshseal_mesh_triangles(h, tri.data(), tri.size()) == MESHSEAL_OK && tri == idx &&
+                   map.to_mesh.size() == nv && map.live_faces == nf,
+               "the index map does not give the compact mesh");
+        for (size_t i = 0; i < nv; ++i) EXPECT(map.to_mesh[i] == live_slot[i], "map of vertex %zu", i);
+    }
     mv::seal(m, keys);
-    size_t differ = 0;
-    for (size_t i = 0; i < nv; ++i) differ += m.vert[live_slot[i]].cP() != sealed_compact.vert[i].cP();
-    size_t dead_moved = 0;
+    size_t dead_moved = 0, moved = 0;
     for (size_t k = 0; k < dead_v.size(); ++k) dead_moved += m.vert[dead_v[k]].cP() != P(typename M::ScalarType(1e6 + k), 0, 0);
-    EXPECT(differ == 0, "%zu live vertices sealed differently from the compact mesh", differ);
+    for (size_t i = 0; i < nv; ++i) moved += m.vert[live_slot[i]].cP() != original.vert[i].cP();
     EXPECT(dead_moved == 0, "%zu deleted vertices were written", dead_moved);
+    EXPECT(moved > 0, "the seal moved no live vertex");
+    // The live vertices, compacted, are a sealed mesh.
+    M compact;
+    {
+        std::vector<double> sxyz;
+        for (size_t i = 0; i < nv; ++i)
+            for (int k = 0; k < 3; ++k) sxyz.push_back(double(m.vert[live_slot[i]].cP()[k]));
+        build(compact, sxyz, idx);
+    }
+    EXPECT(mv::verify(compact, keys).authentic, "the compacted live vertices do not verify");
 
     mv::Verdict v = mv::verify_and_mark(m, keys);
     EXPECT(v.authentic, "the sealed mesh with deleted elements is not authentic");
     // Move one live vertex: the flagged set is the compact mesh's, through the map.
     const size_t target = nv / 2;
-    M compact;
-    copy_mesh(compact, sealed_compact);
     vcg::tri::UpdateBounding<M>::Box(compact);
     m.vert[live_slot[target]].P() += P(1, 2, -1) * typename M::ScalarType(1e-3 * compact.bbox.Diag());
     compact.vert[target].P() = m.vert[live_slot[target]].cP();
@@ -349,7 +377,7 @@ static void deleted_elements(const M& original, const M& sealed_compact, const m
         refused = e.code() == MESHSEAL_E_INDEX_OUT_OF_RANGE;
     }
     EXPECT(refused, "a live face on a deleted vertex was not refused");
-    std::printf("  %-30s %zu dead vertices, %zu dead faces: same seal, %zu invalid as compact, deleted untouched\n",
+    std::printf("  %-30s %zu dead vertices, %zu dead faces: live part handed over exactly, sealed, authentic; %zu invalid as compact, deleted untouched\n",
                 "deleted elements", dead_v.size(), dead_f.size(), v.invalid_vertices.size());
 }
 
@@ -373,7 +401,7 @@ static void pipeline(const M& original, const std::string& name, const std::stri
     }
     std::printf("  %-30s %zu edges, max displacement %.3e of the diagonal\n", "sealed", st.edges_sealed,
                 st.max_displacement);
-    seal_matches_c_api(original, sealed, keys, name.c_str());
+    transfer_matches_c_api(original, keys, name.c_str());
     mv::Verdict v = mv::verify_and_mark(sealed, keys);
     size_t bad = 0;
     const size_t red = count_marked(sealed, v, &bad);
@@ -391,7 +419,7 @@ static void pipeline(const M& original, const std::string& name, const std::stri
         if (files) tampered_ply = outdir + "/" + name + ".tampered.ply";
     }
     tamper(sealed, keys, tampered_ply);
-    deleted_elements(original, sealed, keys);
+    deleted_elements(original, keys);
 }
 
 static void error_cases(const std::string& outdir) {

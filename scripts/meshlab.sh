@@ -10,10 +10,11 @@
 #      seal in MeshLab, save binary PLY and OFF, reload each, verify: authentic, all white
 #      (and the CLI agrees on MeshLab's files); move a patch, verify: the red vertices of
 #      MeshLab's output PLY are exactly the CLI's invalid_vertices for the same file and
-#      key, and the plugin's JSON report is byte for byte the CLI's `verify --json`
+#      key, and every field of the plugin's JSON report has the value of the CLI's
+#      `verify --json` (byte for byte equal when the CLI writes no other field)
 #   3b. deleted vertices: unreferenced vertices spread through the mesh are refused; after
 #      MeshLab's Remove Unreferenced Vertices (which only flags them deleted) the seal skips
-#      them and gives byte for byte the file of the clean mesh's seal
+#      them: authentic in MeshLab and for the CLI, same counts and faces as the clean seal
 #   4. errors: missing key file, a mesh that is not semi-regular, float64 in a float32
 #      MeshLab: MeshLab's error, exit status 255 (exit(-1)), no crash
 #   5. the vcglib adapter harness (c_tests, -DMESHSEAL_VCGLIB) plain and with ASan+UBSan
@@ -87,6 +88,34 @@ expect_error() { # LOG WHAT PATTERN: MeshLab's error, exit(-1), not a signal
     grep -q -- "$3" "$1" || { cat "$1"; die "$2: the log lacks '$3'"; }
     printf '  %-44s exit %s: %s\n' "$2" "$rc" "$(grep -m1 -o "meshseal: .*$3.*" "$1" | sed 's/^.*meshseal: //' | cut -c1-90)"
 }
+# Compare the plugin's JSON report with the CLI's (both pretty-printed by the same rules):
+# byte for byte when they have the same fields; otherwise every field the plugin writes
+# (top level and regions) must have the CLI's value, and the CLI-only fields are listed
+# (they need C API accessors the plugin does not have yet).
+json_top() { grep -E '^  "[a-z_]+": ' "$1" | grep -v '^  "regions": ' | sed 's/,$//'; }
+json_region() { grep -E '^      "[a-z_]+": ' "$1" | sed 's/,$//'; }
+json_keys() { sed 's/^ *"\([a-z_]*\)".*/\1/' "$1" | sort -u; }
+compare_reports() { # PLUGIN CLI NAME
+    if cmp -s "$1" "$2"; then
+        echo "  $3: the plugin's JSON report is byte for byte the CLI's verify --json"
+        return
+    fi
+    json_top "$1" >"$1.top"
+    json_top "$2" >"$2.top"
+    json_region "$1" >"$1.reg"
+    json_region "$2" >"$2.reg"
+    while IFS= read -r line; do
+        grep -Fxq -- "$line" "$2.top" || die "$3: the plugin's report has [$line], the CLI's has [$(grep -F -- "$(echo "$line" | cut -d: -f1):" "$2.top")]"
+    done <"$1.top"
+    pattern=$(json_keys "$1.reg" | sed 's/.*/"&"/' | paste -sd '|')
+    grep -E "^ *($pattern): " "$2.reg" >"$2.reg.common" || true
+    cmp -s "$1.reg" "$2.reg.common" || { diff "$2.reg.common" "$1.reg" | head; die "$3: the regions differ"; }
+    cat "$1.top" "$1.reg" >"$1.all"
+    cat "$2.top" "$2.reg" >"$2.all"
+    extra=$(json_keys "$1.all" | comm -13 - "$(json_keys "$2.all" >"$2.keys" && echo "$2.keys")" | paste -sd ' ')
+    echo "  $3: the plugin's $(wc -l <"$1.top") report fields and $(json_keys "$1.reg" | wc -l) region fields have the CLI's values;"
+    echo "    CLI-only fields (no C API accessor yet): $extra"
+}
 red() { "$tool" red-vertices "$1" 2>"$1.counts"; }
 cli_invalid() { sed -n 's/^  "invalid_vertices": \[\(.*\)\],$/\1/p' "$1"; }
 
@@ -153,13 +182,13 @@ for input in $inputs; do
     [ "$rc" = 1 ] || die "the CLI's exit status on $name.tampered.off is $rc, expected 1"
     [ -n "$reds" ] && [ "$reds" = "$(cli_invalid "$t.cli.json")" ] ||
         die "$name.tampered.off: MeshLab's red vertices [$reds] are not the CLI's invalid_vertices [$(cli_invalid "$t.cli.json")]"
-    cmp -s "$t.json" "$t.cli.json" || { diff "$t.cli.json" "$t.json" | head -20; die "$name: the plugin's JSON report differs from the CLI's"; }
     rc=0
     "$cli" verify --json --key "$key" "$t.map.ply" >"$t.map.cli.json" || rc=$?
     [ "$(cli_invalid "$t.map.cli.json")" = "$reds" ] || die "the CLI on MeshLab's map PLY disagrees"
     nred=$(echo "$reds" | tr ',' '\n' | wc -l)
     echo "  $name.tampered.off ($patch): MeshLab $nred red ($(cat "$t.map.ply.counts")) = CLI $nred invalid_vertices, same indices"
-    echo "  $name: the plugin's JSON report is byte for byte the CLI's verify --json; $(grep -m1 '^LOG: [0-9] meshseal: *region 1:' "$name.verify.tampered.log" | sed 's/^.*meshseal: *//')"
+    echo "  $name: $(grep -m1 '^LOG: [0-9] meshseal: *region 1:' "$name.verify.tampered.log" | sed 's/^.*meshseal: *//')"
+    compare_reports "$t.json" "$t.cli.json" "$name"
 done
 
 step "3b. deleted vertices inside MeshLab's vertex vector"
@@ -193,12 +222,19 @@ reds=$(red "$work/$fname.junk.map.ply")
 [ -z "$reds" ] && grep -q ' other 0$' "$work/$fname.junk.map.ply.counts" || die "junk map: $(cat "$work/$fname.junk.map.ply.counts")"
 ml clean.log -i "$clean" -o "$work/$fname.clean.sealed.ply" -s seal.mlx
 expect_ok clean.log "Seal Mesh (clean)"
-cmp -s "$work/$fname.junk.sealed.ply" "$work/$fname.clean.sealed.ply" ||
-    die "sealing with deleted vertices in the vector gave another file than sealing the clean mesh"
+# Same counts and faces as the clean mesh's seal (positions may differ from seal to seal:
+# each draws a fresh identity). PLY: MeshLab 2020.09's OFF writer numbers the faces by
+# vertex slot, deleted vertices included (see plugins/meshlab/README.md).
+for f in junk clean; do
+    "$tool" faces "$work/$fname.$f.sealed.ply" >"$work/$fname.$f.connectivity"
+done
+cmp -s "$work/$fname.junk.connectivity" "$work/$fname.clean.connectivity" ||
+    die "sealing with deleted vertices in the vector saved other counts or faces than sealing the clean mesh"
 "$cli" verify --key "$key" "$work/$fname.junk.sealed.ply" >/dev/null || die "the CLI finds $fname.junk.sealed.ply not authentic"
 echo "  $fname + $junk: Seal refuses them ($(grep -m1 -o 'unreferenced_vertex' junk-seal.log || echo unreferenced));"
 echo "  after Remove Unreferenced Vertices (deleted, still in the vector) Seal + Verify: authentic, all white"
-echo "  ($(cat "$work/$fname.junk.map.ply.counts")), the saved file is byte for byte the seal of the clean mesh, the CLI agrees"
+echo "  ($(cat "$work/$fname.junk.map.ply.counts")); the saved file has the counts and faces of the clean mesh's seal"
+echo "  and the CLI finds it authentic"
 
 step "4. errors reach MeshLab's error message, no crash"
 script verify "$work/no-such-key.hex" "" >nokey.mlx

@@ -14,6 +14,9 @@
 //       prints the indices of the vertices whose colour is pure red (255 0 0), as
 //       "i, j, k" (the layout of the CLI's JSON arrays), and on stderr the counts of
 //       red, white and other vertices. ascii and binary_little_endian PLY.
+//   meshtool faces IN.ply
+//       prints the vertex and face counts, then one line per face (its vertex indices):
+//       the connectivity, to compare two files whose positions differ.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -204,6 +207,83 @@ static double read_binary(const unsigned char* b, const std::string& t) {
     return x;
 }
 
+struct PlyHeader {
+    std::string format;
+    long nv = -1, nf = -1;
+    std::vector<std::string> vtypes, vnames;
+    std::string count_type, index_type;  // the face list
+};
+
+static PlyHeader read_ply_header(std::ifstream& f, const char* in) {
+    PlyHeader h;
+    std::string line, element;
+    while (std::getline(f, line)) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::istringstream s(line);
+        std::string w;
+        s >> w;
+        if (w == "format") s >> h.format;
+        if (w == "element") {
+            long n;
+            s >> element >> n;
+            if (element == "vertex") h.nv = n;
+            else if (element == "face") h.nf = n;
+            else if (h.nv < 0) die("the vertex element must come first");
+        }
+        if (w == "property" && element == "vertex") {
+            std::string t, name;
+            s >> t;
+            if (t == "list") die("list property in the vertex element");
+            s >> name;
+            h.vtypes.push_back(t);
+            h.vnames.push_back(name);
+        }
+        if (w == "property" && element == "face") {
+            std::string t;
+            s >> t;
+            if (t != "list" || !h.count_type.empty()) die("the face element must be one list");
+            s >> h.count_type >> h.index_type;
+        }
+        if (w == "end_header") break;
+    }
+    if (h.nv < 0) die(std::string(in) + ": no vertex element");
+    return h;
+}
+
+static int faces(const char* in) {
+    std::ifstream f(in, std::ios::binary);
+    if (!f) die(std::string(in) + ": cannot open");
+    const PlyHeader h = read_ply_header(f, in);
+    if (h.nf < 0) die(std::string(in) + ": no face element");
+    std::cout << h.nv << " " << h.nf << "\n";
+    if (h.format == "ascii") {
+        std::string line;
+        for (long v = 0; v < h.nv; ++v) std::getline(f >> std::ws, line);
+        for (long i = 0; i < h.nf; ++i) {
+            std::getline(f >> std::ws, line);
+            std::cout << line << "\n";
+        }
+        return 0;
+    }
+    if (h.format != "binary_little_endian") die("unsupported PLY format " + h.format);
+    size_t stride = 0;
+    for (auto& t : h.vtypes) stride += type_size(t);
+    f.seekg(std::streamoff(stride) * h.nv, std::ios::cur);
+    const size_t cs = type_size(h.count_type), is = type_size(h.index_type);
+    std::vector<unsigned char> b(8);
+    for (long i = 0; i < h.nf; ++i) {
+        if (!f.read(reinterpret_cast<char*>(b.data()), std::streamsize(cs))) die("truncated face list");
+        const long n = long(read_binary(b.data(), h.count_type));
+        std::cout << n;
+        for (long k = 0; k < n; ++k) {
+            if (!f.read(reinterpret_cast<char*>(b.data()), std::streamsize(is))) die("truncated face list");
+            std::cout << " " << long(read_binary(b.data(), h.index_type));
+        }
+        std::cout << "\n";
+    }
+    return 0;
+}
+
 static int red_vertices(const char* in) {
     std::ifstream f(in, std::ios::binary);
     if (!f) die(std::string(in) + ": cannot open");
@@ -279,6 +359,7 @@ int main(int argc, char** argv) {
     if (mode == "move-patch" && argc == 7) return move_patch(argv[2], argv[3], argv[4], std::atoi(argv[5]), std::atof(argv[6]));
     if (mode == "add-junk" && argc == 5) return add_junk(argv[2], argv[3], std::atol(argv[4]));
     if (mode == "red-vertices" && argc == 3) return red_vertices(argv[2]);
-    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | add-junk IN.off OUT.off K | red-vertices IN.ply\n";
+    if (mode == "faces" && argc == 3) return faces(argv[2]);
+    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | add-junk IN.off OUT.off K | red-vertices IN.ply | faces IN.ply\n";
     return 2;
 }
