@@ -36,6 +36,7 @@ pub mod keys;
 pub mod mesh;
 mod parallel;
 pub mod params;
+mod params_text;
 pub mod primitives;
 pub mod quantizer;
 pub mod report;
@@ -55,7 +56,9 @@ pub use report::{
     EdgeState, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
 };
 pub use seal::{seal, seal_with, seal_with_payload, SealOptions};
-pub use subdivision::{decompose, CoarseEdge, Decomposition};
+pub use subdivision::{
+    decompose, decompose_partial, CoarseEdge, Damage, DamageReason, Decomposition,
+};
 pub use topology::ShapeInfo;
 pub use verify::verify;
 

@@ -7,7 +7,13 @@
 //!   thread-local message (`meshseal_last_error_message`);
 //! * results are written through out-pointers, which are set to NULL first for
 //!   handle constructors;
-//! * every export runs behind `catch_unwind`: a panic becomes `MESHSEAL_E_PANIC`;
+//! * every export runs behind `catch_unwind`: a panic becomes `MESHSEAL_E_PANIC`
+//!   and, inside the boundary, the panic hook stays silent (the message goes to
+//!   the last error, not to the host's stderr);
+//! * a successful `*_free` leaves the last error alone (`guard_keep`);
+//! * copy-out buffers follow one convention (`buf::output`): `(buf, capacity,
+//!   needed)`, `(NULL, 0)` is a size query, nothing is written unless it fits;
+//! * caller-allocated structs start with `struct_size` (`buf::write_sized`);
 //! * handles are type-tagged and registered (see [`handle`]), so wrong-type or
 //!   freed handles are rejected with `MESHSEAL_E_INVALID_HANDLE`;
 //! * buffers are checked for NULL, alignment and size; counts whose element or
@@ -68,11 +74,26 @@ pub extern "C" fn meshseal_version_number() -> u32 {
     })
 }
 
-/// Number of live handles of all types in the process (a diagnostic for leak
-/// checks: it returns to its previous value once every handle made since is freed).
+/// Diagnostic (not ABI-stable): the number of live handles of all types in the
+/// process, for leak checks (it returns to its previous value once every handle
+/// made since is freed).
 ///
 /// @note Thread-safe. Does not change the last error.
 #[no_mangle]
 pub extern "C" fn meshseal_live_handle_count() -> usize {
     error::quiet(0, handle::live_count)
+}
+
+#[cfg(all(test, target_pointer_width = "64"))]
+mod tests {
+    /// The smallest struct_size each caller-allocated struct accepts is its
+    /// 0.1 size. Adding a field changes size_of but must not change these:
+    /// freeze the `*_V1` constant at the number below when this test fails.
+    #[test]
+    fn struct_sizes_of_version_0_1_are_frozen() {
+        assert_eq!(super::seal::STATS_V1, 104);
+        assert_eq!(super::report::SUMMARY_V1, 80);
+        assert_eq!(super::report::REGION_V1, 64);
+        assert_eq!(super::mesh::MESH_INFO_V1, 384);
+    }
 }
