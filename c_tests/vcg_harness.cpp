@@ -169,10 +169,10 @@ static void transfer_matches_c_api(const M& original, const mv::Keys& keys, cons
     std::vector<S> in(xyz.size());
     std::vector<uint32_t> tri(idx.size());
     int32_t rc = std::is_same<S, float>::value
-                     ? meshseal_mesh_positions_f32(h, reinterpret_cast<float*>(in.data()), in.size())
-                     : meshseal_mesh_positions_f64(h, reinterpret_cast<double*>(in.data()), in.size());
+                     ? meshseal_mesh_positions_f32(h, reinterpret_cast<float*>(in.data()), in.size(), nullptr)
+                     : meshseal_mesh_positions_f64(h, reinterpret_cast<double*>(in.data()), in.size(), nullptr);
     EXPECT(rc == MESHSEAL_OK, "%s: positions: %s", what, meshseal_last_error_message());
-    EXPECT(meshseal_mesh_triangles(h, tri.data(), tri.size()) == MESHSEAL_OK, "%s: triangles", what);
+    EXPECT(meshseal_mesh_triangles(h, tri.data(), tri.size(), nullptr) == MESHSEAL_OK, "%s: triangles", what);
     size_t differ = 0;
     for (size_t i = 0; i < xyz.size(); ++i) differ += in[i] != S(xyz[i]);
     EXPECT(differ == 0 && tri == idx, "%s: to_meshseal: %zu coordinates differ, triangles %s", what, differ,
@@ -181,8 +181,8 @@ static void transfer_matches_c_api(const M& original, const mv::Keys& keys, cons
     EXPECT(rc == MESHSEAL_OK, "%s: seal: %s", what, meshseal_last_error_message());
     std::vector<S> out(in.size());
     rc = std::is_same<S, float>::value
-             ? meshseal_mesh_positions_f32(h, reinterpret_cast<float*>(out.data()), out.size())
-             : meshseal_mesh_positions_f64(h, reinterpret_cast<double*>(out.data()), out.size());
+             ? meshseal_mesh_positions_f32(h, reinterpret_cast<float*>(out.data()), out.size(), nullptr)
+             : meshseal_mesh_positions_f64(h, reinterpret_cast<double*>(out.data()), out.size(), nullptr);
     EXPECT(rc == MESHSEAL_OK, "%s: positions: %s", what, meshseal_last_error_message());
     mv::copy_positions(h.get(), copy, map);
     size_t back = 0, moved = 0;
@@ -329,7 +329,7 @@ static void deleted_elements(const M& original, const mv::Keys& keys) {
         mv::IndexMap map;
         mv::MeshHandle h = mv::to_meshseal(m, map);
         std::vector<uint32_t> tri(idx.size());
-        EXPECT(meshseal_mesh_triangles(h, tri.data(), tri.size()) == MESHSEAL_OK && tri == idx &&
+        EXPECT(meshseal_mesh_triangles(h, tri.data(), tri.size(), nullptr) == MESHSEAL_OK && tri == idx &&
                    map.to_mesh.size() == nv && map.live_faces == nf,
                "the index map does not give the compact mesh");
         for (size_t i = 0; i < nv; ++i) EXPECT(map.to_mesh[i] == live_slot[i], "map of vertex %zu", i);

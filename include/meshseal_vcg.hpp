@@ -188,6 +188,7 @@ struct Verdict {
     meshseal_report_summary summary{};
     std::vector<uint8_t> vertex_valid;        ///< per meshseal vertex: 1 valid, 0 invalid
     std::vector<uint32_t> invalid_vertices;   ///< ascending meshseal indices
+    std::vector<uint8_t> payload;             ///< the recovered payload (summary.payload_len bytes)
     std::vector<Region> regions;
     IndexMap map;
     VertexState state(size_t meshseal_index) const {
@@ -264,9 +265,9 @@ void copy_positions(const meshseal_mesh* from, Mesh& mesh, const IndexMap& map) 
         throw Error(MESHSEAL_E_INVALID_ARGUMENT, "the index map does not match the meshes");
     std::vector<Scalar> xyz(3 * nv);
     if (std::is_same<Scalar, float>::value)
-        check(meshseal_mesh_positions_f32(from, reinterpret_cast<float*>(xyz.data()), xyz.size()));
+        check(meshseal_mesh_positions_f32(from, reinterpret_cast<float*>(xyz.data()), xyz.size(), nullptr));
     else
-        check(meshseal_mesh_positions_f64(from, reinterpret_cast<double*>(xyz.data()), xyz.size()));
+        check(meshseal_mesh_positions_f64(from, reinterpret_cast<double*>(xyz.data()), xyz.size(), nullptr));
     for (size_t i = 0; i < nv; ++i) {
         auto& p = mesh.vert[map.to_mesh[i]].P();
         p[0] = xyz[3 * i];
@@ -283,6 +284,7 @@ meshseal_seal_stats seal(Mesh& mesh, const meshseal_keys* keys, const meshseal_p
     IndexMap map;
     MeshHandle m = to_meshseal(mesh, map);
     meshseal_seal_stats stats{};
+    stats.struct_size = sizeof stats;
     check(meshseal_seal(m, keys, params, &stats));
     copy_positions(m.get(), mesh, map);
     return stats;
@@ -296,20 +298,24 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
     meshseal_report* raw = nullptr;
     check(meshseal_verify(m, keys, params, &raw));
     detail::Handle<meshseal_report, meshseal_report_free> report(raw);
+    v.summary.struct_size = sizeof v.summary;
     check(meshseal_report_get_summary(report, &v.summary));
     v.authentic = v.summary.authentic;
     v.vertex_valid.resize(v.summary.vertex_count);
-    check(meshseal_report_vertex_validity(report, v.vertex_valid.data(), v.vertex_valid.size()));
+    check(meshseal_report_vertex_validity(report, v.vertex_valid.data(), v.vertex_valid.size(), nullptr));
     v.invalid_vertices.resize(v.summary.invalid_vertex_count);
-    uint32_t dummy = 0;  // the C API wants a non-NULL buffer even for zero vertices
-    check(meshseal_report_invalid_vertices(report, v.invalid_vertices.empty() ? &dummy : v.invalid_vertices.data(),
-                                           v.invalid_vertices.size()));
+    check(meshseal_report_invalid_vertices(report, v.invalid_vertices.data(), v.invalid_vertices.size(), nullptr));
+    if (v.summary.payload_len > 0) {
+        v.payload.resize(v.summary.payload_len);
+        check(meshseal_report_payload(report, v.payload.data(), v.payload.size(), nullptr));
+    }
     for (size_t g = 0; g < v.summary.region_count; ++g) {
         meshseal_region info{};
+        info.struct_size = sizeof info;
         check(meshseal_report_region(report, g, &info));
         Region r;
         r.vertices.resize(info.vertex_count);
-        check(meshseal_report_region_vertices(report, g, r.vertices.data(), r.vertices.size()));
+        check(meshseal_report_region_vertices(report, g, r.vertices.data(), r.vertices.size(), nullptr));
         for (int k = 0; k < 3; ++k) {
             r.bbox_min[k] = info.bbox_min[k];
             r.bbox_max[k] = info.bbox_max[k];

@@ -263,7 +263,7 @@ for mode in plain sanitize; do
     [ $mode = sanitize ] && san="-DMESHSEAL_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug"
     # shellcheck disable=SC2086
     cmake -S "$repo/c_tests" -B "$b" -DMESHSEAL_OPENMESH=OFF $san -DMESHSEAL_VCGLIB="$src/vcglib" \
-        -DMESHSEAL_MESHES="$meshes" -DMESHSEAL_CARGO_TARGET_DIR="$target" >"$b.configure.log" 2>&1 ||
+        -DMESHSEAL_MESHES="$meshes" -DMESHSEAL_TEST_TARGET_DIR="$target" >"$b.configure.log" 2>&1 ||
         { cat "$b.configure.log"; die "cmake ($mode)"; }
     cmake --build "$b" --target vcg_harness -j "$jobs" >"$b.build.log" 2>&1 || { cat "$b.build.log"; die "build ($mode)"; }
     if ctest --test-dir "$b" -L vcg --output-on-failure -j "$jobs" >"$b.ctest.log" 2>&1; then

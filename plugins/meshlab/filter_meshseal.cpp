@@ -121,7 +121,20 @@ std::string json_string(const std::string& t) {
     return s + "\"";
 }
 
-const char* precision_name(int32_t p) { return p == MESHSEAL_PRECISION_F64 ? "f64" : "f32"; }
+std::string precision_name(int32_t p) {
+    if (p == MESHSEAL_PRECISION_F64) return "f64";
+    if (p > MESHSEAL_PRECISION_DIGITS_BASE) return "digits:" + std::to_string(p - MESHSEAL_PRECISION_DIGITS_BASE);
+    return "f32";
+}
+
+// The CLI's verdict names (cli/src/commands.rs, verdict_name).
+const char* verdict_name(int32_t v) {
+    switch (v) {
+        case MESHSEAL_VERDICT_AUTHENTIC: return "authentic";
+        case MESHSEAL_VERDICT_TAMPERED: return "tampered";
+        default: return "indeterminate";
+    }
+}
 
 // The report of `meshseal verify --json` (cli/src/commands.rs, report_json), same fields,
 // order and layout. Vertex indices are meshseal indices: the live vertices in order,
@@ -131,13 +144,35 @@ std::string report_json(const mv::Verdict& v, const std::string& file) {
     std::string j = "{\n";
     j += "  \"file\": " + json_string(file) + ",\n";
     j += std::string("  \"authentic\": ") + (v.authentic ? "true" : "false") + ",\n";
+    j += std::string("  \"verdict\": \"") + verdict_name(s.verdict) + "\",\n";
+    j += std::string("  \"likely_wrong_key\": ") + (s.likely_wrong_key ? "true" : "false") + ",\n";
+    if (s.has_identity) {
+        char id[32];
+        std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(s.identity));
+        j += std::string("  \"identity\": \"") + id + "\",\n";
+    } else {
+        j += "  \"identity\": null,\n";
+    }
+    if (v.payload.empty()) {
+        j += "  \"payload_hex\": null,\n";
+    } else {
+        std::string hex;
+        char b[4];
+        for (uint8_t c : v.payload) {
+            std::snprintf(b, sizeof b, "%02x", c);
+            hex += b;
+        }
+        j += "  \"payload_hex\": \"" + hex + "\",\n";
+    }
+    j += std::string("  \"payload_damaged\": ") + (s.payload_damaged ? "true" : "false") + ",\n";
+    j += "  \"undecidable_edge_count\": " + std::to_string(s.undecidable_edge_count) + ",\n";
     j += "  \"vertex_count\": " + std::to_string(s.vertex_count) + ",\n";
     j += "  \"invalid_vertex_count\": " + std::to_string(s.invalid_vertex_count) + ",\n";
     j += "  \"coarse_edge_count\": " + std::to_string(s.coarse_edge_count) + ",\n";
     j += "  \"invalid_edge_count\": " + std::to_string(s.invalid_edge_count) + ",\n";
     j += "  \"edges_needing_tolerance\": " + std::to_string(s.edges_needing_tolerance) + ",\n";
     j += "  \"primitives\": " + std::to_string(s.primitives) + ",\n";
-    j += std::string("  \"precision\": \"") + precision_name(s.precision) + "\",\n";
+    j += "  \"precision\": \"" + precision_name(s.precision) + "\",\n";
     j += "  \"invalid_vertices\": [";
     for (size_t i = 0; i < v.invalid_vertices.size(); ++i) j += (i ? ", " : "") + std::to_string(v.invalid_vertices[i]);
     j += "],\n  \"regions\": [";
@@ -309,7 +344,7 @@ bool FilterMeshsealPlugin::generateKey(const RichParameterList& par) {
     if (path.isEmpty()) return fail("no key file given (parameter KeyFile)");
     mv::Keys keys = mv::Keys::generate();
     char hex[66];
-    mv::check(meshseal_keys_export_hex(keys, hex, 65));
+    mv::check(meshseal_keys_export_hex(keys, hex, 65, nullptr));
     hex[64] = '\n';
     const QByteArray name = QFile::encodeName(path);
     int fd = ::open(name.constData(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
@@ -360,7 +395,7 @@ bool FilterMeshsealPlugin::seal(MeshDocument& md, const RichParameterList& par, 
         qUtf8Printable(m->label()), st.edges_sealed, st.edges_resealed, st.edges_with_phi, st.tie_broken_components);
     Log("meshseal: displacement over the bounding-box diagonal (%g): max %.3e, rms %.3e, mean %.3e", st.diagonal,
         st.max_displacement, st.rms_displacement, st.mean_displacement);
-    Log("meshseal: precision %s, %d primitives, steps theta %g deg, r %g, phi %g deg", precision_name(st.precision),
+    Log("meshseal: precision %s, %d primitives, steps theta %g deg, r %g, phi %g deg", precision_name(st.precision).c_str(),
         st.primitives, st.step_theta_deg, st.step_r, st.step_phi_deg);
     progress(cb, 100, "meshseal: sealed");
     return true;
@@ -381,16 +416,22 @@ bool FilterMeshsealPlugin::verify(MeshDocument& md, const RichParameterList& par
     mv::mark(m->cm, v);
     m->cm.svn = int(v.invalid_vertices.size());
     const meshseal_report_summary& s = v.summary;
-    if (v.authentic)
+    if (s.verdict == MESHSEAL_VERDICT_INDETERMINATE)
+        Log("meshseal: %s is INDETERMINATE: no edge invalid, %zu of %zu coarse edges undecidable at the stored "
+            "precision (not authentic; %zu vertices marked invalid, fail closed)",
+            qUtf8Printable(m->label()), s.undecidable_edge_count, s.coarse_edge_count, s.invalid_vertex_count);
+    else if (v.authentic)
         Log("meshseal: %s is AUTHENTIC: all %zu vertices valid (%zu coarse edges, %zu valid within the %s rounding "
             "tolerance)",
             qUtf8Printable(m->label()), s.vertex_count, s.coarse_edge_count, s.edges_needing_tolerance,
-            precision_name(s.precision));
+            precision_name(s.precision).c_str());
     else
         Log("meshseal: %s is TAMPERED: %zu of %zu vertices invalid (red, selected), %zu of %zu coarse edges, in %zu "
             "region(s)",
             qUtf8Printable(m->label()), s.invalid_vertex_count, s.vertex_count, s.invalid_edge_count,
             s.coarse_edge_count, s.region_count);
+    if (s.likely_wrong_key) Log("meshseal: most edges fail with no spatial structure: likely the wrong key or settings");
+    if (s.has_identity) Log("meshseal: seal identity %016llx", static_cast<unsigned long long>(s.identity));
     const size_t shown = 10;
     for (size_t g = 0; g < v.regions.size() && g < shown; ++g) {
         const mv::Region& r = v.regions[g];
