@@ -1,13 +1,14 @@
 # C and C++ tests of the meshseal C ABI.
 #
 #   cmake -S c_tests -B build/c_tests [-DMESHSEAL_SANITIZE=ON] [-DMESHSEAL_MESHES=/path/to/meshes]
+#         [-DMESHSEAL_VCGLIB=/path/to/vcglib]   (builds the vcglib harness, label `vcg`)
 #   cmake --build build/c_tests && ctest --test-dir build/c_tests --output-on-failure
 #
 # The library comes from the repository's top-level CMakeLists.txt
 # (add_subdirectory: cargo builds it, with the cargo feature test-panic that the
 # panic-boundary tests need, into <MESHSEAL_CARGO_TARGET_DIR>/test-panic so that
 # the production build in the target directory is never replaced by it).
-# Labels: `c`, `openmesh`, `valgrind` (the C tests under valgrind memcheck;
+# Labels: `c`, `openmesh`, `vcg`, `valgrind` (the C tests under valgrind memcheck;
 # only without sanitizers): e.g. `ctest -L valgrind` or `ctest -LE valgrind`.
 cmake_minimum_required(VERSION 3.16)
 project(meshseal_c_tests LANGUAGES C CXX)
@@ -150,4 +151,34 @@ if(MESHSEAL_OPENMESH)
     set_tests_properties(openmesh_shared_meshes PROPERTIES LABELS "openmesh" SKIP_RETURN_CODE 77
                          ENVIRONMENT "${_san_env}")
   endif()
+endif()
+
+# ---- the vcglib harness (include/meshseal_vcg.hpp), when a vcglib source tree is given:
+# -DMESHSEAL_VCGLIB=/path/to/vcglib (plugins/meshlab/make-prefix.sh fetches MeshLab's).
+set(MESHSEAL_VCGLIB "" CACHE PATH "vcglib source tree; builds the vcglib harness when set")
+if(MESHSEAL_VCGLIB)
+  if(NOT EXISTS "${MESHSEAL_VCGLIB}/vcg/complex/complex.h")
+    message(FATAL_ERROR "MESHSEAL_VCGLIB=${MESHSEAL_VCGLIB} is not a vcglib source tree")
+  endif()
+  find_path(MESHSEAL_EIGEN3 Eigen/Core PATH_SUFFIXES eigen3 HINTS "${MESHSEAL_VCGLIB}/eigenlib")
+  if(NOT MESHSEAL_EIGEN3)
+    message(FATAL_ERROR "vcglib needs Eigen (apt-get install libeigen3-dev)")
+  endif()
+  add_executable(vcg_harness vcg_harness.cpp "${MESHSEAL_VCGLIB}/wrap/ply/plylib.cpp")
+  set_source_files_properties("${MESHSEAL_VCGLIB}/wrap/ply/plylib.cpp" PROPERTIES COMPILE_OPTIONS "-w")
+  target_include_directories(vcg_harness PRIVATE "${MESHSEAL_REPO}/include" "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_include_directories(vcg_harness SYSTEM PRIVATE "${MESHSEAL_VCGLIB}" "${MESHSEAL_EIGEN3}")
+  target_compile_options(vcg_harness PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${_warn_cxx}>)
+  target_link_libraries(vcg_harness PRIVATE meshseal::meshseal)
+  meshseal_test_target(vcg_harness)
+  set(_vcg_out "${CMAKE_BINARY_DIR}/vcg_out")
+  file(MAKE_DIRECTORY "${_vcg_out}")
+  add_test(NAME vcg_synthetic COMMAND vcg_harness "${_vcg_out}" --synthetic)
+  set_tests_properties(vcg_synthetic PROPERTIES LABELS "vcg" ENVIRONMENT "${_san_env}" TIMEOUT 300)
+  foreach(_m wtt_cut_ico_645 wtt_bunny_16386 wtt_torus_192)
+    if(EXISTS "${MESHSEAL_MESHES}/${_m}.off")
+      add_test(NAME vcg_${_m} COMMAND vcg_harness "${_vcg_out}" "${MESHSEAL_MESHES}/${_m}.off")
+      set_tests_properties(vcg_${_m} PROPERTIES LABELS "vcg" ENVIRONMENT "${_san_env}" TIMEOUT 300)
+    endif()
+  endforeach()
 endif()
