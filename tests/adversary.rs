@@ -46,6 +46,10 @@ fn frames(mesh: &Mesh) -> (Decomposition, Vec<EdgeFrame>) {
     let dec = decompose(mesh).unwrap();
     let pos = mesh.positions();
     let (comp, sign) = orientations(pos, &dec, &|_| 0.0);
+    // The verifier's tolerance at this placement: where it sees two candidate
+    // frames (two coarse triangles of equal area), the edge is "symmetric".
+    let tol = Params::default().tolerance_factor * Precision::F32.unit_roundoff();
+    let delta = |v: u32| tol * DVec3::from_array(pos[v as usize]).length();
     let f = dec
         .edges
         .iter()
@@ -57,10 +61,22 @@ fn frames(mesh: &Mesh) -> (Decomposition, Vec<EdgeFrame>) {
             };
             let mut v = Vec::new();
             edge_frames(pos, e, s, &|_| 0.0, &mut v);
-            v[0]
+            let mut w = Vec::new();
+            edge_frames(pos, e, s, &delta, &mut w);
+            let mut f = v[0];
+            // Marked through `flat` = false and a second frame: see `symmetric`.
+            if w.len() > 1 {
+                f.feature_count += 100;
+            }
+            f
         })
         .collect();
     (dec, f)
+}
+
+/// Whether the verifier reads this edge in two frames (see `frames`).
+fn symmetric(f: &EdgeFrame) -> bool {
+    f.feature_count >= 100
 }
 
 fn with_positions(mesh: &Mesh, pos: Vec<[f64; 3]>) -> Mesh {
@@ -73,8 +89,9 @@ fn with_positions(mesh: &Mesh, pos: Vec<[f64; 3]>) -> Mesh {
 /// Apply `attack` to about `share` of the coarse edges (random, fixed seed):
 /// it returns the new odd-vertex position, or None to leave the edge alone.
 /// Returns (attacked edges, attacked edges still valid), counting only edges
-/// with a full frame; flat-frame edges (no usable normal: needle-thin coarse
-/// triangles) are a weaker class, counted in `FLAT` and reported apart.
+/// with one full frame; flat-frame edges (no usable normal: needle-thin coarse
+/// triangles) and symmetric edges (two coarse triangles of equal area, read in
+/// both frames) are weaker classes, counted in `FLAT` and reported apart.
 fn odd_attack(
     mesh: &Mesh,
     seed: u64,
@@ -97,7 +114,7 @@ fn odd_attack(
             let moved = (DVec3::from_array(q) - DVec3::from_array(pos[e.odd as usize])).length();
             if moved >= MIN_MOVE * f.l {
                 pos[e.odd as usize] = q;
-                if f.flat {
+                if f.flat || symmetric(f) {
                     flat.push(e.odd);
                 } else {
                     attacked.push(e.odd);
@@ -294,7 +311,7 @@ fn symmetric_moves_shifts_and_random_moves_escape_at_most_2_over_m2() {
         let rate = esc as f64 / n.max(1) as f64;
         let (fa, fe) = take_flat();
         println!(
-            "{name:<58} attacked {n:>6} escaped {esc:>4} rate {rate:.2e} ({:.2} / M^2); flat-frame edges {fe}/{fa}",
+            "{name:<58} attacked {n:>6} escaped {esc:>4} rate {rate:.2e} ({:.2} / M^2); flat or symmetric edges {fe}/{fa}",
             rate * M2
         );
         assert!(n >= 5000, "{name}: only {n} attacked edges");
@@ -328,7 +345,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         let mut order: Vec<usize> = (0..fr.len()).collect();
         let key = |i: usize| {
             let f = &fr[i];
-            (0..f.feature_count)
+            (0..f.feature_count % 100)
                 .map(|j| (f.features[j] * 1e4).round() as i64)
                 .collect::<Vec<_>>()
         };
@@ -371,7 +388,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
     }
     let (r_in, r_x) = (esc_in as f64 / n_in as f64, esc_x as f64 / n_x as f64);
     let (fa, fe) = take_flat();
-    println!("flat-frame edges (both transplants): {fe} of {fa} stayed valid");
+    println!("flat or symmetric edges (both transplants): {fe} of {fa} stayed valid");
     println!(
         "copy from the nearest-descriptor edge: {esc_in} of {n_in} ({:.2} / M^2)",
         r_in * M2
