@@ -44,8 +44,6 @@ struct Candidates {
     list: Vec<Candidate>,
     /// Too many combinations: undecidable.
     overflow: Vec<bool>,
-    /// Edges with two candidate frames.
-    symmetric: usize,
 }
 
 impl Candidates {
@@ -157,7 +155,6 @@ fn candidates(
         start,
         list,
         overflow,
-        symmetric: frames.symmetric,
     }
 }
 
