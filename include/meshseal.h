@@ -267,6 +267,21 @@
 #define MESHSEAL_VERDICT_INDETERMINATE 2
 
 /**
+ * A vertex (or coarse edge) decided valid.
+ */
+#define MESHSEAL_STATE_VALID 0
+
+/**
+ * Decided invalid: tampering.
+ */
+#define MESHSEAL_STATE_INVALID 1
+
+/**
+ * Undecidable: the stored precision cannot carry the seal there (not valid).
+ */
+#define MESHSEAL_STATE_UNDECIDABLE 2
+
+/**
  * A 32-byte secret owned by the library (opaque). Immutable after creation,
  * so one key set may be shared by any number of threads. The secret is wiped
  * from memory when the handle is freed with meshseal_keys_free().
@@ -1270,6 +1285,23 @@ int32_t meshseal_report_payload(const struct meshseal_report *report,
                                 uint8_t *buf,
                                 size_t capacity,
                                 size_t *needed);
+
+/**
+ * Per-vertex state, in the mesh's vertex order: ::MESHSEAL_STATE_VALID,
+ * ::MESHSEAL_STATE_INVALID or ::MESHSEAL_STATE_UNDECIDABLE. Only a mesh whose
+ * every vertex is valid (and whose verdict is AUTHENTIC) is authentic.
+ *
+ * @param report   a live report handle. Not NULL.
+ * @param states   caller buffer of @p capacity bytes; receives vertex_count bytes. May be NULL
+ *                 when @p capacity is 0 (a size query).
+ * @param capacity size of @p states.
+ * @param needed   if not NULL, receives the summary's vertex_count.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ */
+int32_t meshseal_report_vertex_states(const struct meshseal_report *report,
+                                      uint8_t *states,
+                                      size_t capacity,
+                                      size_t *needed);
 
 /**
  * Per-vertex validity, in the mesh's vertex order: 1 valid, 0 invalid.

@@ -154,10 +154,9 @@ struct IndexMap {
 
 /** The state a verdict gives a vertex. */
 enum class VertexState : int {
-    valid = 0,
-    invalid = 1,
-    // One more state (e.g. "undecidable") is one enumerator here, one row in
-    // style() and one case in Verdict::state().
+    valid = MESHSEAL_STATE_VALID,
+    invalid = MESHSEAL_STATE_INVALID,
+    undecidable = MESHSEAL_STATE_UNDECIDABLE,  ///< the stored precision cannot carry the seal here
 };
 
 /** How a state is shown: vertex colour, vertex quality, selected or not. */
@@ -171,6 +170,7 @@ inline Style style(VertexState s) {
     switch (s) {
         case VertexState::valid: return {vcg::Color4b(vcg::Color4b::White), 1.0f, false};
         case VertexState::invalid: return {vcg::Color4b(vcg::Color4b::Red), 0.0f, true};
+        case VertexState::undecidable: return {vcg::Color4b(240, 200, 40, 255), 0.5f, true};
     }
     return {vcg::Color4b(vcg::Color4b::Red), 0.0f, true};
 }
@@ -187,12 +187,13 @@ struct Verdict {
     bool authentic = false;
     meshseal_report_summary summary{};
     std::vector<uint8_t> vertex_valid;        ///< per meshseal vertex: 1 valid, 0 invalid
+    std::vector<uint8_t> vertex_state;        ///< per meshseal vertex: MESHSEAL_STATE_*
     std::vector<uint32_t> invalid_vertices;   ///< ascending meshseal indices
     std::vector<uint8_t> payload;             ///< the recovered payload (summary.payload_len bytes)
     std::vector<Region> regions;
     IndexMap map;
     VertexState state(size_t meshseal_index) const {
-        return vertex_valid[meshseal_index] ? VertexState::valid : VertexState::invalid;
+        return static_cast<VertexState>(vertex_state[meshseal_index]);
     }
 };
 
@@ -303,6 +304,8 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
     v.authentic = v.summary.authentic;
     v.vertex_valid.resize(v.summary.vertex_count);
     check(meshseal_report_vertex_validity(report, v.vertex_valid.data(), v.vertex_valid.size(), nullptr));
+    v.vertex_state.resize(v.summary.vertex_count);
+    check(meshseal_report_vertex_states(report, v.vertex_state.data(), v.vertex_state.size(), nullptr));
     v.invalid_vertices.resize(v.summary.invalid_vertex_count);
     check(meshseal_report_invalid_vertices(report, v.invalid_vertices.data(), v.invalid_vertices.size(), nullptr));
     if (v.summary.payload_len > 0) {

@@ -305,8 +305,19 @@ mod tests {
         let m = Mesh::from_flat_f64(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0], &[0, 1, 2])
             .unwrap();
         assert_eq!(m.effective_precision(), Precision::F32);
+        // Short decimals read like text (the fewest digits from 6 up).
         let m = Mesh::from_flat_f64(&[0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0], &[0, 1, 2])
             .unwrap();
+        assert_eq!(m.effective_precision(), Precision::Digits(6));
+        let m = Mesh::from_flat_f64(
+            &[0.1234567, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            &[0, 1, 2],
+        )
+        .unwrap();
+        assert_eq!(m.effective_precision(), Precision::Digits(7));
+        let x = 0.1 + f64::EPSILON;
+        let m =
+            Mesh::from_flat_f64(&[x, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0], &[0, 1, 2]).unwrap();
         assert_eq!(m.effective_precision(), Precision::F64);
         assert!(Mesh::from_flat_f32(&[0.0; 8], &[0, 1, 2]).is_err());
     }

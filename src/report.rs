@@ -120,16 +120,31 @@ impl Report {
     pub fn coarse_edge_count(&self) -> usize {
         self.edge_valid.len()
     }
+    /// Vertices decided invalid (undecidable ones are not counted).
     pub fn invalid_vertex_count(&self) -> usize {
-        self.vertex_valid.iter().filter(|v| !**v).count()
+        self.vertex_state
+            .iter()
+            .filter(|&&s| s == EdgeState::Invalid)
+            .count()
     }
+    /// Coarse edges decided invalid.
     pub fn invalid_edge_count(&self) -> usize {
-        self.edge_valid.iter().filter(|v| !**v).count()
+        self.edge_state
+            .iter()
+            .filter(|&&s| s == EdgeState::Invalid)
+            .count()
     }
-    /// Invalid vertex indices, ascending.
+    /// Vertices decided invalid, ascending.
     pub fn invalid_vertices(&self) -> Vec<u32> {
-        (0..self.vertex_valid.len() as u32)
-            .filter(|&v| !self.vertex_valid[v as usize])
+        self.vertices_in(EdgeState::Invalid)
+    }
+    /// Undecidable vertices, ascending.
+    pub fn undecidable_vertices(&self) -> Vec<u32> {
+        self.vertices_in(EdgeState::Undecidable)
+    }
+    fn vertices_in(&self, state: EdgeState) -> Vec<u32> {
+        (0..self.vertex_state.len() as u32)
+            .filter(|&v| self.vertex_state[v as usize] == state)
             .collect()
     }
 }

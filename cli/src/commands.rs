@@ -330,8 +330,9 @@ pub fn report_json(r: &Report, file: &str) -> Json {
             ])
         })
         .collect();
-    let undecidable_vertices = (0..r.vertex_count() as u32)
-        .filter(|&v| r.vertex_state[v as usize] == EdgeState::Undecidable)
+    let undecidable_vertices = r
+        .undecidable_vertices()
+        .into_iter()
         .map(|v| Json::Int(v as i64))
         .collect();
     let structure = r

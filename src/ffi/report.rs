@@ -197,6 +197,47 @@ pub unsafe extern "C" fn meshseal_report_payload(
     })
 }
 
+/// A vertex (or coarse edge) decided valid.
+pub const MESHSEAL_STATE_VALID: u8 = 0;
+/// Decided invalid: tampering.
+pub const MESHSEAL_STATE_INVALID: u8 = 1;
+/// Undecidable: the stored precision cannot carry the seal there (not valid).
+pub const MESHSEAL_STATE_UNDECIDABLE: u8 = 2;
+
+/// Per-vertex state, in the mesh's vertex order: ::MESHSEAL_STATE_VALID,
+/// ::MESHSEAL_STATE_INVALID or ::MESHSEAL_STATE_UNDECIDABLE. Only a mesh whose
+/// every vertex is valid (and whose verdict is AUTHENTIC) is authentic.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param states   caller buffer of @p capacity bytes; receives vertex_count bytes. May be NULL
+///                 when @p capacity is 0 (a size query).
+/// @param capacity size of @p states.
+/// @param needed   if not NULL, receives the summary's vertex_count.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_vertex_states(
+    report: *const meshseal_report,
+    states: *mut u8,
+    capacity: usize,
+    needed: *mut usize,
+) -> i32 {
+    guard(|| {
+        let r = with(report)?;
+        copy_out(
+            states,
+            capacity,
+            r.vertex_state.len(),
+            needed,
+            "states",
+            r.vertex_state.iter().map(|s| match s {
+                crate::EdgeState::Valid => MESHSEAL_STATE_VALID,
+                crate::EdgeState::Invalid => MESHSEAL_STATE_INVALID,
+                crate::EdgeState::Undecidable => MESHSEAL_STATE_UNDECIDABLE,
+            }),
+        )
+    })
+}
+
 /// Per-vertex validity, in the mesh's vertex order: 1 valid, 0 invalid.
 ///
 /// @param report   a live report handle. Not NULL.
