@@ -260,11 +260,11 @@ fn attack_classes() -> Vec<(&'static str, Attack)> {
             }),
         ),
         (
-            "scale c by a public ratio (r one paper step)",
+            "scale c by a public ratio (r three paper steps)",
             Box::new(move |m, e, f, _| {
                 let c = coefficient(f, m, e);
                 let r = c.length() / f.l;
-                Some(f.mid + c * ((r + Params::paper().step_r) / r))
+                Some(f.mid + c * ((r + 3.0 * Params::paper().step_r) / r))
             }),
         ),
         (

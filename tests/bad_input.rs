@@ -85,13 +85,25 @@ fn through_all_entry_points(
     seen: &mut BTreeSet<i32>,
 ) {
     let d = expect_err(decompose(mesh), code, fragments, seen);
-    let v = expect_err(
-        verify(mesh, &keys(), &Params::default()),
-        code,
-        fragments,
-        seen,
-    );
-    assert_eq!(d, v);
+    match code {
+        // A manifold, consistently oriented mesh always gets a report: broken
+        // subdivision connectivity is tampering, located with its reason.
+        ErrorCode::NotSemiRegular | ErrorCode::ZeroLengthCoarseEdge => {
+            let r = verify(mesh, &keys(), &Params::default())
+                .expect("a manifold mesh gets a report, not an error");
+            assert_eq!(r.verdict, Verdict::Tampered);
+            assert!(r.regions.iter().any(|g| g.damage.is_some()));
+        }
+        _ => {
+            let v = expect_err(
+                verify(mesh, &keys(), &Params::default()),
+                code,
+                fragments,
+                seen,
+            );
+            assert_eq!(d, v);
+        }
+    }
     let mut m = mesh.clone();
     let s = expect_err(
         seal(&mut m, &keys(), &Params::default()),
@@ -639,8 +651,8 @@ fn hostile_coordinates_in_verify_answer() {
     let mut q = vec![[1.0, 2.0, 3.0]; sealed.vertex_count()];
     q[0] = [0.0, 0.0, 0.0];
     let m = f64_mesh(q, sealed.triangles().to_vec());
-    let e = verify(&m, &keys(), &Params::default()).unwrap_err();
-    assert_eq!(e.code(), ErrorCode::ZeroLengthCoarseEdge);
+    let r = verify(&m, &keys(), &Params::default()).unwrap();
+    assert!(!r.authentic);
 }
 
 /// Run `f` on its own thread; None if it has not returned within `limit`

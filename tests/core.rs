@@ -94,10 +94,20 @@ fn wrong_key_or_unsealed_mesh_is_not_authentic() {
     let mut m = mesh.clone();
     seal(&mut m, &key(), &p).unwrap();
     let other = KeySet::from_secret([9; 32]);
+    // Nothing decodes under another key: never authentic, and almost no edge
+    // decided valid (invalid, or undecidable where the boxes are not read).
     let r = verify(&m, &other, &p).unwrap();
-    assert!(r.invalid_edge_count() > r.coarse_edge_count() * 9 / 10);
+    let valid = r.edge_valid.iter().filter(|&&v| v).count();
+    assert!(
+        !r.authentic && valid * 10 < r.coarse_edge_count(),
+        "{valid} valid"
+    );
     let r = verify(&mesh, &key(), &p).unwrap();
-    assert!(r.invalid_edge_count() > r.coarse_edge_count() * 9 / 10);
+    let valid = r.edge_valid.iter().filter(|&&v| v).count();
+    assert!(
+        !r.authentic && valid * 10 < r.coarse_edge_count(),
+        "{valid} valid"
+    );
 }
 
 /// The decomposition of a shuffled mesh, mapped back through the permutation.

@@ -95,7 +95,19 @@ fn each_mesh_error_exits_2_naming_file_and_problem() {
             "{name}: a failed seal wrote {}",
             out.display()
         );
-        fails(&["verify", "--key", s(&key), s(&path)], want);
+        if *name == "tet.off" {
+            // A manifold mesh that is not semi-regular gets a report: tampered,
+            // the broken connectivity located (exit 1).
+            let r = run(&["verify", "--key", s(&key), s(&path)]);
+            assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
+            assert!(
+                r.stdout.contains("subdivision connectivity is broken"),
+                "{}",
+                r.stdout
+            );
+        } else {
+            fails(&["verify", "--key", s(&key), s(&path)], want);
+        }
     }
     let line = fails(
         &[

@@ -250,8 +250,10 @@ fn every_format_and_precision_round_trips_through_seal_and_verify() {
     let key = key_file(&d);
     let input = d.join("sphere.off");
     write_off(&input, &meshseal::shapes::icosphere(3, 0.05, 5));
-    // The unsealed mesh does not verify.
-    assert_eq!(run(&["verify", "--key", s(&key), s(&input)]).code, 1);
+    // The unsealed mesh does not verify: tampered (1), or indeterminate (3)
+    // where its tolerance boxes cannot be read at any level it could carry.
+    let unsealed = run(&["verify", "--key", s(&key), s(&input)]).code;
+    assert!(unsealed == 1 || unsealed == 3, "exit {unsealed}");
     for precision in ["f32", "f64"] {
         for ext in ["off", "obj", "ply"] {
             let out = d.join(format!("sealed-{precision}.{ext}"));
