@@ -83,30 +83,7 @@ pub fn normalization_length(
     let d_e = da + db;
     match params.normalization {
         Normalization::EdgeLength => (len_e, d_e),
-        Normalization::LocalMean => {
-            let mut lens = [0.0f64; 5];
-            let mut errs = [0.0f64; 5];
-            lens[0] = len_e;
-            errs[0] = d_e;
-            let mut n = 1;
-            for &o in edge.opp.iter().filter(|&&o| o != NONE) {
-                let po = v3(pos[o as usize]);
-                let dx = delta(o);
-                lens[n] = (po - pa).length();
-                errs[n] = dx + da;
-                lens[n + 1] = (po - pb).length();
-                errs[n + 1] = dx + db;
-                n += 2;
-            }
-            // Sorted sums: the float result does not depend on which triangle came first.
-            let (ls, es) = (&mut lens[..n], &mut errs[..n]);
-            ls.sort_unstable_by(f64::total_cmp);
-            es.sort_unstable_by(f64::total_cmp);
-            (
-                ls.iter().sum::<f64>() / n as f64,
-                es.iter().sum::<f64>() / n as f64,
-            )
-        }
+        Normalization::LocalMean => crate::frame::local_length(pos, edge, delta),
     }
 }
 

@@ -297,32 +297,8 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
     let delta = |v: u32| factor * v3(pos[v as usize]).length();
     let book = KeyedBook::new(keys, params);
 
-    let mut best = judge_decomposition(pos, &dec, &book, params, &delta);
-    let mut dec = dec;
-    if !dec.alternatives.is_empty() {
-        // Tie rule with the key: per ambiguous component, the labeling under
-        // which the most edges are valid.
-        let mut choice = vec![0usize; dec.alternatives.len()];
-        for i in 0..choice.len() {
-            let mut pick = 0;
-            for o in 1..dec.alternatives[i].options.len() {
-                choice[i] = o;
-                let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
-                    continue;
-                };
-                let r = judge_decomposition(pos, &d, &book, params, &delta);
-                if r.valid() > best.valid() {
-                    best = r;
-                    pick = o;
-                }
-            }
-            choice[i] = pick;
-        }
-        if choice.iter().any(|&c| c != 0) {
-            dec = dec.with_choice(pos, mesh.triangles(), &topo, &choice)?;
-            best = judge_decomposition(pos, &dec, &book, params, &delta);
-        }
-    }
+    let judge = |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta);
+    let (dec, best) = super::tie_rule(dec, mesh, &topo, judge, Outcome::valid)?;
     Ok(report(mesh, dec, best, precision, params))
 }
 

@@ -25,6 +25,47 @@ pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     }
 }
 
+/// The tie rule with the key: for each component with several valid
+/// labelings (a regular torus), the labeling under which the most coarse edges
+/// are valid, one component at a time (they are independent). `judge` judges
+/// a whole decomposition; `valid` counts its valid edges. Returns the chosen
+/// decomposition and its judgement.
+pub(crate) fn tie_rule<R>(
+    dec: crate::subdivision::Decomposition,
+    mesh: &Mesh,
+    topo: &crate::topology::Topology,
+    judge: impl Fn(&crate::subdivision::Decomposition) -> R,
+    valid: impl Fn(&R) -> usize,
+) -> Result<(crate::subdivision::Decomposition, R)> {
+    let mut best = judge(&dec);
+    if dec.alternatives.is_empty() {
+        return Ok((dec, best));
+    }
+    let (pos, tris) = (mesh.positions(), mesh.triangles());
+    let mut choice = vec![0usize; dec.alternatives.len()];
+    for i in 0..choice.len() {
+        let mut pick = 0;
+        for o in 1..dec.alternatives[i].options.len() {
+            choice[i] = o;
+            let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
+                continue;
+            };
+            let r = judge(&d);
+            if valid(&r) > valid(&best) {
+                best = r;
+                pick = o;
+            }
+        }
+        choice[i] = pick;
+    }
+    if choice.iter().all(|&c| c == 0) {
+        return Ok((dec, best));
+    }
+    let dec = dec.with_choice(pos, tris, topo, &choice)?;
+    let best = judge(&dec);
+    Ok((dec, best))
+}
+
 /// Vertex states from edge states (the paper's dilation rule, three-valued).
 pub(crate) fn vertex_states(n: usize, edges: &[CoarseEdge], state: &[EdgeState]) -> Vec<EdgeState> {
     let mut out = vec![EdgeState::Valid; n];

@@ -31,7 +31,7 @@ const MAX_BINS: usize = 64;
 /// Verify with the paper's code book (parameters already checked).
 pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
-    let mut dec = decompose_with(mesh, &topo)?;
+    let dec = decompose_with(mesh, &topo)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = if params.precision_aware {
@@ -69,32 +69,10 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
         best
     };
 
-    let (mut level, mut result) = level_of(&dec);
-    if !dec.alternatives.is_empty() {
-        // Tie rule with the key: per ambiguous component, the labeling under which
-        // the most edges are valid (components are independent, so one at a time).
-        let mut choice = vec![0usize; dec.alternatives.len()];
-        for i in 0..choice.len() {
-            let mut best = 0;
-            for o in 1..dec.alternatives[i].options.len() {
-                choice[i] = o;
-                let Ok(d) = dec.with_choice(pos, mesh.triangles(), &topo, &choice) else {
-                    continue;
-                };
-                let (k, r) = level_of(&d);
-                if r.valid_count() > result.valid_count() {
-                    result = r;
-                    best = o;
-                    level = k;
-                }
-            }
-            choice[i] = best;
-        }
-        if choice.iter().any(|&c| c != 0) {
-            dec = dec.with_choice(pos, mesh.triangles(), &topo, &choice)?;
-            (level, result) = level_of(&dec);
-        }
-    }
+    let (dec, (level, result)) =
+        super::tie_rule(dec, mesh, &topo, level_of, |r: &(u32, EdgeResults)| {
+            r.1.valid_count()
+        })?;
     Ok(build_report(
         mesh,
         dec,
