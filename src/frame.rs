@@ -73,6 +73,10 @@ pub struct EdgeFrame {
     /// direction of c's part orthogonal to e; u = (c.e, |c_perp|, FLAT_Z).
     /// Turning c about e is not seen on such an edge (counted in reports).
     pub flat: bool,
+    /// The reading the seal makes at these exact positions (the strictly larger
+    /// triangle, or the first on an exact tie; the flat reading when both are
+    /// possible): the one whose cell value votes for the header.
+    pub primary: bool,
 }
 
 /// The third coordinate of a flat frame (a constant away from every frame plane).
@@ -377,6 +381,7 @@ pub fn edge_frames(
                 feature_err,
                 feature_count: count,
                 flat,
+                primary: false,
             });
         };
     // Flat when the normal of the frame's triangle is ill-conditioned (its
@@ -392,25 +397,38 @@ pub fn edge_frames(
             &[false, true]
         }
     };
+    let first = out.len();
+    // Which main triangle the seal (no tolerance) takes.
+    let main_is_t0 = t1.as_ref().map_or(true, |t1| t0.area >= t1.area);
+    let mut primary_of: Vec<bool> = Vec::with_capacity(4);
     match (&t1, &u1) {
         (Some(t1), Some(u1)) => {
             let tie = (t0.area - t1.area).abs() <= t0.area_err + t1.area_err;
             if tie || t0.area > t1.area {
-                for &flat in flats_of(&u0) {
+                let flats = flats_of(&u0);
+                for &flat in flats {
                     push(&t0, Some(t1), &u0, flat, out);
+                    primary_of.push(main_is_t0 && (flat || flats.len() == 1));
                 }
             }
             if tie || t1.area > t0.area {
-                for &flat in flats_of(u1) {
+                let flats = flats_of(u1);
+                for &flat in flats {
                     push(t1, Some(&t0), u1, flat, out);
+                    primary_of.push(!main_is_t0 && (flat || flats.len() == 1));
                 }
             }
         }
         _ => {
-            for &flat in flats_of(&u0) {
+            let flats = flats_of(&u0);
+            for &flat in flats {
                 push(&t0, None, &u0, flat, out);
+                primary_of.push(flat || flats.len() == 1);
             }
         }
+    }
+    for (f, p) in out[first..].iter_mut().zip(primary_of) {
+        f.primary = p;
     }
 }
 

@@ -34,8 +34,13 @@ struct Candidate {
     slot: u64,
     /// Half octaves added to the mesh's level for this edge's conditioning.
     kappa_steps: u32,
-    /// A flat frame (valid density 1/M; no vote).
+    /// A flat frame.
     flat: bool,
+    /// The exact reading (primary frame, exact scale step and descriptor key):
+    /// what the seal used when nothing moved. Only it votes, so that the other
+    /// readings' random values (identical across congruent edges) cannot
+    /// outvote the code word.
+    central: bool,
 }
 
 /// The candidates of every edge (CSR), for one orientation per component.
@@ -121,6 +126,7 @@ fn candidates(
             for (f, q, window) in
                 &frames.list[frames.start[i] as usize..frames.start[i + 1] as usize]
             {
+                let j0 = *scale_steps(*q, 0.0).start();
                 for j in scale_steps(*q, *window) {
                     keys.clear();
                     let nf = f.feature_count;
@@ -135,6 +141,15 @@ fn candidates(
                         overflow[i] = true;
                         continue;
                     }
+                    // The exact reading's key, when this is the exact frame and step.
+                    let exact = (f.primary && j == j0)
+                        .then(|| {
+                            let mut k0 = Vec::with_capacity(1);
+                            let zero = [0.0; crate::frame::FEATURES];
+                            book.desc_keys(&f.features[..nf], &zero[..nf], step, 1, &mut k0);
+                            k0.first().copied()
+                        })
+                        .flatten();
                     for &k in &keys {
                         list.push(Candidate {
                             u: f.u,
@@ -143,6 +158,7 @@ fn candidates(
                             slot: book.slot_hash(k),
                             kappa_steps: j,
                             flat: f.flat,
+                            central: exact == Some(k),
                         });
                     }
                 }
@@ -181,7 +197,7 @@ fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> 
                 continue;
             }
             for k in c.of(i) {
-                if k.flat {
+                if !k.central {
                     continue;
                 }
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
