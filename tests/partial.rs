@@ -7,7 +7,9 @@ use common::*;
 use meshseal::subdivision::{decompose_partial, decompose_parts};
 use meshseal::topology::Topology;
 use meshseal::{shapes, Decomposition, Mesh, Precision};
-use std::collections::{HashMap, HashSet};
+// Ordered maps and sets: the attacks built below must not depend on a
+// per-process hash seed (a stitched patch once differed between runs).
+use std::collections::{BTreeMap as HashMap, BTreeSet as HashSet};
 
 const NONE: u32 = u32::MAX;
 
