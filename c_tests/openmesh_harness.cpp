@@ -358,12 +358,14 @@ static int adapter(const std::string& outdir) {
     EXPECT(info.semi_regular && info.vertex_count == base.n_vertices() && info.face_count == base.n_faces(),
            "analyze of the live part: semi_regular=%d, %zu vertices, %zu faces", info.semi_regular,
            info.vertex_count, info.face_count);
-    Mesh sealed_base = base;
-    ms::seal(sealed_base, keys);
+    // Every seal draws a fresh identity, so two seals differ; what must hold is
+    // that the live part sealed with deleted elements around verifies as the
+    // same mesh without them.
     ms::seal(d, keys);
-    size_t differ = 0;
-    for (auto vh : base.vertices()) differ += d.point(Mesh::VertexHandle(live[vh.idx()])) != sealed_base.point(vh);
-    EXPECT(differ == 0, "%zu live vertices sealed differently from the same mesh without deleted elements", differ);
+    Mesh live_only = base;
+    for (auto vh : base.vertices()) live_only.set_point(vh, d.point(Mesh::VertexHandle(live[vh.idx()])));
+    EXPECT(ms::verify(live_only, keys).authentic,
+           "the live part sealed with deleted elements is not authentic without them");
     std::vector<Mesh::Point> junk_after;
     for (size_t i = 0; i < d.n_vertices(); ++i)
         if (d.status(Mesh::VertexHandle(int(i))).deleted()) junk_after.push_back(d.point(Mesh::VertexHandle(int(i))));

@@ -562,13 +562,15 @@ static void test_seal_verify(void) {
     CHECK(auth);
     FREED(meshseal_report_free(r));
 
-    /* A wrong key flags most of the mesh. */
+    /* A wrong key: nothing decodes, most of the mesh is not valid (invalid, or
+     * undecidable where the boxes cannot be read). */
     meshseal_keys *other = NULL;
     uint8_t sec[32] = {7};
     OK(meshseal_keys_from_secret(sec, 32, &other));
     OK(meshseal_verify(m32, other, p, &r));
     OK(meshseal_report_get_summary(r, &sum));
-    CHECK(!sum.authentic && sum.invalid_edge_count > sum.coarse_edge_count / 2);
+    CHECK(!sum.authentic && sum.verdict != MESHSEAL_VERDICT_AUTHENTIC && !sum.has_identity);
+    CHECK(sum.invalid_edge_count + sum.undecidable_edge_count > sum.coarse_edge_count / 2);
     FREED(meshseal_report_free(r));
     FREED(meshseal_keys_free(other));
 
@@ -730,7 +732,11 @@ static void test_seal_verify(void) {
                                                            4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1},
                              20, &bad));
     EXPECT(meshseal_seal(bad, k, p, &st), MESHSEAL_E_NOT_SEMI_REGULAR);
-    EXPECT(meshseal_verify(bad, k, p, &r), MESHSEAL_E_NOT_SEMI_REGULAR);
+    /* Verify reports on every manifold mesh: broken connectivity is tampering. */
+    OK(meshseal_verify(bad, k, p, &r));
+    OK(meshseal_report_get_summary(r, &sum));
+    CHECK(!sum.authentic && sum.verdict == MESHSEAL_VERDICT_TAMPERED && sum.region_count >= 1);
+    FREED(meshseal_report_free(r));
     FREED(meshseal_mesh_free(bad));
     /* A non-manifold edge: three triangles on edge (0, 1). */
     const double fan[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1};
@@ -802,8 +808,13 @@ static void test_seal_errors(void) {
     OK(meshseal_mesh_new_f64(far, nv, s.indices, s.face_count, &m));
     EXPECT(meshseal_seal(m, k, NULL, NULL), MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE);
     CHECK(contains(meshseal_last_error_message(), "zero length"));
-    EXPECT(meshseal_verify(m, k, NULL, &r), MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE);
-    CHECK(r == NULL);
+    /* Verify always reports on a manifold mesh: the zero-length coarse edge
+     * is located as damage, so the mesh is tampered. */
+    OK(meshseal_verify(m, k, NULL, &r));
+    bool zero_auth = true;
+    OK(meshseal_report_authentic(r, &zero_auth));
+    CHECK(!zero_auth);
+    FREED(meshseal_report_free(r));
     FREED(meshseal_mesh_free(m));
     free(far);
     free(back);
