@@ -51,9 +51,13 @@ fuzz_target!(|data: &[u8]| {
     match verify(&mesh, &keys, &buf.params) {
         Ok(r) => {
             assert_eq!(r.vertex_valid.len(), mesh.vertex_count());
-            assert_eq!(r.authentic, r.invalid_vertex_count() == 0);
+            assert_eq!(r.authentic, r.verdict == meshseal::Verdict::Authentic);
+            let not_valid = r.vertex_valid.iter().filter(|&&v| !v).count();
+            if r.authentic {
+                assert_eq!(not_valid, 0);
+            }
             let in_regions: usize = r.regions.iter().map(|g| g.vertices.len()).sum();
-            assert_eq!(in_regions, r.invalid_vertex_count());
+            assert_eq!(in_regions, not_valid);
         }
         Err(e) => check_error(&e),
     }

@@ -6,7 +6,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use meshseal::{
-    seal, shapes, verify, ErrorCode, KeySet, Normalization, Params, Precision, Primitives,
+    seal, shapes, verify, ErrorCode, KeySet, Normalization, Params, Precision, Primitives, Scheme,
+    Verdict,
 };
 use meshseal_fuzz::Reader;
 
@@ -23,6 +24,13 @@ fn pick(r: &mut Reader, lo: f64, hi: f64) -> f64 {
 fuzz_target!(|data: &[u8]| {
     let mut r = Reader::new(data);
     let p = Params {
+        scheme: if r.u8() & 1 == 0 {
+            Scheme::Keyed
+        } else {
+            Scheme::Paper
+        },
+        translation_budget: pick(&mut r, 0.0, 8.0),
+        descriptor_cells: pick(&mut r, 1.0, 64.0),
         symbols: 2 + (r.u32() % 300),
         step_theta_deg: pick(&mut r, 0.0, 90.0),
         step_r: pick(&mut r, 0.0, 1.0),
@@ -63,8 +71,22 @@ fuzz_target!(|data: &[u8]| {
     match seal(&mut sealed, &keys, &p) {
         Ok(_) => {
             let report = verify(&sealed, &keys, &p).expect("a sealed mesh verifies");
-            if p.precision_aware || p.target_precision == Precision::F64 {
-                assert!(report.authentic, "sealed mesh not authentic with {p:?}");
+            match p.scheme {
+                // The keyed seal guarantees its own output is decided valid.
+                Scheme::Keyed => {
+                    assert!(report.authentic, "sealed mesh not authentic with {p:?}");
+                }
+                // The paper's seal knows no tolerance: a tolerant verifier may
+                // find its own output undecidable (never invalid).
+                Scheme::Paper => {
+                    if p.precision_aware || p.target_precision == Precision::F64 {
+                        assert_ne!(
+                            report.verdict,
+                            Verdict::Tampered,
+                            "sealed mesh tampered with {p:?}"
+                        );
+                    }
+                }
             }
         }
         Err(e) => {
