@@ -333,10 +333,7 @@ struct Outcome {
 
 impl Outcome {
     fn valid(&self) -> usize {
-        self.state
-            .iter()
-            .filter(|&&s| s == EdgeState::Valid)
-            .count()
+        super::valid_count(&self.state)
     }
 }
 

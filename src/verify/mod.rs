@@ -84,6 +84,11 @@ pub(crate) fn vertex_states(n: usize, edges: &[CoarseEdge], state: &[EdgeState])
     out
 }
 
+/// How many edges are decided valid.
+pub(crate) fn valid_count(state: &[EdgeState]) -> usize {
+    state.iter().filter(|&&s| s == EdgeState::Valid).count()
+}
+
 /// The verdict of edge states: any invalid edge is tampering, else any
 /// undecidable one makes the mesh indeterminate.
 pub(crate) fn verdict_of(state: &[EdgeState]) -> Verdict {

@@ -94,10 +94,7 @@ struct EdgeResults {
 
 impl EdgeResults {
     fn valid_count(&self) -> usize {
-        self.state
-            .iter()
-            .filter(|&&v| v == EdgeState::Valid)
-            .count()
+        super::valid_count(&self.state)
     }
 }
 
