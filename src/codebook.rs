@@ -67,6 +67,43 @@ pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
     j(q * (1.0 - window))..=j(q * (1.0 + window))
 }
 
+/// How far (in cells) the seal may move a coefficient, and the share of a cell
+/// its box may take at the translation budget (the seal's decision margin):
+/// together they say how much an edge's box may grow while it is placed.
+pub const SEAL_REACH: f64 = 10.0;
+pub const DECIDE_SHARE: f64 = 0.85 * 0.35;
+/// Below this share of its cell left for the box after the reach, an edge's
+/// scale no longer grows (such an edge raises the level instead).
+const MIN_ROOM: f64 = 1.0 / 16.0;
+
+/// An edge's cells are at least this share of its descriptor features' error
+/// bound (so its descriptor grid, a few cells, stays clear of that bound).
+const FEATURE_SHARE: f64 = 0.5;
+
+/// The scale `q` of an edge at `level` for [`scale_steps`]: its conditioning
+/// `kappa` at its coefficient ([`crate::frame::EdgeFrame::kappa_at`]) times `scale` (its component's median coarse
+/// edge over L), over the room its box leaves once the seal has moved the
+/// coefficient by up to [`SEAL_REACH`] cells. `growth` is how fast kappa grows
+/// with |u| ([`crate::frame::EdgeFrame::kappa_growth`]). A level stands for a
+/// relative vertex error of `DECIDE_SHARE * cell_size(level) / SCALE_BASE`
+/// (over the median coarse edge); at that error the box of a coefficient moved
+/// by the reach grows by `error * scale * growth * reach * sqrt 3`, a share of
+/// a cell that does not depend on the cell. So an edge whose normal is poorly
+/// conditioned gets coarser cells of its own instead of coarsening every edge
+/// through the level, and one vertex changes only the scales of its edges.
+pub fn edge_scale(kappa: f64, growth: f64, feature_cond: f64, scale: f64, level: u32) -> f64 {
+    let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+    let room = 1.0 - error * growth * SEAL_REACH * 3f64.sqrt() / DECIDE_SHARE;
+    let room = room.max(MIN_ROOM);
+    // Where little room is left, the part of kappa that grows with |u| is
+    // damped (by room^2): there cells are large next to |u|, and a scale that
+    // followed |u| fully would change between neighbouring cells, leaving the
+    // seal no valid cell that reads its own step. Such edges' needs then raise
+    // the level a little instead.
+    let kappa = 2.0 + (kappa - 2.0) * room * room;
+    (kappa / room).max(FEATURE_SHARE * feature_cond) * scale
+}
+
 /// The relative window of [`scale_steps`] for a component of `edges` coarse edges.
 pub fn scale_window(edges: usize) -> f64 {
     (30.0 / edges.max(1) as f64).clamp(3e-3, 0.2)
@@ -219,7 +256,7 @@ pub const U_CAP: f64 = 0.9 * U_MAX;
 /// A tolerance box may meet at most this many cells; a larger one is undecidable.
 pub const MAX_BOX_CELLS: usize = 8;
 /// At most this many descriptor/frame combinations per edge; more is undecidable.
-pub const MAX_COMBOS: usize = 16;
+pub const MAX_COMBOS: usize = 32;
 
 /// How one box of possible coefficients relates to an edge's valid cells.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -38,9 +38,6 @@ use glam::DVec3;
 /// The vertex error, over L, at which `kappa` is evaluated (small: first order).
 const KAPPA_PROBE: f64 = 1e-6;
 
-/// The reference coefficient norm, over L, of `kappa`.
-const KAPPA_C: f64 = 0.1;
-
 /// Descriptor features: 5 inside, 2 on a boundary.
 pub const FEATURES: usize = 5;
 
@@ -65,6 +62,12 @@ pub struct EdgeFrame {
     /// every vertex may be off by L (first order). Similarity-invariant, so
     /// the seal and the verifier agree on it; it scales the edge's cells.
     pub kappa: f64,
+    /// The terms of `kappa` at another coefficient (see [`EdgeFrame::kappa_at`]).
+    pub kappa_axis: [f64; 3],
+    pub kappa_length: f64,
+    /// The largest error bound of the descriptor features when every vertex
+    /// is off by a small relative error, over that error (see [`crate::codebook::edge_scale`]).
+    pub feature_cond: f64,
     /// Descriptor features (angles in radians, a length ratio) and their error bounds.
     pub features: [f64; FEATURES],
     pub feature_err: [f64; FEATURES],
@@ -105,6 +108,30 @@ impl EdgeFrame {
             };
         }
         e
+    }
+
+    /// The conditioning of the coefficient `u` in this frame: the largest
+    /// half-width of its box, over L, when every vertex may be off by a small
+    /// relative error (first order), over that error. It grows with |u|
+    /// (turning a longer coefficient moves it further), so an edge's cells
+    /// follow its own coefficient instead of a reference norm, and the seal
+    /// checks it again where it places u.
+    pub fn kappa_at(&self, u: [f64; 3]) -> f64 {
+        let z = if self.flat { 0.0 } else { u[2] };
+        let norm = (u[0] * u[0] + u[1] * u[1] + z * z).sqrt();
+        let axes = if self.flat { 2 } else { 3 };
+        (0..axes)
+            .map(|k| 2.0 + norm * self.kappa_axis[k] + u[k].abs() * self.kappa_length)
+            .fold(0.0, f64::max)
+    }
+
+    /// How fast [`EdgeFrame::kappa_at`] may grow per unit of |u|.
+    pub fn kappa_growth(&self) -> f64 {
+        let axes = if self.flat { 2 } else { 3 };
+        self.kappa_axis[..axes]
+            .iter()
+            .fold(0.0f64, |a, &b| a.max(b))
+            + self.kappa_length
     }
 
     /// Coordinates of an odd-vertex position (no error bound).
@@ -243,6 +270,7 @@ pub fn edge_frames(
     let (l, dl) = local_length(pos, edge, delta);
     let l0 = local_length(pos, edge, &|_| 0.0).0;
     let unit = |_: u32| KAPPA_PROBE * l0;
+    let unit_dl = local_length(pos, edge, &unit).1;
     let t0 = triangle(pos, edge, 0, sigma, delta);
     let t1 = (edge.tris[1] != NONE).then(|| triangle(pos, edge, 1, sigma, delta));
     let u0 = triangle(pos, edge, 0, sigma, &unit);
@@ -251,139 +279,172 @@ pub fn edge_frames(
     let mid = (pa + pb) * 0.5;
     let c = v3(pos[edge.odd as usize]) - mid;
     let dc = delta(edge.odd) + 0.5 * (delta(edge.a) + delta(edge.b));
-    // `c_len`: None for the coefficient itself, Some(r) for a reference
-    // coefficient of norm r on every axis (kappa must not depend on the odd
-    // vertex, which sealing moves).
-    let box_err = |main: &Tri,
-                   dc: f64,
-                   l: f64,
-                   dl: f64,
-                   axes: &[DVec3; 3],
-                   c_len: Option<f64>,
-                   flat: bool|
-     -> [f64; 3] {
-        let elen = (main.s1.0 - main.s0.0).length();
-        let e_err = dir_err(elen, main.s0.1 + main.s1.1);
-        let axis_err = if flat {
-            [e_err, e_err, 0.0]
-        } else {
-            [e_err, main.n_err, e_err + main.n_err]
-        };
-        let l_lo = l - dl;
-        let mut err = [0.0; 3];
-        for k in 0..3 {
-            let (cl, x) = match c_len {
-                None => (c.length(), c.dot(axes[k]).abs()),
-                Some(r) => (r, r),
-            };
-            err[k] = if flat && k == 2 {
-                0.0
-            } else if l_lo > 0.0 && axis_err[k].is_finite() {
-                (dc + cl * axis_err[k].min(2.0) + x * dl / l) / l_lo
+    let box_err =
+        |main: &Tri, dc: f64, l: f64, dl: f64, axes: &[DVec3; 3], flat: bool| -> [f64; 3] {
+            let elen = (main.s1.0 - main.s0.0).length();
+            let e_err = dir_err(elen, main.s0.1 + main.s1.1);
+            let axis_err = if flat {
+                [e_err, e_err, 0.0]
             } else {
-                f64::INFINITY
+                [e_err, main.n_err, e_err + main.n_err]
             };
-        }
-        err
-    };
-    let push =
-        |main: &Tri, other: Option<&Tri>, main_u: &Tri, flat: bool, out: &mut Vec<EdgeFrame>| {
-            let ev = main.s1.0 - main.s0.0;
-            let elen = ev.length();
-            let e = if elen > 0.0 { ev / elen } else { DVec3::ZERO };
-            let axes = if flat {
-                let perp = c - e * c.dot(e);
-                let n = if perp.length() > 1e-12 * l {
-                    perp.normalize()
+            let l_lo = l - dl;
+            let mut err = [0.0; 3];
+            for k in 0..3 {
+                let (cl, x) = (c.length(), c.dot(axes[k]).abs());
+                err[k] = if flat && k == 2 {
+                    0.0
+                } else if l_lo > 0.0 && axis_err[k].is_finite() {
+                    (dc + cl * axis_err[k].min(2.0) + x * dl / l) / l_lo
                 } else {
-                    e.any_orthonormal_vector()
+                    f64::INFINITY
                 };
-                [e, n, e.cross(n)]
-            } else {
-                [e, main.n, e.cross(main.n)]
-            };
-            let err = box_err(main, dc, l, dl, &axes, None, flat);
-            let (err_base, err_axis, err_length) = {
-                let elen = (main.s1.0 - main.s0.0).length();
-                let e_err = dir_err(elen, main.s0.1 + main.s1.1);
-                let ae = if flat {
-                    [e_err, e_err, 0.0]
-                } else {
-                    [e_err, main.n_err, e_err + main.n_err]
-                };
-                let l_lo = l - dl;
-                if l_lo > 0.0 {
-                    (dc / l_lo, ae.map(|a| a.min(2.0) * l / l_lo), dl / l_lo)
-                } else {
-                    (f64::INFINITY, [f64::INFINITY; 3], f64::INFINITY)
-                }
-            };
-            let kappa = box_err(
-                main_u,
-                2.0 * KAPPA_PROBE * l0,
-                l0,
-                0.0,
-                &axes,
-                Some(KAPPA_C * l0),
-                flat,
-            )
-            .into_iter()
-            .fold(0.0, f64::max)
-                / KAPPA_PROBE;
-            let u = if flat {
-                let x = c.dot(e);
-                [x / l, (c - e * x).length() / l, FLAT_Z]
-            } else {
-                [c.dot(axes[0]) / l, c.dot(axes[1]) / l, c.dot(axes[2]) / l]
-            };
-            let mut features = [0.0; FEATURES];
-            let mut feature_err = [0.0; FEATURES];
-            let (f0, e0) = angle_at(
-                main.s0.0, main.s1.0, main.o.0, main.s0.1, main.s1.1, main.o.1,
-            );
-            let (f1, e1) = angle_at(
-                main.s1.0, main.s0.0, main.o.0, main.s1.1, main.s0.1, main.o.1,
-            );
-            features[0] = f0;
-            features[1] = f1;
-            feature_err[0] = e0;
-            feature_err[1] = e1;
-            let mut count = 2;
-            if let Some(t) = other {
-                // The other triangle traverses the edge the other way: its s1 is main's s0.
-                let (f2, e2) = angle_at(t.s1.0, t.s0.0, t.o.0, t.s1.1, t.s0.1, t.o.1);
-                let (f3, e3) = angle_at(t.s0.0, t.s1.0, t.o.0, t.s0.1, t.s1.1, t.o.1);
-                // |e| / (|e| + |o* - o'|): the fold of the edge, bounded and well
-                // conditioned for short edges too.
-                let span = (main.o.0 - t.o.0).length();
-                let d_span = main.o.1 + t.o.1;
-                let d_e = main.s0.1 + main.s1.1;
-                features[2] = f2;
-                features[3] = f3;
-                features[4] = elen / (elen + span);
-                feature_err[2] = e2;
-                feature_err[3] = e3;
-                feature_err[4] =
-                    (d_e + d_span) / (elen + span - d_e - d_span).max(f64::MIN_POSITIVE);
-                count = 5;
             }
-            out.push(EdgeFrame {
-                axes,
-                mid,
-                l,
-                u,
-                err,
-                err_base,
-                err_axis,
-                err_length,
-                kappa,
-                features,
-                feature_err,
-                feature_count: count,
-                flat,
-                primary: false,
-            });
+            err
         };
+    let push = |main: &Tri,
+                other: Option<(&Tri, &Tri)>,
+                main_u: &Tri,
+                flat: bool,
+                out: &mut Vec<EdgeFrame>| {
+        let ev = main.s1.0 - main.s0.0;
+        let elen = ev.length();
+        let e = if elen > 0.0 { ev / elen } else { DVec3::ZERO };
+        let axes = if flat {
+            let perp = c - e * c.dot(e);
+            let n = if perp.length() > 1e-12 * l {
+                perp.normalize()
+            } else {
+                e.any_orthonormal_vector()
+            };
+            [e, n, e.cross(n)]
+        } else {
+            [e, main.n, e.cross(main.n)]
+        };
+        let err = box_err(main, dc, l, dl, &axes, flat);
+        let (err_base, err_axis, err_length) = {
+            let elen = (main.s1.0 - main.s0.0).length();
+            let e_err = dir_err(elen, main.s0.1 + main.s1.1);
+            let ae = if flat {
+                [e_err, e_err, 0.0]
+            } else {
+                [e_err, main.n_err, e_err + main.n_err]
+            };
+            let l_lo = l - dl;
+            if l_lo > 0.0 {
+                (dc / l_lo, ae.map(|a| a.min(2.0) * l / l_lo), dl / l_lo)
+            } else {
+                (f64::INFINITY, [f64::INFINITY; 3], f64::INFINITY)
+            }
+        };
+        // kappa's terms: `box_err` of the unit-probe triangle (every vertex
+        // off by KAPPA_PROBE L), over the probe.
+        let (kappa_axis, kappa_length) = {
+            let elen = (main_u.s1.0 - main_u.s0.0).length();
+            let e_err = dir_err(elen, main_u.s0.1 + main_u.s1.1);
+            let ae = if flat {
+                [e_err, e_err, 0.0]
+            } else {
+                [e_err, main_u.n_err, e_err + main_u.n_err]
+            };
+            (
+                ae.map(|a| {
+                    if a.is_finite() {
+                        a.min(2.0) / KAPPA_PROBE
+                    } else {
+                        f64::INFINITY
+                    }
+                }),
+                unit_dl / (l0 * KAPPA_PROBE),
+            )
+        };
+        let u = if flat {
+            let x = c.dot(e);
+            [x / l, (c - e * x).length() / l, FLAT_Z]
+        } else {
+            [c.dot(axes[0]) / l, c.dot(axes[1]) / l, c.dot(axes[2]) / l]
+        };
+        let mut features = [0.0; FEATURES];
+        let mut feature_err = [0.0; FEATURES];
+        let (f0, e0) = angle_at(
+            main.s0.0, main.s1.0, main.o.0, main.s0.1, main.s1.1, main.o.1,
+        );
+        let (f1, e1) = angle_at(
+            main.s1.0, main.s0.0, main.o.0, main.s1.1, main.s0.1, main.o.1,
+        );
+        features[0] = f0;
+        features[1] = f1;
+        feature_err[0] = e0;
+        feature_err[1] = e1;
+        let mut count = 2;
+        // The features' conditioning: their error bounds when every vertex
+        // is off by the probe, over the probe (similarity-invariant).
+        let mut cond = angle_at(
+            main_u.s0.0,
+            main_u.s1.0,
+            main_u.o.0,
+            main_u.s0.1,
+            main_u.s1.1,
+            main_u.o.1,
+        )
+        .1
+        .max(
+            angle_at(
+                main_u.s1.0,
+                main_u.s0.0,
+                main_u.o.0,
+                main_u.s1.1,
+                main_u.s0.1,
+                main_u.o.1,
+            )
+            .1,
+        );
+        if let Some((_, tu)) = other {
+            for (p, q, r) in [(tu.s1, tu.s0, tu.o), (tu.s0, tu.s1, tu.o)] {
+                cond = cond.max(angle_at(p.0, q.0, r.0, p.1, q.1, r.1).1);
+            }
+            let span = (main_u.o.0 - tu.o.0).length();
+            let (d_span, d_e) = (main_u.o.1 + tu.o.1, main_u.s0.1 + main_u.s1.1);
+            cond = cond.max((d_e + d_span) / (elen + span - d_e - d_span).max(f64::MIN_POSITIVE));
+        }
+        let feature_cond = cond / KAPPA_PROBE;
+        if let Some((t, _)) = other {
+            // The other triangle traverses the edge the other way: its s1 is main's s0.
+            let (f2, e2) = angle_at(t.s1.0, t.s0.0, t.o.0, t.s1.1, t.s0.1, t.o.1);
+            let (f3, e3) = angle_at(t.s0.0, t.s1.0, t.o.0, t.s0.1, t.s1.1, t.o.1);
+            // |e| / (|e| + |o* - o'|): the fold of the edge, bounded and well
+            // conditioned for short edges too.
+            let span = (main.o.0 - t.o.0).length();
+            let d_span = main.o.1 + t.o.1;
+            let d_e = main.s0.1 + main.s1.1;
+            features[2] = f2;
+            features[3] = f3;
+            features[4] = elen / (elen + span);
+            feature_err[2] = e2;
+            feature_err[3] = e3;
+            feature_err[4] = (d_e + d_span) / (elen + span - d_e - d_span).max(f64::MIN_POSITIVE);
+            count = 5;
+        }
+        out.push(EdgeFrame {
+            axes,
+            mid,
+            l,
+            u,
+            err,
+            err_base,
+            err_axis,
+            err_length,
+            kappa: 0.0,
+            kappa_axis,
+            kappa_length,
+            feature_cond,
+            features,
+            feature_err,
+            feature_count: count,
+            flat,
+            primary: false,
+        });
+    };
     // Flat when the normal of the frame's triangle is ill-conditioned (its
     // direction error over the relative vertex error): both readings near the
     // threshold.
@@ -407,14 +468,14 @@ pub fn edge_frames(
             if tie || t0.area > t1.area {
                 let flats = flats_of(&u0);
                 for &flat in flats {
-                    push(&t0, Some(t1), &u0, flat, out);
+                    push(&t0, Some((t1, u1)), &u0, flat, out);
                     primary_of.push(main_is_t0 && (flat || flats.len() == 1));
                 }
             }
             if tie || t1.area > t0.area {
                 let flats = flats_of(u1);
                 for &flat in flats {
-                    push(t1, Some(&t0), u1, flat, out);
+                    push(t1, Some((&t0, &u0)), u1, flat, out);
                     primary_of.push(!main_is_t0 && (flat || flats.len() == 1));
                 }
             }
@@ -429,6 +490,7 @@ pub fn edge_frames(
     }
     for (f, p) in out[first..].iter_mut().zip(primary_of) {
         f.primary = p;
+        f.kappa = f.kappa_at(f.u);
     }
 }
 

@@ -3,7 +3,8 @@
 //! 1. Round the input to the target precision; decompose; orient each component.
 //! 2. The cell level: the finest at which every edge's tolerance box, for a copy
 //!    stored at the target precision anywhere within the translation budget,
-//!    stays [`DECIDE`] of the margin the seal leaves inside its cell.
+//!    stays within [`DECIDE_SHARE`] of a cell; each edge's cells scale with its
+//!    own conditioning at that level ([`edge_scale`]).
 //! 3. A fresh identity; the code word (header + payload) ([`crate::identity`]).
 //! 4. Per edge: the nearest point, at least [`SEAL_MARGIN`] cells inside a
 //!    cell whose keyed value is the edge's chunk (and which holds no frame
@@ -11,7 +12,9 @@
 //!    again; on failure a neighbouring grid point, then the next cell.
 
 use super::{displacement, grid_neighbours, round3, stored_input};
-use crate::codebook::{cell_size, scale_steps, EdgeBook, KeyedBook, LEVELS};
+use crate::codebook::{
+    cell_size, edge_scale, scale_steps, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS, SEAL_REACH,
+};
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
 use crate::identity::{encode, Layout, SealHeader};
@@ -28,9 +31,11 @@ use glam::DVec3;
 const SEAL_MARGIN: f64 = 0.4;
 /// After rounding, the coefficient must still be this many cells inside.
 const ROUNDED_MARGIN: f64 = 0.35;
-/// The verifier's box at the budget may use this share of the rounded margin.
-const DECIDE: f64 = 0.85;
+/// The verifier's box at the budget may use this share of a cell
+/// ([`DECIDE_SHARE`], part of the code book: the rounded margin times 0.85).
+const LIMIT: f64 = DECIDE_SHARE;
 /// What the seal reads of one edge before placing it.
+#[derive(Clone)]
 struct EdgeRead {
     /// The exact frame it is placed in.
     frame: EdgeFrame,
@@ -39,9 +44,27 @@ struct EdgeRead {
     desc: u64,
     /// Half octaves of its cells above the level.
     steps: u32,
+    /// Its component's median coarse edge over L, and how fast its kappa
+    /// grows with |u| (see [`edge_scale`]).
+    scale: f64,
+    growth: f64,
     /// It has two candidate frames.
     symmetric: bool,
 }
+
+/// One complete placement at a level.
+struct Placed {
+    level: u32,
+    out: Vec<[f64; 3]>,
+    resealed: usize,
+    symmetric: usize,
+    cell_abs: Vec<f64>,
+    anonymous: bool,
+    header: SealHeader,
+}
+
+/// Levels above the finest fitting one tried before the seal gives up.
+const LEVEL_RETRIES: u32 = 4;
 
 /// Fewest edges with distinct descriptors that must carry each header chunk.
 const MIN_CARRIERS: usize = 3;
@@ -66,7 +89,7 @@ fn carriers_per_chunk(
 
 /// How far (in cells) the seal may move a coefficient while the level still
 /// guarantees its box at the budget.
-const REACH: f64 = 10.0;
+const REACH: f64 = SEAL_REACH;
 
 /// Cells tried per edge before giving up.
 const MAX_CELL_TRIES: usize = 6;
@@ -98,10 +121,21 @@ pub(super) fn seal(
     };
 
     let (lambda, _) = component_scales(&pos, &dec, &tri_comp, signs.len());
-    // Half octaves of an edge's cells above the level (exact: one value).
-    let steps_of = |e: &CoarseEdge, f: &EdgeFrame| {
-        let lam = lambda[tri_comp[e.tris[0] as usize] as usize];
-        *scale_steps(f.kappa * lam / f.l, 0.0).start()
+    // Half octaves of an edge's cells above level `k` with its coefficient at
+    // `u` (exact: one value). They follow u, so the seal checks them again
+    // where it places the coefficient.
+    let steps_at = |r: &EdgeRead, k: u32, u: [f64; 3]| {
+        *scale_steps(
+            edge_scale(
+                r.frame.kappa_at(u),
+                r.growth,
+                r.frame.feature_cond,
+                r.scale,
+                k,
+            ),
+            0.0,
+        )
+        .start()
     };
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
@@ -126,21 +160,23 @@ pub(super) fn seal(
             frame: f,
             budget,
             desc: 0,
-            steps: steps_of(e, &f),
+            steps: 0,
+            scale: lambda[tri_comp[e.tris[0] as usize] as usize] / f.l,
+            growth: f.kappa_growth(),
             symmetric: frames.len() > 1,
         }
     };
-    let mut edges = crate::parallel::map(&dec.edges, threads, read);
+    let edges = crate::parallel::map(&dec.edges, threads, read);
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
     // further out).
     let fits_at = |r: &EdgeRead, k: u32| {
-        let cell = cell_size(k + r.steps);
+        let cell = cell_size(k + steps_at(r, k, r.frame.u));
         let u = r.frame.u;
         let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt().max(1e-300);
         let grow = (norm + REACH * cell) / norm;
         let far = [u[0] * grow, u[1] * grow, u[2] * grow];
-        let limit = DECIDE * ROUNDED_MARGIN * cell;
+        let limit = LIMIT * cell;
         r.budget.err_at(far).iter().all(|&x| x <= limit)
             && r.budget
                 .err_at([REACH * cell; 3])
@@ -162,17 +198,6 @@ pub(super) fn seal(
             ))
         })?;
 
-    // Descriptor keys on a grid of `descriptor_cells` cells of each edge.
-    for r in edges.iter_mut() {
-        let f = &r.frame;
-        let mut keys = Vec::with_capacity(1);
-        let n = f.feature_count;
-        let zero = [0.0; crate::frame::FEATURES];
-        let step = params.descriptor_cells * cell_size(level + r.steps);
-        book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
-        r.desc = keys[0];
-    }
-
     let id = match identity {
         Some(id) => id,
         None => {
@@ -181,68 +206,152 @@ pub(super) fn seal(
             u64::from_le_bytes(b)
         }
     };
-    let header = SealHeader {
-        id,
-        precision: target,
-        budget_diagonals: params.translation_budget.ceil() as u32,
-        level,
-        components: dec.components.min(0xffff) as u32,
-        coarse_edges: dec.edges.len() as u32,
-        payload_len: payload.len() as u32,
-    };
-    let layout = Layout::new(header.payload_len, book.bits);
-    // The header needs enough independent carriers per chunk; a mesh too small
-    // or too symmetric (congruent edges share descriptors) gets an anonymous seal.
-    let carried = carriers_per_chunk(edges.iter().map(|x| x.desc), &book, &layout);
-    let anonymous = carried.iter().any(|&n| n < MIN_CARRIERS);
-    if anonymous && !payload.is_empty() {
-        return Err(Error::SealFailed(format!(
-            "a {}-byte payload needs at least {MIN_CARRIERS} distinct carriers for each of its {} \
-             chunks; this mesh ({} coarse edges) has too few (too small or too symmetric)",
-            payload.len(),
-            layout.chunks(),
-            dec.edges.len()
-        )));
-    }
-    let code = encode(&header, payload, &book);
-    let expected = |desc: u64| {
-        if anonymous {
-            book.anonymous_value(desc)
-        } else {
-            code[layout.chunk_of(book.slot_hash(desc))]
+    let last_failure = std::cell::RefCell::new(None);
+    let seal_at = |level: u32| -> Result<Option<Placed>> {
+        // Descriptor keys on a grid of `descriptor_cells` cells of each edge.
+        let mut edges = edges.clone();
+        for r in edges.iter_mut() {
+            r.steps = steps_at(r, level, r.frame.u);
+            let f = &r.frame;
+            let mut keys = Vec::with_capacity(1);
+            let n = f.feature_count;
+            let zero = [0.0; crate::frame::FEATURES];
+            let step = params.descriptor_cells * cell_size(level + r.steps);
+            book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
+            r.desc = keys[0];
         }
-    };
 
-    let place = |i: &usize| -> Result<([f64; 3], bool)> {
-        let (e, r) = (&dec.edges[*i], &edges[*i]);
-        let eb = book.edge_book(r.desc, level + r.steps, r.frame.flat);
-        let fits = |u: [f64; 3]| {
-            let limit = DECIDE * ROUNDED_MARGIN * eb.cell;
-            r.budget.err_at(u).iter().all(|&x| x <= limit)
+        let header = SealHeader {
+            id,
+            precision: target,
+            budget_diagonals: params.translation_budget.ceil() as u32,
+            level,
+            components: dec.components.min(0xffff) as u32,
+            coarse_edges: dec.edges.len() as u32,
+            payload_len: payload.len() as u32,
         };
-        place_edge(&r.frame, &eb, &book, expected(r.desc), target, &fits).ok_or_else(|| {
-            Error::SealFailed(format!(
+        let layout = Layout::new(header.payload_len, book.bits);
+        // The header needs enough independent carriers per chunk; a mesh too small
+        // or too symmetric (congruent edges share descriptors) gets an anonymous seal.
+        let carried = carriers_per_chunk(edges.iter().map(|x| x.desc), &book, &layout);
+        let anonymous = carried.iter().any(|&n| n < MIN_CARRIERS);
+        if anonymous && !payload.is_empty() {
+            return Err(Error::SealFailed(format!(
+                "a {}-byte payload needs at least {MIN_CARRIERS} distinct carriers for each of its {} \
+                 chunks; this mesh ({} coarse edges) has too few (too small or too symmetric)",
+                payload.len(),
+                layout.chunks(),
+                dec.edges.len()
+            )));
+        }
+        let code = encode(&header, payload, &book);
+        let expected = |desc: u64| {
+            if anonymous {
+                book.anonymous_value(desc)
+            } else {
+                code[layout.chunk_of(book.slot_hash(desc))]
+            }
+        };
+
+        // The placed u must read the scale step its code book was drawn at. Where
+        // the nearest valid cells all cross to the next step (a coefficient whose
+        // scale sits just at a step), the neighbouring steps' code books are tried.
+        let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
+            let (e, r) = (&dec.edges[*i], &edges[*i]);
+            let zero = [0.0; crate::frame::FEATURES];
+            let n = r.frame.feature_count;
+            let tries = [
+                Some(r.steps),
+                Some(r.steps + 1),
+                Some(r.steps + 2),
+                r.steps.checked_sub(1),
+            ];
+            for j in tries.into_iter().flatten() {
+                let desc = if j == r.steps {
+                    r.desc
+                } else {
+                    let mut k = Vec::with_capacity(1);
+                    let step = params.descriptor_cells * cell_size(level + j);
+                    book.desc_keys(&r.frame.features[..n], &zero[..n], step, 1, &mut k);
+                    k[0]
+                };
+                let eb = book.edge_book(desc, level + j, r.frame.flat);
+                // The box fits, and the verifier reads the same scale step there.
+                let fits = |u: [f64; 3]| {
+                    let limit = LIMIT * eb.cell;
+                    r.budget.err_at(u).iter().all(|&x| x <= limit) && steps_at(r, level, u) == j
+                };
+                if let Some((p, retried)) =
+                    place_edge(&r.frame, &eb, &book, expected(desc), target, &fits)
+                {
+                    return Ok((p, retried || j != r.steps, j));
+                }
+            }
+            Err(Error::SealFailed(format!(
                 "no placement of odd vertex {} (coarse edge {}-{}) decodes after rounding to {}",
                 e.odd,
                 e.a,
                 e.b,
                 target.name()
-            ))
-        })
+            )))
+        };
+        let order: Vec<usize> = (0..dec.edges.len()).collect();
+        let placed = crate::parallel::map(&order, threads, place);
+        let mut out = pos.clone();
+        let mut failed = None;
+        let (mut resealed, mut symmetric) = (0, 0);
+        let mut cell_abs = Vec::with_capacity(dec.edges.len());
+        for ((e, r), p) in dec.edges.iter().zip(&edges).zip(placed) {
+            let (p, retried, j) = match p {
+                Ok(x) => x,
+                Err(e) => {
+                    failed = Some(e);
+                    break;
+                }
+            };
+            out[e.odd as usize] = p;
+            resealed += retried as usize;
+            symmetric += r.symmetric as usize;
+            cell_abs.push(crate::frame::local_length(&pos, e, &|_| 0.0).0 * cell_size(level + j));
+        }
+        if let Some(e) = failed {
+            *last_failure.borrow_mut() = Some(e);
+            return Ok(None);
+        }
+        Ok(Some(Placed {
+            level,
+            out,
+            resealed,
+            symmetric,
+            cell_abs,
+            anonymous,
+            header,
+        }))
     };
-    let order: Vec<usize> = (0..dec.edges.len()).collect();
-    let placed = crate::parallel::map(&order, threads, place);
-    let mut out = pos.clone();
-    let (mut resealed, mut symmetric) = (0, 0);
-    let mut cell_abs = Vec::with_capacity(dec.edges.len());
-    for ((e, r), p) in dec.edges.iter().zip(&edges).zip(placed) {
-        let (p, retried) = p?;
-        let j = r.steps;
-        out[e.odd as usize] = p;
-        resealed += retried as usize;
-        symmetric += r.symmetric as usize;
-        cell_abs.push(crate::frame::local_length(&pos, e, &|_| 0.0).0 * cell_size(level + j));
+    // The finest level that fits every edge; should one edge still find no
+    // placement there (its valid cells all read another scale step), the next
+    // levels are tried.
+    let mut attempt = None;
+    for k in level..(level + LEVEL_RETRIES).min(LEVELS) {
+        if let Some(a) = seal_at(k)? {
+            attempt = Some(a);
+            break;
+        }
     }
+    let Some(Placed {
+        level,
+        out,
+        resealed,
+        symmetric,
+        mut cell_abs,
+        anonymous,
+        header,
+    }) = attempt
+    else {
+        return Err(last_failure
+            .into_inner()
+            .unwrap_or_else(|| Error::SealFailed("no placement decodes after rounding".into())));
+    };
     let (max, rms, mean) = displacement(input, &out, diagonal);
     // A typical coefficient leaves its cell when noise moves it by about a cell.
     let mid = cell_abs.len() / 2;

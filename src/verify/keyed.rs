@@ -12,7 +12,7 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
+    cell_size, edge_scale, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
 };
 use crate::error::Result;
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
@@ -57,7 +57,8 @@ impl Candidates {
     }
 }
 
-/// The candidate frames of every edge (CSR), each with its scale q and window.
+/// The candidate frames of every edge (CSR), each with its component's median
+/// coarse edge over L (see [`edge_scale`]) and window.
 struct EdgeFrames {
     start: Vec<u32>,
     list: Vec<(EdgeFrame, f64, f64)>,
@@ -80,8 +81,8 @@ fn edge_frame_lists(
         frames
             .into_iter()
             .map(|f| {
-                let q = f.kappa * lambda / f.l;
-                (f, q, window)
+                let scale = lambda / f.l;
+                (f, scale, window)
             })
             .collect()
     };
@@ -123,11 +124,12 @@ fn candidates(
     for i in 0..n {
         if stride <= 1 || i % stride == 0 {
             let before = list.len();
-            for (f, q, window) in
+            for (f, scale, window) in
                 &frames.list[frames.start[i] as usize..frames.start[i + 1] as usize]
             {
-                let j0 = *scale_steps(*q, 0.0).start();
-                for j in scale_steps(*q, *window) {
+                let q = edge_scale(f.kappa, f.kappa_growth(), f.feature_cond, *scale, level);
+                let j0 = *scale_steps(q, 0.0).start();
+                for j in scale_steps(q, *window) {
                     keys.clear();
                     let nf = f.feature_count;
                     let step = params.descriptor_cells * cell_size(level + j);
