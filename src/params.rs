@@ -177,7 +177,7 @@ impl Params {
         Params {
             scheme: Scheme::Keyed,
             translation_budget: 2.0,
-            descriptor_cells: 4.0,
+            descriptor_cells: 6.0,
             symbols: 32,
             step_theta_deg: 15.0,
             step_r: 0.006,
@@ -204,7 +204,7 @@ impl Params {
         Params {
             scheme: Scheme::Paper,
             translation_budget: 0.0,
-            descriptor_cells: 4.0,
+            descriptor_cells: 6.0,
             symbols: 32,
             step_theta_deg: 60.0,
             step_r: 0.004,

@@ -11,7 +11,7 @@
 //! builds (which also cross-check every topology against the checked
 //! construction) only print them.
 
-use meshseal::{decompose, info, Error, Mesh, Precision};
+use meshseal::{decompose, info, seal, shapes, verify, Error, KeySet, Mesh, Params, Precision};
 
 fn thread_cpu_ms() -> f64 {
     let mut ts = libc::timespec {
@@ -170,4 +170,52 @@ fn invalid_80k_fans_are_refused_with_their_error_in_under_50_ms_per_80k_faces() 
         check_bound(&what, ms, bound);
         assert_eq!(info(&m).err(), Some(want), "{what}");
     }
+}
+
+/// 1000 small regular tori side by side: 1000 components with several valid
+/// labelings each. The tie rule judges each on its own edges (it used to
+/// judge the whole mesh once per labeling: 1.36 s for 100 tori, 4x per
+/// doubling). Sealed, the whole mesh verifies authentic in under a second.
+#[test]
+fn a_thousand_ambiguous_tori_verify_in_under_a_second() {
+    let (mut pos, mut tris) = (Vec::new(), Vec::new());
+    for i in 0..1000u32 {
+        let t = shapes::torus(4, 3, 1, 0.05, 7 + i as u64, false);
+        let base = pos.len() as u32;
+        let (dx, dy) = ((i % 40) as f64 * 3.0, (i / 40) as f64 * 3.0);
+        pos.extend(t.positions().iter().map(|p| [p[0] + dx, p[1] + dy, p[2]]));
+        tris.extend(t.triangles().iter().map(|f| f.map(|v| v + base)));
+    }
+    let mut m = mesh(pos, tris);
+    let d = decompose(&m).unwrap();
+    assert!(
+        d.alternative_counts().len() >= 1000,
+        "{:?}",
+        d.alternative_counts().len()
+    );
+    let key = KeySet::from_secret([9; 32]);
+    let p = Params::default();
+    seal(&mut m, &key, &p).unwrap();
+    let what = format!(
+        "verify of 1000 sealed ambiguous tori ({} faces)",
+        m.triangles().len()
+    );
+    let (r, ms) = best_ms(&what, || verify(&m, &key, &p).unwrap());
+    assert!(r.authentic, "{:?}", r.reason);
+    check_bound(&what, ms, 1000.0);
+    // Every torus touched (one odd vertex moved 5% of the diagonal): each
+    // component's labelings are judged again.
+    let mut pos = m.positions().to_vec();
+    for e in d.edges.iter().step_by(d.edges.len() / 1000) {
+        pos[e.odd as usize][2] += 0.1;
+    }
+    let mut touched = m.clone();
+    touched.set_positions(pos, Precision::F32).unwrap();
+    let what = format!(
+        "verify of 1000 touched ambiguous tori ({} faces)",
+        m.triangles().len()
+    );
+    let (r, ms) = best_ms(&what, || verify(&touched, &key, &p).unwrap());
+    assert!(!r.authentic);
+    check_bound(&what, ms, 1000.0);
 }

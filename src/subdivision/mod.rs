@@ -159,6 +159,56 @@ impl Decomposition {
         )
     }
 
+    /// Ambiguous component `i` alone (its faces in `alternatives[i]` order,
+    /// its vertices renumbered) decomposed under each of its options: the
+    /// tie rule judges each option on the component's own edges, so K
+    /// ambiguous components cost one pass over each, not K over the mesh.
+    /// Returns the component's positions, triangles, and one decomposition
+    /// per option (None where an option does not build).
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn component_options(
+        &self,
+        positions: &[[f64; 3]],
+        tris: &[[u32; 3]],
+        i: usize,
+    ) -> Option<(Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<Option<Decomposition>>)> {
+        let alt = self.alternatives.get(i)?;
+        let mut index = std::collections::HashMap::with_capacity(alt.faces.len());
+        let mut sub_pos = Vec::new();
+        let sub_tris: Vec<[u32; 3]> = alt
+            .faces
+            .iter()
+            .map(|&f| {
+                tris[f as usize].map(|v| {
+                    *index.entry(v).or_insert_with(|| {
+                        sub_pos.push(positions[v as usize]);
+                        (sub_pos.len() - 1) as u32
+                    })
+                })
+            })
+            .collect();
+        let topo = Topology::build(sub_pos.len(), &sub_tris).ok()?;
+        let whole = Alternative {
+            faces: (0..sub_tris.len() as u32).collect(),
+            options: alt.options.clone(),
+        };
+        let base = Decomposition {
+            is_even: Vec::new(),
+            edges: Vec::new(),
+            coarse_triangles: Vec::new(),
+            components: 1,
+            tie_broken_components: 1,
+            damage: Vec::new(),
+            partial: self.partial,
+            roles: alt.options[0].clone(),
+            alternatives: vec![whole],
+        };
+        let options = (0..alt.options.len())
+            .map(|o| base.with_choice(&sub_pos, &sub_tris, &topo, &[o]).ok())
+            .collect();
+        Some((sub_pos, sub_tris, options))
+    }
+
     pub fn even_count(&self) -> usize {
         self.is_even.iter().filter(|&&e| e).count()
     }

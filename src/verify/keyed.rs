@@ -316,8 +316,120 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
     let book = KeyedBook::new(keys, params);
 
     let judge = |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta);
-    let (dec, best) = super::tie_rule(dec, mesh, &topo, judge, Outcome::valid)?;
+    let base = judge(&dec);
+    let (dec, best) = tie_by_component(dec, mesh, &topo, base, &judge, &book, params, factor)?;
     Ok(report(mesh, dec, best, precision, params))
+}
+
+/// The tie rule of ambiguous components (several valid labelings, e.g. a
+/// regular torus), each judged on its own edges at the level and against the
+/// code word the whole mesh was read with: per component, the labeling with
+/// the most valid edges (the first on a tie). K ambiguous components cost one
+/// pass over each and one more over the mesh, not K over the mesh.
+#[allow(clippy::too_many_arguments)]
+fn tie_by_component(
+    dec: Decomposition,
+    mesh: &Mesh,
+    topo: &Topology,
+    base: Outcome,
+    judge: &dyn Fn(&Decomposition) -> Outcome,
+    book: &KeyedBook,
+    params: &Params,
+    factor: f64,
+) -> Result<(Decomposition, Outcome)> {
+    if dec.alternatives.is_empty() {
+        return Ok((dec, base));
+    }
+    let expect = match (&base.recovered, base.anonymous) {
+        (Some(rec), _) => Expect::Header(rec),
+        (None, true) => Expect::Anonymous,
+        // Nothing to judge against: every labeling reads alike.
+        (None, false) => return Ok((dec, base)),
+    };
+    let (pos, tris) = (mesh.positions(), mesh.triangles());
+    // A component whose edges are all valid under the first labeling keeps it
+    // (no other can do better): only the others are judged again.
+    let mut comp_of_vertex = vec![u32::MAX; pos.len()];
+    for (i, a) in dec.alternatives.iter().enumerate() {
+        for &f in &a.faces {
+            for v in tris[f as usize] {
+                comp_of_vertex[v as usize] = i as u32;
+            }
+        }
+    }
+    let mut settled = vec![true; dec.alternatives.len()];
+    for (e, st) in dec.edges.iter().zip(&base.state) {
+        let c = comp_of_vertex[e.odd as usize];
+        if *st != EdgeState::Valid && c != u32::MAX {
+            settled[c as usize] = false;
+        }
+    }
+    let mut choice = vec![0usize; dec.alternatives.len()];
+    for (i, c) in choice.iter_mut().enumerate() {
+        if settled[i] {
+            continue;
+        }
+        let Some((sub_pos, _, options)) = dec.component_options(pos, tris, i) else {
+            continue;
+        };
+        let delta = |v: u32| factor * v3(sub_pos[v as usize]).length();
+        let mut best: Option<(usize, usize)> = None;
+        for (o, d) in options.iter().enumerate() {
+            let Some(d) = d else { continue };
+            let valid = valid_edges_at(&sub_pos, d, book, params, &delta, base.level, &expect);
+            if best.is_none_or(|b| valid > b.0) {
+                best = Some((valid, o));
+            }
+        }
+        *c = best.map_or(0, |b| b.1);
+    }
+    if choice.iter().all(|&c| c == 0) {
+        return Ok((dec, base));
+    }
+    let dec = dec.with_choice(pos, tris, topo, &choice)?;
+    let out = judge(&dec);
+    Ok((dec, out))
+}
+
+/// Valid edges of `dec` judged at `level` against `expect` (each component in
+/// its better orientation where the orientation is not decided).
+fn valid_edges_at(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    book: &KeyedBook,
+    params: &Params,
+    delta: &(impl Fn(u32) -> f64 + Sync),
+    level: u32,
+    expect: &Expect,
+) -> usize {
+    let (tri_comp, signs) = orientations(pos, dec, delta);
+    let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
+    let scale = |e: &CoarseEdge| {
+        let c = tri_comp[e.tris[0] as usize] as usize;
+        (lambda[c], scale_window(counts[c]))
+    };
+    let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
+    let mut per_sign = Vec::with_capacity(2);
+    for s in [1.0, -1.0] {
+        if s < 0.0 && !signs.contains(&0) {
+            break;
+        }
+        let sigma = |e: &CoarseEdge| match sign_of(e) {
+            0 => s,
+            x => x as f64,
+        };
+        let frames = edge_frame_lists(pos, &dec.edges, &sigma, &scale, params, delta);
+        let cands = candidates(&frames, book, params, level, 1);
+        per_sign.push(judge(&cands, book, level, expect).state);
+    }
+    // Per component, the orientation with more valid edges.
+    let mut score = vec![[0usize; 2]; signs.len()];
+    for (s, state) in per_sign.iter().enumerate() {
+        for (e, st) in dec.edges.iter().zip(state) {
+            score[tri_comp[e.tris[0] as usize] as usize][s] += (*st == EdgeState::Valid) as usize;
+        }
+    }
+    score.iter().map(|s| s[0].max(s[1])).sum()
 }
 
 struct Outcome {
@@ -331,12 +443,6 @@ struct Outcome {
     wrong_key: bool,
     /// Share of edges whose box fits one cell at the best level.
     decidable_share: f64,
-}
-
-impl Outcome {
-    fn valid(&self) -> usize {
-        super::valid_count(&self.state)
-    }
 }
 
 fn judge_decomposition(
