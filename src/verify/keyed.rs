@@ -377,7 +377,7 @@ fn tie_by_component(
         for (o, d) in options.iter().enumerate() {
             let Some(d) = d else { continue };
             let valid = valid_edges_at(&sub_pos, d, book, params, &delta, base.level, &expect);
-            if best.is_none_or(|b| valid > b.0) {
+            if best.map_or(true, |b| valid > b.0) {
                 best = Some((valid, o));
             }
         }
