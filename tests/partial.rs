@@ -860,3 +860,95 @@ fn every_face_of_a_non_subdivided_mesh_is_damaged() {
     assert_eq!(d.damage[0].vertices.len(), 12);
     assert_eq!(d.damage[0].faces.len(), 20);
 }
+
+/// Best of `runs` wall times of `f`, in ms.
+fn best_ms(runs: usize, mut f: impl FnMut()) -> f64 {
+    (0..runs)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Many meshes side by side (one mesh, several components), by concatenation.
+fn concat(parts: &[Mesh]) -> Mesh {
+    let (mut pos, mut tris) = (Vec::new(), Vec::new());
+    for (i, m) in parts.iter().enumerate() {
+        let base = pos.len() as u32;
+        pos.extend(
+            m.positions()
+                .iter()
+                .map(|p| [p[0] + 3.0 * i as f64, p[1], p[2]]),
+        );
+        tris.extend(m.triangles().iter().map(|t| t.map(|v| v + base)));
+    }
+    Mesh::new(pos, tris, Precision::F64).unwrap()
+}
+
+#[test]
+fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
+    let time = |m: &Mesh, partial_path: bool| {
+        let topo = Topology::build(m.vertex_count(), m.triangles()).unwrap();
+        best_ms(3, || {
+            if partial_path {
+                std::hint::black_box(decompose_partial(m.positions(), m.triangles(), &topo));
+            } else {
+                std::hint::black_box(decompose_parts(m.positions(), m.triangles(), &topo).unwrap());
+            }
+        })
+    };
+    let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
+    let (strict_ms, intact_ms) = (time(&big, false), time(&big, true));
+    let flipped = flip(&big, 1).mesh;
+    let damaged_ms = time(&flipped, true);
+    let hole_ms = time(&hole(&big, 4, 2).mesh, true);
+    // 1000 small tori, each with a flipped edge: 1000 damaged components.
+    let torus = shapes::torus(10, 6, 2, 0.05, 15, true);
+    let tori: Vec<Mesh> = (0..1000).map(|i| flip(&torus, i).mesh).collect();
+    let many = concat(&tori);
+    let many_ms = time(&many, true);
+    // A fan of 20000 coarse triangles around one vertex, subdivided (80000
+    // faces, a vertex of valence 20000), with a flipped edge.
+    let n = 20000;
+    let mut pos = vec![[0.0, 0.0, 0.0]];
+    let mut tris = Vec::new();
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        pos.push([a.cos(), a.sin(), 0.0]);
+        tris.push([0, 1 + i as u32, 1 + ((i + 1) % n) as u32]);
+    }
+    let (p, t) = shapes::subdivide(&pos, &tris, |a, b| {
+        [
+            (a[0] + b[0]) / 2.0,
+            (a[1] + b[1]) / 2.0,
+            (a[2] + b[2]) / 2.0,
+        ]
+    });
+    let fan = Mesh::new(p, t, Precision::F64).unwrap();
+    let fan_flipped = flip(&fan, 3).mesh;
+    let (fan_strict_ms, fan_ms) = (time(&fan, false), time(&fan_flipped, true));
+    let per = |ms: f64, m: &Mesh| 1e6 * ms / m.face_count() as f64;
+    eprintln!(
+        "icosphere 7 ({} faces): strict {strict_ms:.1} ms, partial intact {intact_ms:.1} ms, one flip {damaged_ms:.1} ms, a hole {hole_ms:.1} ms",
+        big.face_count()
+    );
+    eprintln!(
+        "1000 damaged tori ({} faces): {many_ms:.1} ms ({:.0} ns/face against {:.0} for one big damaged mesh)",
+        many.face_count(),
+        per(many_ms, &many),
+        per(damaged_ms, &flipped)
+    );
+    eprintln!(
+        "fan ({} faces, valence {n}): strict intact {fan_strict_ms:.1} ms, partial with a flip {fan_ms:.1} ms",
+        fan.face_count()
+    );
+    // Loose bounds (a shared machine): the partial path on an intact mesh is
+    // the strict one; a damaged component costs about ten strict passes
+    // (masks, fan holonomies, block clusters, peeling), never a quadratic term.
+    assert!(intact_ms <= 1.5 * strict_ms + 5.0);
+    assert!(damaged_ms <= 15.0 * strict_ms + 20.0);
+    assert!(per(many_ms, &many) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
+    assert!(per(fan_ms, &fan_flipped) <= 8.0 * per(fan_strict_ms, &fan) + 200.0);
+}

@@ -123,29 +123,14 @@ impl Decomposition {
             }
         }
         if self.partial {
-            let strict = if role.contains(&UNSET) {
-                None
-            } else {
-                build_output(
-                    positions,
-                    tris,
-                    topo,
-                    role.clone(),
-                    self.components,
-                    self.alternatives.clone(),
-                )
-                .ok()
-            };
-            let mut d = strict.unwrap_or_else(|| {
-                partial::build(
-                    positions,
-                    tris,
-                    topo,
-                    role,
-                    self.components,
-                    self.alternatives.clone(),
-                )
-            });
+            let mut d = build_partial(
+                positions,
+                tris,
+                topo,
+                role,
+                self.components,
+                self.alternatives.clone(),
+            );
             d.partial = true;
             return Ok(d);
         }
@@ -240,42 +225,25 @@ pub fn decompose_partial(
     let (mut prep, comps) = Prep::new(positions.len(), tris, topo);
     let mut alternatives = Vec::new();
     let mut labeler = partial::Labeler::default();
-    let mut damaged = false;
     for c in 0..prep.ncomp {
         let faces = comps.of(c);
         let chosen = match prep.labelings(c, faces, tris, topo) {
             Ok(valid) => choose(valid, faces, tris, positions, &mut alternatives),
-            Err(_) => {
-                damaged = true;
-                labeler.label(
-                    faces,
-                    tris,
-                    topo,
-                    &prep.can_be_odd,
-                    positions,
-                    &mut alternatives,
-                )
-            }
+            Err(_) => labeler.label(
+                faces,
+                tris,
+                topo,
+                &prep.can_be_odd,
+                positions,
+                &mut alternatives,
+            ),
         };
         for (i, &f) in faces.iter().enumerate() {
             prep.role[f as usize] = chosen[i];
         }
     }
     let Prep { role, ncomp, .. } = prep;
-    let mut dec = if damaged {
-        None
-    } else {
-        build_output(
-            positions,
-            tris,
-            topo,
-            role.clone(),
-            ncomp,
-            alternatives.clone(),
-        )
-        .ok()
-    }
-    .unwrap_or_else(|| partial::build(positions, tris, topo, role, ncomp, alternatives));
+    let mut dec = build_partial(positions, tris, topo, role, ncomp, alternatives);
     dec.partial = true;
     dec
 }
@@ -659,6 +627,65 @@ fn build_output(
     components: usize,
     alternatives: Vec<Alternative>,
 ) -> Result<Decomposition> {
+    build_or_return(positions, tris, topo, role, components, alternatives).map_err(|e| e.0)
+}
+
+/// The strict output where the roles allow it (every face labelled and the
+/// strict checks pass: then exactly what the strict functions give), else the
+/// partial one.
+fn build_partial(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    role: Vec<u8>,
+    components: usize,
+    alternatives: Vec<Alternative>,
+) -> Decomposition {
+    if role.contains(&UNSET) {
+        return partial::build(positions, tris, topo, role, components, alternatives);
+    }
+    match build_or_return(positions, tris, topo, role, components, alternatives) {
+        Ok(d) => d,
+        Err((_, role, alternatives)) => {
+            partial::build(positions, tris, topo, role, components, alternatives)
+        }
+    }
+}
+
+/// [`build_output`], giving the roles and alternatives back with the error
+/// (so the partial decomposition can take over without copying them first).
+fn build_or_return(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    role: Vec<u8>,
+    components: usize,
+    alternatives: Vec<Alternative>,
+) -> std::result::Result<Decomposition, (Error, Vec<u8>, Vec<Alternative>)> {
+    match strict_parts(positions, tris, topo, &role) {
+        Ok((is_even, edges, coarse_triangles)) => Ok(Decomposition {
+            is_even,
+            edges,
+            coarse_triangles,
+            components,
+            tie_broken_components: alternatives.len(),
+            damage: Vec::new(),
+            partial: false,
+            roles: role,
+            alternatives,
+        }),
+        Err(e) => Err((e, role, alternatives)),
+    }
+}
+
+type Parts = (Vec<bool>, Vec<CoarseEdge>, Vec<[u32; 3]>);
+
+fn strict_parts(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    role: &[u8],
+) -> Result<Parts> {
     let nv = positions.len();
     let mut is_even = vec![false; nv];
     for (f, &r) in role.iter().enumerate() {
@@ -752,15 +779,5 @@ fn build_output(
             });
         }
     }
-    Ok(Decomposition {
-        is_even,
-        edges,
-        coarse_triangles,
-        components,
-        tie_broken_components: alternatives.len(),
-        damage: Vec::new(),
-        partial: false,
-        roles: role,
-        alternatives,
-    })
+    Ok((is_even, edges, coarse_triangles))
 }
