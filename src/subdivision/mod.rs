@@ -25,6 +25,15 @@
 //! a sealed mesh that is the sealed labeling (all edges valid, against about
 //! 1/M for any other), so the choice is the same before and after sealing, and
 //! after any similarity transform or reordering.
+//!
+//! # Partial decomposition
+//! [`decompose`], [`decompose_with`] and [`decompose_parts`] are strict: a
+//! mesh that is not semi-regular everywhere is an [`Error::NotSemiRegular`]
+//! (sealing needs that). [`decompose_partial`] never fails on a manifold,
+//! consistently oriented mesh: components with a valid labeling are
+//! decomposed exactly as above, and where the structure breaks the faces and
+//! vertices no labeling explains are returned as [`Damage`] regions (see
+//! [`partial`]).
 
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
@@ -210,7 +219,7 @@ pub fn decompose_parts(
 /// consistent labeling explains are returned in [`Decomposition::damage`],
 /// one [`Damage`] per connected region with its [`DamageReason`], and the rest
 /// is decomposed as before: same coarse edges, same even/odd labels. See
-/// [`partial`](self::partial) for the method.
+/// [`partial`] for the method.
 ///
 /// Guarantees: every vertex is either explained (even, or odd with exactly one
 /// entry in `edges`) or in exactly one damage region; every edge in `edges`
