@@ -5,6 +5,8 @@
 use meshseal::{Mesh, Precision};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+pub mod attacks;
 use std::path::PathBuf;
 
 /// ../shared/meshes, or None (with a printed reason) when it is absent.
