@@ -53,7 +53,8 @@ pub use keys::KeySet;
 pub use mesh::Mesh;
 pub use params::{Normalization, Params, Precision, Primitives, Scheme};
 pub use report::{
-    EdgeState, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
+    EdgeState, Region, Report, SealStats, SealedMode, SettingsMismatch, Steps, StructureChange,
+    Verdict,
 };
 pub use seal::{seal, seal_with, seal_with_payload, SealOptions};
 pub use subdivision::{

@@ -36,6 +36,61 @@ pub enum StructureChange {
     EdgesChanged,
 }
 
+/// The verifier's settings are not the ones the mesh was sealed with (found
+/// by trying the others when the given ones fail: [`crate::verify`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SettingsMismatch {
+    /// Sealed with the keyed scheme (the calibrated preset), verified with the
+    /// paper's: the report is the keyed scheme's (the stronger check).
+    SealedKeyed,
+    /// Sealed with the paper scheme (`Params::paper()`) with these primitives,
+    /// verified with the keyed one: not authentic (the paper's code book is
+    /// forgeable, so the keyed verifier never accepts it).
+    SealedPaper(Primitives),
+    /// Keyed scheme sealed with the calibrated defaults (M and descriptor
+    /// cells), verified with other values: the report is the defaults'.
+    SealedKeyedDefaults,
+    /// Paper scheme: sealed with three primitives, verified with two. The
+    /// report is the three-primitive check (never the weaker one asked for).
+    SealedThreePrimitives,
+    /// Paper scheme: sealed with two primitives, verified with three. The
+    /// report is the three-primitive check asked for (not authentic: the seal
+    /// cannot carry it).
+    SealedTwoPrimitives,
+}
+
+impl SettingsMismatch {
+    /// What the report's reason says.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SettingsMismatch::SealedKeyed => {
+                "sealed with the keyed scheme (preset calibrated), not with the paper preset \
+                 given: judged with the keyed scheme"
+            }
+            SettingsMismatch::SealedPaper(Primitives::Two) => {
+                "sealed with the paper preset (2 primitives), not with the keyed scheme given: \
+                 the paper's code book is forgeable, so it is never authentic here"
+            }
+            SettingsMismatch::SealedPaper(Primitives::Three) => {
+                "sealed with the paper preset (3 primitives), not with the keyed scheme given: \
+                 the paper's code book is forgeable, so it is never authentic here"
+            }
+            SettingsMismatch::SealedKeyedDefaults => {
+                "sealed with the calibrated defaults (symbols, descriptor cells), not with the \
+                 values given: judged with the defaults"
+            }
+            SettingsMismatch::SealedThreePrimitives => {
+                "sealed with 3 primitives, verified with 2: judged with 3 (the seal's stronger \
+                 check)"
+            }
+            SettingsMismatch::SealedTwoPrimitives => {
+                "sealed with 2 primitives, verified with 3: the seal cannot carry the check asked \
+                 for"
+            }
+        }
+    }
+}
+
 /// The settings a seal recorded (recovered blindly by the verifier).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SealedMode {
@@ -92,6 +147,10 @@ pub struct Report {
     /// Most edges fail with no spatial structure: not sealed with this key, or
     /// sealed with other settings.
     pub likely_wrong_key: bool,
+    /// The verifier's settings (scheme, preset values, primitives) are not
+    /// the seal's, which the verifier found by trying the others; named in
+    /// [`Report::reason`] too. A mismatch is never a weaker check.
+    pub settings_mismatch: Option<SettingsMismatch>,
     /// The primitives the parameters asked for.
     pub primitives: Primitives,
     /// The storage precision the tolerance assumed (see [`crate::Mesh::effective_precision`]).

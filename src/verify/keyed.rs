@@ -337,6 +337,41 @@ impl Outcome {
     }
 }
 
+/// Per component, how far the sealed median coarse edge length may be from
+/// the one measured when connectivity damage took coarse edges out (or put
+/// foreign ones in): with at most k edges changed, the sealed median lies
+/// within k ranks of the measured one (k = the damaged vertices). 0 without
+/// damage; so that the rest of a damaged mesh is judged at its sealed scale.
+fn damage_spread(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    tri_comp: &[u32],
+    lambda: &[f64],
+) -> Vec<f64> {
+    let k: usize = dec.damage.iter().map(|d| d.vertices.len()).sum();
+    let mut out = vec![0.0; lambda.len()];
+    if k == 0 {
+        return out;
+    }
+    let mut lens: Vec<Vec<f64>> = vec![Vec::new(); lambda.len()];
+    for e in &dec.edges {
+        let l = (v3(pos[e.a as usize]) - v3(pos[e.b as usize])).length();
+        lens[tri_comp[e.tris[0] as usize] as usize].push(l);
+    }
+    for (c, mut l) in lens.into_iter().enumerate() {
+        if l.is_empty() || lambda[c] <= 0.0 {
+            continue;
+        }
+        l.sort_unstable_by(f64::total_cmp);
+        let m = l.len() / 2;
+        let (lo, hi) = (l[m.saturating_sub(k)], l[(m + k).min(l.len() - 1)]);
+        out[c] = (hi / lambda[c] - 1.0)
+            .max(1.0 - lo / lambda[c])
+            .clamp(0.0, 0.5);
+    }
+    out
+}
+
 fn judge_decomposition(
     pos: &[[f64; 3]],
     dec: &Decomposition,
@@ -347,9 +382,10 @@ fn judge_decomposition(
     let (tri_comp, signs) = orientations(pos, dec, delta);
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
+    let spread = damage_spread(pos, dec, &tri_comp, &lambda);
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
-        (lambda[c], scale_window(counts[c]))
+        (lambda[c], scale_window(counts[c]).max(spread[c]))
     };
     let plus = edge_frame_lists(
         pos,
@@ -400,13 +436,18 @@ fn judge_decomposition(
     let mut level = scored.first().map_or(0, |s| s.1);
     let mut found = None;
     let mut decidable_share = 0.0;
+    // The best share over the levels tried: a wrong key's best-agreeing level
+    // is a random one, often too fine to read.
+    let mut best_share: f64 = 0.0;
     let mut sets_owned: Vec<Candidates> = Vec::new();
     for &(_, k) in scored.iter().take(LEVEL_TRIES) {
         let c = at(k, 1);
         let refs: Vec<&Candidates> = c.iter().collect();
         let all_votes = votes(&refs, book, k, usize::MAX);
+        let share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
+        best_share = best_share.max(share);
         if k == level {
-            decidable_share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
+            decidable_share = share;
         }
         if let Some(rec) = decode(&all_votes, book).filter(|r| r.header.level == k) {
             level = k;
@@ -430,8 +471,11 @@ fn judge_decomposition(
         if hits * 4 < sampled {
             // Nothing to judge against: every edge undecidable when the boxes
             // are too large to read, otherwise this key never sealed this mesh.
-            let wrong_key = decidable_share >= 0.5;
-            let s = if wrong_key {
+            // Boxes readable at another level tried, with no header there
+            // either: still undecidable (a copy moved beyond its budget reads
+            // like this too), but named as a likely wrong key or settings.
+            let wrong_key = decidable_share >= 0.5 || best_share >= 0.5;
+            let s = if decidable_share >= 0.5 {
                 EdgeState::Invalid
             } else {
                 EdgeState::Undecidable
@@ -618,6 +662,7 @@ fn report(
         payload_damaged,
         structure_changes,
         likely_wrong_key: out.wrong_key,
+        settings_mismatch: None,
     }
 }
 

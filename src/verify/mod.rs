@@ -11,17 +11,125 @@ mod paper;
 use crate::error::Result;
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
-use crate::params::{Params, Scheme};
-use crate::report::{EdgeState, Region, Report, Verdict};
+use crate::params::{Params, Primitives, Scheme};
+use crate::report::{EdgeState, Region, Report, SettingsMismatch, Verdict};
 use crate::subdivision::CoarseEdge;
 
 /// Verify `mesh` against `keys`. The keyed scheme reads the mode the mesh was
-/// sealed with from the mesh itself; `params` must name the same scheme and M.
+/// sealed with (precision, translation budget, cell level) from the mesh
+/// itself. The settings that the mesh does not record travel with the seal
+/// too: when the given ones fail (keyed: no seal header found; paper: most
+/// edges invalid), or ask for the paper's two primitives, the verifier tries
+/// the others (the keyed scheme with the calibrated defaults, the paper
+/// preset with two and three primitives) and names what it finds in
+/// [`Report::settings_mismatch`] and [`Report::reason`]. A mismatch never
+/// makes the check weaker: a keyed seal is judged by the keyed scheme, a
+/// three-primitive paper seal with three, and a paper seal is never authentic
+/// under keyed settings.
 pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     params.validate()?;
+    let report = match params.scheme {
+        Scheme::Paper => paper::verify(mesh, keys, params)?,
+        Scheme::Keyed => keyed::verify(mesh, keys, params)?,
+    };
+    settings_of_the_seal(mesh, keys, params, report)
+}
+
+/// The given settings fail in a way that other settings could explain.
+fn failing(r: &Report) -> bool {
+    match r.scheme {
+        Scheme::Keyed => r.identity.is_none() && r.verdict != Verdict::Authentic,
+        Scheme::Paper => 2 * r.invalid_edge_count() > r.coarse_edge_count(),
+    }
+}
+
+/// Most coarse edges decided valid: these settings are the seal's.
+fn carries(r: &Report) -> bool {
+    r.coarse_edge_count() > 0 && 2 * valid_count(&r.edge_state) > r.coarse_edge_count()
+}
+
+/// A keyed report that found a seal: its header (a keyed MAC), or an
+/// anonymous seal's values on most edges.
+fn keyed_seal_found(r: &Report) -> bool {
+    r.identity.is_some() || (!r.likely_wrong_key && carries(r))
+}
+
+fn named(mut r: Report, m: SettingsMismatch) -> Report {
+    r.settings_mismatch = Some(m);
+    r.reason = Some(match r.reason.take() {
+        Some(why) => format!("{}; {why}", m.describe()),
+        None => m.describe().to_string(),
+    });
+    r
+}
+
+/// [`verify`]'s search for the settings the mesh was sealed with.
+fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) -> Result<Report> {
+    let keyed_defaults = Params {
+        threads: params.threads,
+        ..Params::calibrated()
+    };
+    let paper_with = |primitives| Params {
+        primitives,
+        threads: params.threads,
+        ..Params::paper()
+    };
     match params.scheme {
-        Scheme::Paper => paper::verify(mesh, keys, params),
-        Scheme::Keyed => keyed::verify(mesh, keys, params),
+        Scheme::Keyed if failing(&r) => {
+            if (params.symbols, params.descriptor_cells)
+                != (keyed_defaults.symbols, keyed_defaults.descriptor_cells)
+            {
+                let alt = keyed::verify(mesh, keys, &keyed_defaults)?;
+                if keyed_seal_found(&alt) {
+                    return Ok(named(alt, SettingsMismatch::SealedKeyedDefaults));
+                }
+            }
+            for primitives in [Primitives::Three, Primitives::Two] {
+                if carries(&paper::verify(mesh, keys, &paper_with(primitives))?) {
+                    // Judged as given (fail closed): the paper's code book is
+                    // forgeable, so the keyed verifier never accepts it.
+                    return Ok(named(r, SettingsMismatch::SealedPaper(primitives)));
+                }
+            }
+            Ok(r)
+        }
+        Scheme::Paper => {
+            if failing(&r) {
+                let alt = keyed::verify(mesh, keys, &keyed_defaults)?;
+                if keyed_seal_found(&alt) {
+                    return Ok(named(alt, SettingsMismatch::SealedKeyed));
+                }
+            }
+            match params.primitives {
+                // Not authentic with three: was it sealed with two?
+                Primitives::Three if !r.authentic => {
+                    let two = Params {
+                        primitives: Primitives::Two,
+                        ..params.clone()
+                    };
+                    let alt = paper::verify(mesh, keys, &two)?;
+                    let (v2, v3) = (valid_count(&alt.edge_state), valid_count(&r.edge_state));
+                    if carries(&alt) && 2 * v3 < v2 {
+                        return Ok(named(r, SettingsMismatch::SealedTwoPrimitives));
+                    }
+                    Ok(r)
+                }
+                // Two primitives pass on a three-primitive seal too: check the third.
+                Primitives::Two => {
+                    let three = Params {
+                        primitives: Primitives::Three,
+                        ..params.clone()
+                    };
+                    let alt = paper::verify(mesh, keys, &three)?;
+                    if carries(&alt) {
+                        return Ok(named(alt, SettingsMismatch::SealedThreePrimitives));
+                    }
+                    Ok(r)
+                }
+                Primitives::Three => Ok(r),
+            }
+        }
+        Scheme::Keyed => Ok(r),
     }
 }
 

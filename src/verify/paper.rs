@@ -20,7 +20,7 @@ use crate::primitives::{bin_of, frame, measure};
 use crate::quantizer::{symbols_of, ClassRange, SymbolSet};
 use crate::report::{EdgeState, Report};
 use crate::seal::ladder_position;
-use crate::subdivision::{decompose_with, Decomposition};
+use crate::subdivision::{decompose_partial, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
@@ -31,7 +31,8 @@ const MAX_BINS: usize = 64;
 /// Verify with the paper's code book (parameters already checked).
 pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
-    let dec = decompose_with(mesh, &topo)?;
+    // Where the 1-to-4 structure is broken the damage is located, the rest judged.
+    let dec = decompose_partial(mesh.positions(), mesh.triangles(), &topo);
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = if params.precision_aware {
@@ -210,9 +211,18 @@ fn build_report(
         needing_tolerance: edges_needing_tolerance,
         without_phi: edges_without_phi,
     } = result;
-    let vertex_state = super::vertex_states(mesh.vertex_count(), &dec.edges, &edge_state);
-    let verdict = super::verdict_of(&edge_state);
-    let regions = super::regions(mesh, &vertex_state);
+    let mut vertex_state = super::vertex_states(mesh.vertex_count(), &dec.edges, &edge_state);
+    // Vertices the subdivision structure cannot explain: connectivity tampering.
+    for d in &dec.damage {
+        for &v in &d.vertices {
+            vertex_state[v as usize] = EdgeState::Invalid;
+        }
+    }
+    let mut verdict = super::verdict_of(&edge_state);
+    if !dec.damage.is_empty() {
+        verdict = crate::report::Verdict::Tampered;
+    }
+    let regions = super::regions_with_damage(mesh, &vertex_state, &dec);
     let undecidable_edges = edge_state
         .iter()
         .filter(|&&s| s == EdgeState::Undecidable)
@@ -223,16 +233,23 @@ fn build_report(
         .count();
     // Most edges invalid, all over the mesh: another key or other settings.
     let likely_wrong_key = invalid * 2 > edge_state.len() && regions.len() * 20 > invalid.max(1);
-    let reason = if likely_wrong_key {
-        Some("not sealed with this key, or sealed with other settings".to_string())
+    let mut reasons = Vec::new();
+    if !dec.damage.is_empty() {
+        reasons.push(format!(
+            "the subdivision connectivity is broken in {} region(s) ({} vertices)",
+            dec.damage.len(),
+            dec.damage.iter().map(|d| d.vertices.len()).sum::<usize>()
+        ));
+    }
+    if likely_wrong_key {
+        reasons.push("not sealed with this key, or sealed with other settings".to_string());
     } else if verdict == crate::report::Verdict::Indeterminate {
-        Some(format!(
+        reasons.push(format!(
             "{undecidable_edges} coarse edge(s) are undecidable: the tolerance of this copy's \
              coordinates reaches more than one symbol"
-        ))
-    } else {
-        None
-    };
+        ));
+    }
+    let reason = (!reasons.is_empty()).then(|| reasons.join("; "));
     Report {
         authentic: verdict == crate::report::Verdict::Authentic,
         verdict,
@@ -258,6 +275,7 @@ fn build_report(
         payload_damaged: false,
         structure_changes: Vec::new(),
         likely_wrong_key,
+        settings_mismatch: None,
         edges_needing_tolerance,
         edges_without_phi,
         regions,

@@ -1,0 +1,456 @@
+//! Issue 13 at the verification level: a sealed mesh whose connectivity was
+//! changed (a flipped edge, a deleted face, a hole, a remeshed patch, a patch
+//! stitched in from another mesh) gets a Tampered report, never an error, with
+//! a region around the change that says why; a wrong key and a wrong preset
+//! are named in the report, a correct key never is.
+//!
+//! Every shared mesh and two generated ones are sealed once (default
+//! parameters, a fixed identity) and attacked with one seed per case (the
+//! decomposition-level sweep over more seeds is tests/partial.rs). Figures per
+//! mesh and case are printed: the share of the changed vertices flagged, and
+//! the flagged vertices beyond 2 fine rings of the change, split into those the
+//! subdivision structure cannot explain (damage regions) and those judged.
+
+mod common;
+use common::attacks::*;
+use common::*;
+use meshseal::{
+    seal, seal_with, shapes, verify, EdgeState, KeySet, Mesh, Params, Primitives, Report,
+    SealOptions, SettingsMismatch, Verdict,
+};
+use std::sync::OnceLock;
+
+const KEY: &str = "6d657368736561742069737375652031332c2061206669786564207465737420";
+const OTHER_KEY: &str = "ffeeddccbbaa99887766554433221100ffeeddccbbaa99887766554433221100";
+
+fn keys() -> KeySet {
+    KeySet::from_hex(KEY).unwrap()
+}
+
+/// Every mesh, sealed once with the default parameters (shared by the tests).
+fn sealed() -> &'static [(String, Mesh)] {
+    static SEALED: OnceLock<Vec<(String, Mesh)>> = OnceLock::new();
+    SEALED.get_or_init(|| {
+        let t = std::time::Instant::now();
+        let mut all: Vec<(String, Mesh)> = vec![
+            ("icosphere 4".into(), shapes::icosphere(4, 0.05, 13)),
+            ("torus".into(), shapes::torus(10, 6, 3, 0.05, 15, true)),
+        ];
+        all.extend(shared_meshes());
+        let options = SealOptions {
+            identity: Some(0x1313_1313_1313_1313),
+            ..SealOptions::default()
+        };
+        for (name, m) in all.iter_mut() {
+            let s = seal_with(m, &keys(), &Params::default(), &options).unwrap();
+            if s.anonymous {
+                eprintln!("{name}: anonymous seal (too small or too symmetric for an identity)");
+            }
+        }
+        eprintln!(
+            "sealed {} meshes in {:.1} s",
+            all.len(),
+            t.elapsed().as_secs_f64()
+        );
+        all
+    })
+}
+
+fn flagged(r: &Report) -> Vec<bool> {
+    r.vertex_state
+        .iter()
+        .map(|&s| s != EdgeState::Valid)
+        .collect()
+}
+
+/// Vertices in a region that carries a connectivity reason.
+fn in_damage_region(r: &Report) -> Vec<bool> {
+    let mut out = vec![false; r.vertex_count()];
+    for g in r.regions.iter().filter(|g| g.damage.is_some()) {
+        for &v in &g.vertices {
+            out[v as usize] = true;
+        }
+    }
+    out
+}
+
+struct Figures {
+    changed: usize,
+    covered: usize,
+    flagged: usize,
+    /// Flagged beyond 2 rings, in a damage region (structure not recovered).
+    beyond_unrecovered: usize,
+    /// Flagged beyond 2 rings where the structure was recovered (judged edges).
+    beyond_judged: usize,
+    max_ring: u32,
+}
+
+fn figures(at: &Attack, r: &Report) -> Figures {
+    let f = flagged(r);
+    let damage = in_damage_region(r);
+    let dist = ring_distance(&at.mesh, &at.changed);
+    let beyond = |d: bool| {
+        (0..f.len())
+            .filter(|&v| f[v] && dist[v] > 2 && damage[v] == d)
+            .count()
+    };
+    Figures {
+        changed: at.changed.len(),
+        covered: at.changed.iter().filter(|&&v| f[v as usize]).count(),
+        flagged: f.iter().filter(|&&x| x).count(),
+        beyond_unrecovered: beyond(true),
+        beyond_judged: beyond(false),
+        max_ring: (0..f.len())
+            .filter(|&v| f[v])
+            .map(|v| dist[v])
+            .max()
+            .unwrap_or(0),
+    }
+}
+
+/// One case on every mesh: Tampered, the change covered (each trial at least
+/// `min_cover`, all together 95%), a region with a reason at the change, no
+/// wrong key or settings named, and nothing flagged beyond 2 rings outside
+/// the damage regions (those are printed).
+fn run_case(case: &str, seeds: &[u64], attack: impl Fn(&Mesh, u64) -> Attack, min_cover: f64) {
+    let t = std::time::Instant::now();
+    let mut failures = Vec::new();
+    let (mut covered, mut changed, mut beyond_u, mut beyond_j, mut flagged_all) = (0, 0, 0, 0, 0);
+    for (name, mesh) in sealed() {
+        for &seed in seeds {
+            let at = attack(mesh, seed);
+            let r = match verify(&at.mesh, &keys(), &Params::default()) {
+                Ok(r) => r,
+                Err(e) => {
+                    failures.push(format!("{name} {case}: an error, not a report: {e}"));
+                    continue;
+                }
+            };
+            let f = figures(&at, &r);
+            let share = f.covered as f64 / f.changed.max(1) as f64;
+            let reasons: Vec<String> = {
+                let mut v: Vec<String> = r
+                    .regions
+                    .iter()
+                    .filter_map(|g| g.damage.map(|d| format!("{d:?}")))
+                    .collect();
+                v.sort();
+                v.dedup();
+                v
+            };
+            eprintln!(
+            "{name:>32} {case:<12} seed {seed} {:?} changed {:>4} flagged {:>4} ({:>5.1}%) all flagged {:>5} max ring {:>2} beyond 2 rings: {:>3} unrecovered, {:>3} judged; regions {} [{}]",
+            r.verdict,
+            f.changed,
+            f.covered,
+            100.0 * share,
+            f.flagged,
+            f.max_ring,
+            f.beyond_unrecovered,
+            f.beyond_judged,
+            r.regions.len(),
+            reasons.join(",")
+        );
+            covered += f.covered;
+            changed += f.changed;
+            beyond_u += f.beyond_unrecovered;
+            beyond_j += f.beyond_judged;
+            flagged_all += f.flagged;
+            if r.verdict != Verdict::Tampered {
+                failures.push(format!("{name} {case}: {:?}", r.verdict));
+            }
+            if share < min_cover {
+                failures.push(format!(
+                    "{name} {case}: {} of {} changed vertices flagged",
+                    f.covered, f.changed
+                ));
+            }
+            let damage = in_damage_region(&r);
+            if !at.changed.iter().any(|&v| damage[v as usize]) {
+                failures.push(format!(
+                    "{name} {case}: no region with a reason at the change"
+                ));
+            }
+            if r.likely_wrong_key || r.settings_mismatch.is_some() {
+                failures.push(format!(
+                    "{name} {case}: the right key and settings named as wrong: {:?}",
+                    r.reason
+                ));
+            }
+            if f.beyond_judged > 0 {
+                let dist = ring_distance(&at.mesh, &at.changed);
+                let damage = in_damage_region(&r);
+                let far: Vec<(u32, u32, EdgeState)> = (0..r.vertex_count())
+                    .filter(|&v| r.vertex_state[v] != EdgeState::Valid && dist[v] > 2 && !damage[v])
+                    .map(|v| (v as u32, dist[v], r.vertex_state[v]))
+                    .collect();
+                failures.push(format!(
+                "{name} {case} {seed}: {} judged vertices flagged beyond 2 rings (vertex, ring, state): {far:?}; {:?}",
+                f.beyond_judged, r.reason
+            ));
+            }
+        }
+    }
+    let share = covered as f64 / changed.max(1) as f64;
+    eprintln!(
+        "{case}: {covered} of {changed} changed vertices flagged ({:.1}%); of {flagged_all} flagged, beyond 2 rings {beyond_u} unrecovered and {beyond_j} judged; {:.1} s",
+        100.0 * share,
+        t.elapsed().as_secs_f64()
+    );
+    if share < 0.95 {
+        failures.push(format!("{case}: {:.1}% flagged overall", 100.0 * share));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_flipped_edge_is_tampered_and_located() {
+    run_case("flip", &[1], flip, 1.0);
+}
+
+#[test]
+fn a_deleted_face_is_tampered_and_located() {
+    run_case("delete face", &[1], delete_face, 1.0);
+}
+
+#[test]
+fn a_hole_is_tampered_and_located() {
+    run_case("hole", &[1], |m, s| hole(m, 3, s), 0.8);
+}
+
+#[test]
+fn a_remeshed_patch_is_tampered_and_located() {
+    run_case("remesh", &[1], |m, s| remesh(m, 3, s), 0.8);
+}
+
+#[test]
+fn a_patch_from_another_mesh_is_tampered_and_located() {
+    let other = shapes::icosphere(4, 0.05, 99);
+    run_case("stitch", &[1], |m, s| stitch(m, &other, 3, s), 0.8);
+}
+
+/// The sweep behind the figures in the docs: every case on seeds 0..6, holes,
+/// remeshed and stitched patches of 2 to 5 rings. About 10 minutes:
+/// `cargo test --release --test connectivity_damage -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn sweep_every_case_on_more_seeds() {
+    let seeds: Vec<u64> = (0..6).collect();
+    let other = shapes::icosphere(4, 0.05, 99);
+    let rings = |s: u64| 2 + (s % 4) as usize;
+    run_case("flip", &seeds, flip, 1.0);
+    run_case("delete face", &seeds, delete_face, 1.0);
+    run_case("hole", &seeds, |m, s| hole(m, rings(s), s), 0.8);
+    run_case("remesh", &seeds, |m, s| remesh(m, rings(s), s), 0.8);
+    run_case("stitch", &seeds, |m, s| stitch(m, &other, rings(s), s), 0.8);
+}
+
+/// Noise on the vertices within 2 rings of `centre` (2e-3 of the diagonal):
+/// the moved vertices.
+fn noise_patch(mesh: &Mesh, centre: u32, seed: u64) -> (Mesh, Vec<u32>) {
+    let dist = ring_distance(mesh, &[centre]);
+    let (lo, hi) = mesh.positions().iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+            )
+        },
+    );
+    let diag = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
+    let mut r = rng(seed);
+    let mut pos = mesh.positions().to_vec();
+    let mut moved = Vec::new();
+    for v in 0..pos.len() {
+        if dist[v] <= 2 {
+            for c in pos[v].iter_mut() {
+                *c += 2e-3 * diag * (2.0 * unit(&mut r) - 1.0);
+            }
+            moved.push(v as u32);
+        }
+    }
+    (
+        Mesh::new(pos, mesh.triangles().to_vec(), mesh.precision()).unwrap(),
+        moved,
+    )
+}
+
+#[test]
+fn a_flipped_edge_and_a_noise_patch_elsewhere_are_two_regions() {
+    let mut failures = Vec::new();
+    for (name, mesh) in sealed() {
+        let at = flip(mesh, 2);
+        // The noise patch: the vertex farthest (in rings) from the flip.
+        let dist = ring_distance(&at.mesh, &at.changed);
+        let far = (0..dist.len())
+            .filter(|&v| dist[v] != u32::MAX)
+            .max_by_key(|&v| (dist[v], std::cmp::Reverse(v)))
+            .unwrap() as u32;
+        let (m, moved) = noise_patch(&at.mesh, far, 5);
+        let r = verify(&m, &keys(), &Params::default()).unwrap();
+        let region_of = |vs: &[u32]| -> Vec<usize> {
+            let mut out: Vec<usize> = r
+                .regions
+                .iter()
+                .enumerate()
+                .filter(|(_, g)| vs.iter().any(|v| g.vertices.binary_search(v).is_ok()))
+                .map(|(i, _)| i)
+                .collect();
+            out.dedup();
+            out
+        };
+        let (at_flip, at_noise) = (region_of(&at.changed), region_of(&moved));
+        let f = flagged(&r);
+        let noise_found = moved.iter().filter(|&&v| f[v as usize]).count();
+        eprintln!(
+            "{name:>32} flip + noise: {:?}, {} regions; flip in regions {at_flip:?} (reason {:?}), noise ({} of {} moved vertices flagged, {} rings away) in regions {at_noise:?}",
+            r.verdict,
+            r.regions.len(),
+            at_flip.first().and_then(|&i| r.regions[i].damage),
+            noise_found,
+            moved.len(),
+            dist[far as usize],
+        );
+        let ok = r.verdict == Verdict::Tampered
+            && !at_flip.is_empty()
+            && !at_noise.is_empty()
+            && at_flip.iter().all(|i| !at_noise.contains(i))
+            && at_flip.iter().any(|&i| r.regions[i].damage.is_some());
+        if !ok {
+            failures.push(format!("{name}: both changes not reported as two regions"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_wrong_key_and_a_wrong_preset_are_named_a_correct_key_never() {
+    let t = std::time::Instant::now();
+    let other = KeySet::from_hex(OTHER_KEY).unwrap();
+    let mut failures = Vec::new();
+    for (name, mesh) in sealed() {
+        let right = verify(mesh, &keys(), &Params::default()).unwrap();
+        let wrong = verify(mesh, &other, &Params::default()).unwrap();
+        let preset = verify(mesh, &keys(), &Params::paper()).unwrap();
+        eprintln!(
+            "{name:>32} right key {:?} (wrong key named: {}); other key {:?} (named: {}, {} of {} edges invalid); paper preset {:?} (named: {:?})",
+            right.verdict,
+            right.likely_wrong_key,
+            wrong.verdict,
+            wrong.likely_wrong_key,
+            wrong.invalid_edge_count(),
+            wrong.coarse_edge_count(),
+            preset.verdict,
+            preset.settings_mismatch,
+        );
+        if right.verdict != Verdict::Authentic
+            || right.likely_wrong_key
+            || right.settings_mismatch.is_some()
+        {
+            failures.push(format!("{name}: the right key: {:?}", right.reason));
+        }
+        let says = |r: &Report, what: &str| r.reason.as_deref().is_some_and(|s| s.contains(what));
+        // Required on the shared meshes; on the generated torus no level
+        // tried reads most boxes, so a wrong key is only indeterminate there
+        // (printed above).
+        let named = wrong.likely_wrong_key
+            && says(
+                &wrong,
+                "not sealed with this key, or sealed with other settings",
+            );
+        if wrong.authentic || (name.ends_with(".off") && !named) {
+            failures.push(format!("{name}: another key not named: {:?}", wrong.reason));
+        }
+        // The paper preset on a keyed seal: named, and judged by the keyed
+        // scheme (never the weaker paper check).
+        if preset.settings_mismatch != Some(SettingsMismatch::SealedKeyed)
+            || !says(&preset, "sealed with the keyed scheme")
+            || preset.verdict != Verdict::Authentic
+            || preset.scheme != meshseal::Scheme::Keyed
+        {
+            failures.push(format!(
+                "{name}: the paper preset not named: {:?}",
+                preset.reason
+            ));
+        }
+    }
+    eprintln!("wrong key and preset: {:.1} s", t.elapsed().as_secs_f64());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A paper seal verified with the keyed defaults, and the paper's two and
+/// three primitives swapped: each mismatch named, none a weaker check.
+#[test]
+fn paper_seals_name_the_settings_they_were_sealed_with() {
+    let mut meshes: Vec<(String, Mesh)> = vec![
+        ("icosphere 4".into(), shapes::icosphere(4, 0.05, 21)),
+        ("patch".into(), shapes::patch(6, 3, 0.08, 22)),
+    ];
+    meshes.extend(shared_meshes().into_iter().take(2));
+    let paper = |p| Params {
+        primitives: p,
+        ..Params::paper()
+    };
+    for (name, mesh) in &meshes {
+        for sealed_with in [Primitives::Two, Primitives::Three] {
+            let mut m = mesh.clone();
+            seal(&mut m, &keys(), &paper(sealed_with)).unwrap();
+            let same = verify(&m, &keys(), &paper(sealed_with)).unwrap();
+            let keyed = verify(&m, &keys(), &Params::default()).unwrap();
+            let other = match sealed_with {
+                Primitives::Two => Primitives::Three,
+                Primitives::Three => Primitives::Two,
+            };
+            let swapped = verify(&m, &keys(), &paper(other)).unwrap();
+            eprintln!(
+                "{name:>32} paper seal, {sealed_with:?} primitives: as sealed {:?} ({:?}); keyed defaults {:?} ({:?}); {other:?} primitives {:?} ({:?}, judged with {:?})",
+                same.verdict,
+                same.settings_mismatch,
+                keyed.verdict,
+                keyed.settings_mismatch,
+                swapped.verdict,
+                swapped.settings_mismatch,
+                swapped.primitives,
+            );
+            // The paper preset is strict: edges without phi (a border) can be
+            // undecidable, never invalid.
+            assert_ne!(same.verdict, Verdict::Tampered, "{name}");
+            assert_eq!(same.settings_mismatch, None, "{name}");
+            assert!(
+                !keyed.authentic,
+                "{name}: a paper seal authentic under keyed settings"
+            );
+            assert_eq!(
+                keyed.settings_mismatch,
+                Some(SettingsMismatch::SealedPaper(sealed_with)),
+                "{name}"
+            );
+            match sealed_with {
+                // Asked for two on a three-primitive seal: judged with three.
+                Primitives::Three => {
+                    assert_eq!(
+                        swapped.settings_mismatch,
+                        Some(SettingsMismatch::SealedThreePrimitives),
+                        "{name}"
+                    );
+                    assert_eq!(swapped.primitives, Primitives::Three, "{name}");
+                    assert_eq!(swapped.verdict, same.verdict, "{name}");
+                }
+                // Asked for three on a two-primitive seal: not authentic.
+                Primitives::Two => {
+                    assert_eq!(
+                        swapped.settings_mismatch,
+                        Some(SettingsMismatch::SealedTwoPrimitives),
+                        "{name}"
+                    );
+                    assert!(!swapped.authentic, "{name}");
+                }
+            }
+            // A tampered paper seal (a flipped edge) is a report, not an error.
+            let r = verify(&flip(&m, 3).mesh, &keys(), &paper(sealed_with)).unwrap();
+            assert_eq!(r.verdict, Verdict::Tampered, "{name}");
+            assert!(r.regions.iter().any(|g| g.damage.is_some()), "{name}");
+        }
+    }
+}
