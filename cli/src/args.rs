@@ -55,10 +55,15 @@ usage:
   meshseal demo   [--out DIR] [--level N]
   meshseal help [COMMAND] | --version
 
-Mesh files: .off (OFF/COFF), .obj, .ply (ascii or binary). Exit status: 0 ok
-(verify: authentic), 1 tampered (verify) / not semi-regular (info) / a demo
-row not as expected, 2 bad input or usage, 3 indeterminate (verify: the stored
-precision cannot carry the seal where the mesh now is).";
+Mesh files: .off (OFF/COFF), .obj, .ply (ascii or binary).
+Exit status of verify: 0 authentic, 1 tampered (an invalid edge, broken
+subdivision connectivity, a structure change, or a wrong key or settings),
+3 indeterminate (nothing invalid, but the stored precision cannot carry the
+seal where the mesh now is), 2 bad input or usage (also a closed or full
+standard output). Other commands: 0 ok, 1 not semi-regular (info) or a demo
+row not as expected, 2 bad input or usage. With --json, one JSON object is
+printed, also for errors: {\"error\": {\"kind\": \"usage\"|\"input\"|\"output\",
+\"message\": ...}}.";
 
 const PARAMS_HELP: &str = "\
 parameters (the verifier must use the sealer's):

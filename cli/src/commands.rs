@@ -6,7 +6,9 @@ use crate::fail::{Fail, Res};
 use crate::io::{self, Format, MeshOut, RawMesh, Stored, WriteOptions};
 use crate::json::Json;
 use crate::render;
-use meshseal::{EdgeState, Error, KeySet, Mesh, Precision, Primitives, Report, SealStats, Verdict};
+use meshseal::{
+    DamageReason, EdgeState, Error, KeySet, Mesh, Precision, Primitives, Report, SealStats, Verdict,
+};
 use std::io::Write as _;
 use std::path::Path;
 
@@ -107,9 +109,9 @@ pub fn load_key(path: &Path) -> Res<KeySet> {
         use std::os::unix::fs::PermissionsExt;
         if let Ok(meta) = std::fs::metadata(path) {
             if meta.permissions().mode() & 0o077 != 0 {
-                eprintln!(
+                crate::out::warn(&format!(
                     "meshseal: warning: {name} is readable by other users (chmod 600 {name})"
-                );
+                ));
             }
         }
     }
@@ -127,7 +129,7 @@ pub fn keygen(out: &Path, force: bool) -> Res<u8> {
         unsafe { std::ptr::write_volatile(b, 0) };
     }
     result?;
-    println!("wrote a new 32-byte key to {name} (mode 0600); keep it secret");
+    outln!("wrote a new 32-byte key to {name} (mode 0600); keep it secret");
     Ok(0)
 }
 
@@ -205,59 +207,60 @@ pub fn seal(a: &SealArgs) -> Res<u8> {
     };
     io::write_mesh(&a.output, &out, a.write)?;
     if a.json {
-        print!(
+        out!(
             "{}",
             seal_json(&stats, &name, &a.output.display().to_string()).pretty()
         );
     } else {
-        println!("sealed {name} -> {}", a.output.display());
-        print_seal_stats(&stats);
+        outln!("sealed {name} -> {}", a.output.display());
+        print_seal_stats(&stats)?;
     }
     Ok(0)
 }
 
-pub fn print_seal_stats(s: &SealStats) {
-    println!(
+pub fn print_seal_stats(s: &SealStats) -> Res<()> {
+    outln!(
         "  coarse edges sealed  {} ({} needed a second placement)",
-        s.edges_sealed, s.edges_resealed
+        s.edges_sealed,
+        s.edges_resealed
     );
-    println!(
+    outln!(
         "  max displacement     {:.3e} of the bounding-box diagonal",
         s.max_displacement
     );
-    println!(
+    outln!(
         "  rms displacement     {:.3e} of the bounding-box diagonal",
         s.rms_displacement
     );
     match s.scheme {
         meshseal::Scheme::Keyed => {
-            println!(
+            outln!(
                 "  sealed for {}, translation budget {} diagonal(s); cell {:.3e} of an edge's length (level {})",
                 precision_name(s.precision),
                 s.translation_budget,
                 s.cell_size,
                 s.step_level
             );
-            println!(
+            outln!(
                 "  sensitivity          about {:.1e} of the diagonal (patch noise that moves a typical coefficient out of its cell)",
                 s.sensitivity
             );
             if s.anonymous {
-                println!("  identity             none (anonymous seal: the mesh is too small or too symmetric to carry one)");
+                outln!("  identity             none (anonymous seal: the mesh is too small or too symmetric to carry one)");
             } else {
-                println!("  identity             {:016x}", s.identity);
+                outln!("  identity             {:016x}", s.identity);
             }
             if s.payload_len > 0 {
-                println!("  payload              {} bytes", s.payload_len);
+                outln!("  payload              {} bytes", s.payload_len);
             }
             if s.symmetric_edges > 0 {
-                println!(
+                outln!(
                     "  symmetric edges      {} (two candidate frames: a mirror of c is not told from c there)",
                     s.symmetric_edges
                 );
             }
         }
-        meshseal::Scheme::Paper => println!(
+        meshseal::Scheme::Paper => outln!(
             "  paper scheme, precision {}, {} primitives, steps theta {} deg, r {}",
             precision_name(s.precision),
             primitives_count(s.primitives),
@@ -265,6 +268,7 @@ pub fn print_seal_stats(s: &SealStats) {
             s.steps.r
         ),
     }
+    Ok(())
 }
 
 pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
@@ -305,6 +309,39 @@ pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
     ])
 }
 
+/// The JSON name of a region's reason.
+pub fn damage_name(d: DamageReason) -> &'static str {
+    match d {
+        DamageReason::FacesMissing => "faces_missing",
+        DamageReason::IrregularPatch => "irregular_patch",
+        DamageReason::ConnectivityChanged => "connectivity_changed",
+        DamageReason::DegenerateEdge => "degenerate_edge",
+    }
+}
+
+/// The JSON name of a settings mismatch.
+pub fn mismatch_name(m: meshseal::SettingsMismatch) -> &'static str {
+    use meshseal::SettingsMismatch as S;
+    match m {
+        S::SealedKeyed => "sealed_keyed",
+        S::SealedPaper(Primitives::Two) => "sealed_paper_2",
+        S::SealedPaper(Primitives::Three) => "sealed_paper_3",
+        S::SealedKeyedDefaults => "sealed_keyed_defaults",
+        S::SealedThreePrimitives => "sealed_3_primitives",
+        S::SealedTwoPrimitives => "sealed_2_primitives",
+    }
+}
+
+/// A region's reason in words.
+pub fn damage_text(d: DamageReason) -> &'static str {
+    match d {
+        DamageReason::FacesMissing => "faces missing",
+        DamageReason::IrregularPatch => "irregular patch: remeshed or stitched in",
+        DamageReason::ConnectivityChanged => "connectivity changed",
+        DamageReason::DegenerateEdge => "degenerate coarse edge",
+    }
+}
+
 pub fn report_json(r: &Report, file: &str) -> Json {
     let regions = r
         .regions
@@ -317,15 +354,7 @@ pub fn report_json(r: &Report, file: &str) -> Json {
                 ("undecidable", Json::Bool(g.undecidable)),
                 (
                     "reason",
-                    match g.damage {
-                        None => Json::Null,
-                        Some(d) => Json::str(match d {
-                            meshseal::DamageReason::FacesMissing => "faces_missing",
-                            meshseal::DamageReason::IrregularPatch => "irregular_patch",
-                            meshseal::DamageReason::ConnectivityChanged => "connectivity_changed",
-                            meshseal::DamageReason::DegenerateEdge => "degenerate_edge",
-                        }),
-                    },
+                    g.damage.map_or(Json::Null, |d| Json::str(damage_name(d))),
                 ),
             ])
         })
@@ -352,6 +381,11 @@ pub fn report_json(r: &Report, file: &str) -> Json {
         ("verdict", Json::str(verdict_name(r.verdict))),
         ("reason", r.reason.as_deref().map_or(Json::Null, Json::str)),
         ("likely_wrong_key", Json::Bool(r.likely_wrong_key)),
+        (
+            "settings_mismatch",
+            r.settings_mismatch
+                .map_or(Json::Null, |m| Json::str(mismatch_name(m))),
+        ),
         (
             "identity",
             r.identity
@@ -455,49 +489,51 @@ pub fn verify(a: &VerifyArgs) -> Res<u8> {
         a.write,
     )?;
     if a.json {
-        print!("{}", report_json(&r, &name).pretty());
+        out!("{}", report_json(&r, &name).pretty());
     } else {
-        print_report(&r, &name);
+        print_report(&r, &name)?;
     }
     Ok(verdict_status(r.verdict))
 }
 
-fn print_report(r: &Report, name: &str) {
+fn print_report(r: &Report, name: &str) -> Res<()> {
     let n = r.vertex_count().max(1) as f64;
-    println!("{name}: {}", verdict_name(r.verdict).to_uppercase());
+    outln!("{name}: {}", verdict_name(r.verdict).to_uppercase());
     if let Some(why) = &r.reason {
-        println!("  {why}");
+        outln!("  {why}");
     }
     if let Some(id) = r.identity {
-        println!("  seal identity {id:016x}");
+        outln!("  seal identity {id:016x}");
     }
     if let Some(p) = &r.payload {
-        println!("  payload       {} bytes: {}", p.len(), hex(p));
+        outln!("  payload       {} bytes: {}", p.len(), hex(p));
     }
     if r.undecidable_edges > 0 {
-        println!("  undecidable coarse edges {}", r.undecidable_edges);
+        outln!("  undecidable coarse edges {}", r.undecidable_edges);
     }
-    println!(
+    outln!(
         "  vertices      {}, invalid {} ({:.2}%)",
         r.vertex_count(),
         r.invalid_vertex_count(),
         100.0 * r.invalid_vertex_count() as f64 / n
     );
-    println!(
+    outln!(
         "  coarse edges  {}, invalid {}, stored as {}",
         r.coarse_edge_count(),
         r.invalid_edge_count(),
         precision_name(r.precision)
     );
     if !r.regions.is_empty() {
-        println!("  {} region(s) not valid:", r.regions.len());
+        outln!("  {} region(s) not valid:", r.regions.len());
         const SHOWN: usize = 10;
         for (i, g) in r.regions.iter().take(SHOWN).enumerate() {
-            println!(
-                "    {:>3}: {} vertices{}, bbox [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
+            outln!(
+                "    {:>3}: {} vertices{}{}, bbox [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
                 i + 1,
                 g.vertices.len(),
                 if g.undecidable { " (undecidable)" } else { "" },
+                g.damage
+                    .map_or(String::new(), |d| format!(" ({})", damage_text(d))),
                 g.bbox_min[0],
                 g.bbox_min[1],
                 g.bbox_min[2],
@@ -507,12 +543,13 @@ fn print_report(r: &Report, name: &str) {
             );
         }
         if r.regions.len() > SHOWN {
-            println!(
+            outln!(
                 "    ... and {} more (see --report)",
                 r.regions.len() - SHOWN
             );
         }
     }
+    Ok(())
 }
 
 pub fn info(input: &Path, json: bool) -> Res<u8> {
@@ -524,7 +561,7 @@ pub fn info(input: &Path, json: bool) -> Res<u8> {
         Err(e) => {
             // Not a manifold (or not orientable): no shape counts to give.
             if json {
-                print!(
+                out!(
                     "{}",
                     Json::obj(vec![
                         ("file", Json::str(&name)),
@@ -537,12 +574,12 @@ pub fn info(input: &Path, json: bool) -> Res<u8> {
                     .pretty()
                 );
             } else {
-                println!(
+                outln!(
                     "{name}: {} vertices, {} faces ({precision})",
                     mesh.vertex_count(),
                     mesh.face_count()
                 );
-                println!("  semi-regular: no: {e}");
+                outln!("  semi-regular: no: {e}");
             }
             return Ok(1);
         }
@@ -572,31 +609,32 @@ pub fn info(input: &Path, json: bool) -> Res<u8> {
             ]),
             Err(e) => f.push(("reason", Json::str(e.to_string()))),
         }
-        print!("{}", Json::obj(f).pretty());
+        out!("{}", Json::obj(f).pretty());
     } else {
-        println!(
+        outln!(
             "{name}: {} vertices, {} faces ({precision})",
-            info.vertices, info.faces
+            info.vertices,
+            info.faces
         );
-        println!(
+        outln!(
             "  components {}, boundary loops {} ({} boundary edges), genus {}, Euler characteristic {}",
             s.components, s.boundary_loops, s.boundary_edges, s.genus, s.euler_characteristic
         );
         match &info.decomposition {
             Ok(d) => {
-                println!("  semi-regular: yes");
-                println!(
+                outln!("  semi-regular: yes");
+                outln!(
                     "  coarse mesh: {} vertices (even), {} faces; {} coarse edges = odd vertices ({} on a boundary)",
                     d.even_vertices, d.coarse_faces, d.coarse_edges, d.boundary_coarse_edges
                 );
                 if d.tie_broken_components > 0 {
-                    println!(
+                    outln!(
                         "  {} component(s) admit several decompositions; the tie rule chose one (the key decides at verification)",
                         d.tie_broken_components
                     );
                 }
             }
-            Err(e) => println!("  semi-regular: no: {e}"),
+            Err(e) => outln!("  semi-regular: no: {e}"),
         }
     }
     Ok(if info.decomposition.is_ok() { 0 } else { 1 })

@@ -95,12 +95,12 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
     let seal_time = t.elapsed();
     save(&dir.join("original.ply"), &original, Stored::F64)?;
     save(&dir.join("sealed.ply"), &sealed, Stored::F32)?;
-    println!(
+    outln!(
         "meshseal demo: bumpy icosphere, level {level}: {} vertices, {} faces",
         sealed.vertex_count(),
         sealed.face_count()
     );
-    println!(
+    outln!(
         "sealed {} coarse edges in {:.2} s: max displacement {:.2e}, rms {:.2e} of the bounding-box diagonal ({})",
         stats.edges_sealed,
         seal_time.as_secs_f64(),
@@ -108,7 +108,7 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         stats.rms_displacement,
         precision_name(stats.precision)
     );
-    println!();
+    outln!();
 
     let base: Vec<[f64; 3]> = sealed.positions().to_vec();
     let tris: Vec<[u32; 3]> = sealed.triangles().to_vec();
@@ -218,9 +218,16 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         });
     }
 
-    println!(
+    outln!(
         "{:<36} {:>9} {:>9} {:>8} {:>8} {:>17} {:>8} {:>4}",
-        "case", "expected", "result", "flagged", "modified", "modified flagged", "outside", "ok"
+        "case",
+        "expected",
+        "result",
+        "flagged",
+        "modified",
+        "modified flagged",
+        "outside",
+        "ok"
     );
     for r in &rows {
         let located = if r.modified.is_empty() {
@@ -232,7 +239,7 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
                 100.0 * r.flagged_modified() as f64 / r.modified.len() as f64
             )
         };
-        println!(
+        outln!(
             "{:<36} {:>9} {:>9} {:>8} {:>8} {:>17} {:>8} {:>4}",
             r.name,
             match r.expect {
@@ -249,30 +256,28 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         );
     }
     let all_ok = rows.iter().all(Row::as_expected);
-    println!();
-    println!(
+    outln!();
+    outln!(
         "flagged: vertices the verifier marks invalid (red in the maps and PNGs); outside: flagged"
     );
-    println!(
-        "vertices that were not modified, neighbours whose coarse edges share a moved vertex."
-    );
+    outln!("vertices that were not modified, neighbours whose coarse edges share a moved vertex.");
     let far: usize = rows.iter().map(|r| r.far).sum();
     if far > 0 {
-        println!(
+        outln!(
             "{far} flagged vertices lie far (more than 5 edge lengths) from the attacked region."
         );
     }
-    println!(
+    outln!(
         "wrote meshes, maps (*-map.ply), reports and PNGs to {} in {:.1} s; try:",
         dir.display(),
         start.elapsed().as_secs_f64()
     );
-    println!(
+    outln!(
         "  meshseal verify --key {} {}",
         key_path.display(),
         dir.join("3-noise.ply").display()
     );
-    println!(
+    outln!(
         "{}",
         if all_ok {
             "every case as expected"

@@ -2,6 +2,9 @@
 //! tamper evaluation, `cargo run -p meshseal-cli --example evaluate`) can reuse
 //! the file readers and writers and the renderer. The binary is src/main.rs.
 
+#[macro_use]
+pub mod out;
+
 pub mod args;
 pub mod commands;
 pub mod demo;

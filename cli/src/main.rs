@@ -3,19 +3,31 @@
 
 use meshseal_cli::args::{self, Command};
 use meshseal_cli::fail::{self, Fail};
-use meshseal_cli::{commands, demo};
+use meshseal_cli::{commands, demo, out, outln};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let result = args::parse(std::env::args_os().skip(1)).and_then(run);
-    match result {
+    let argv: Vec<std::ffi::OsString> = std::env::args_os().skip(1).collect();
+    if argv.is_empty() {
+        // No command: the usage, as an error (a script that forgot its
+        // arguments must not look successful).
+        out::warn(args::USAGE);
+        return ExitCode::from(2);
+    }
+    // Decided before parsing, so that a usage error answers in JSON too.
+    let json = argv.iter().any(|a| a == "--json");
+    match args::parse(argv).and_then(run) {
         Ok(code) => ExitCode::from(code),
-        Err(Fail::Usage(m)) => {
-            eprintln!("meshseal: usage error: {m}");
-            ExitCode::from(2)
-        }
-        Err(Fail::Input(m)) => {
-            eprintln!("meshseal: error: {m}");
+        // The reader of stdout went away (`| head -1`): nothing to tell it.
+        Err(Fail::Closed) => ExitCode::from(2),
+        Err(f) => {
+            out::warn(&match &f {
+                Fail::Usage(m) => format!("meshseal: usage error: {m}"),
+                m => format!("meshseal: error: {m}"),
+            });
+            if json {
+                let _ = out::write(&f.json().pretty());
+            }
             ExitCode::from(2)
         }
     }
@@ -24,11 +36,11 @@ fn main() -> ExitCode {
 fn run(cmd: Command) -> fail::Res<u8> {
     match cmd {
         Command::Help(c) => {
-            println!("{}", args::help(c.as_deref()));
+            outln!("{}", args::help(c.as_deref()));
             Ok(0)
         }
         Command::Version => {
-            println!(
+            outln!(
                 "meshseal {} (library {})",
                 env!("CARGO_PKG_VERSION"),
                 meshseal::VERSION
