@@ -128,6 +128,10 @@ Conventions:
   meshseal_region, meshseal_mesh_info) start with size_t struct_size, which the caller
   sets to sizeof(the struct); the library writes only the fields that fit, so fields
   can be appended without an ABI break. struct_size 0 (not set) is refused.
+- Authenticity: a mesh is authentic only when meshseal_verify() returns ::MESHSEAL_OK
+  and the report's verdict is ::MESHSEAL_VERDICT_AUTHENTIC. Any other return of
+  meshseal_verify() is not authentic (no report); TAMPERED and INDETERMINATE reports
+  are not authentic either. Connectivity damage is a tampered region, not an error.
 - Input buffers are copied in during the call; the library keeps no pointer to them.
   Returned `const char *` strings are owned by the library.
 - Threads: key sets, parameter sets (once set up) and reports are immutable and may be

@@ -35,6 +35,10 @@
  *   meshseal_region, meshseal_mesh_info) start with size_t struct_size, which the caller
  *   sets to sizeof(the struct); the library writes only the fields that fit, so fields
  *   can be appended without an ABI break. struct_size 0 (not set) is refused.
+ * - Authenticity: a mesh is authentic only when meshseal_verify() returns ::MESHSEAL_OK
+ *   and the report's verdict is ::MESHSEAL_VERDICT_AUTHENTIC. Any other return of
+ *   meshseal_verify() is not authentic (no report); TAMPERED and INDETERMINATE reports
+ *   are not authentic either. Connectivity damage is a tampered region, not an error.
  * - Input buffers are copied in during the call; the library keeps no pointer to them.
  *   Returned `const char *` strings are owned by the library.
  * - Threads: key sets, parameter sets (once set up) and reports are immutable and may be
@@ -250,6 +254,69 @@
  * Capacity of meshseal_mesh_info::reason, in bytes (including the NUL).
  */
 #define MESHSEAL_REASON_SIZE 256
+
+/**
+ * The verifier's parameters are the seal's (or no other settings explain the mesh better).
+ */
+#define MESHSEAL_SETTINGS_MATCH 0
+
+/**
+ * Sealed with the keyed scheme, verified with the paper preset: judged with the keyed scheme.
+ */
+#define MESHSEAL_SETTINGS_SEALED_KEYED 1
+
+/**
+ * Sealed with the paper preset (two primitives), verified with the keyed scheme: not
+ * authentic (the paper's code book is forgeable, so the keyed verifier never accepts it).
+ */
+#define MESHSEAL_SETTINGS_SEALED_PAPER_TWO 2
+
+/**
+ * Sealed with the paper preset (three primitives), verified with the keyed scheme: not authentic.
+ */
+#define MESHSEAL_SETTINGS_SEALED_PAPER_THREE 3
+
+/**
+ * Keyed scheme sealed with the calibrated symbols and descriptor cells, verified with other
+ * values: judged with the calibrated ones.
+ */
+#define MESHSEAL_SETTINGS_SEALED_KEYED_DEFAULTS 4
+
+/**
+ * Paper scheme sealed with three primitives, verified with two: judged with three.
+ */
+#define MESHSEAL_SETTINGS_SEALED_THREE_PRIMITIVES 5
+
+/**
+ * Paper scheme sealed with two primitives, verified with three: not authentic (the seal
+ * cannot carry the check asked for).
+ */
+#define MESHSEAL_SETTINGS_SEALED_TWO_PRIMITIVES 6
+
+/**
+ * The region's subdivision connectivity is intact: its positions were changed.
+ */
+#define MESHSEAL_DAMAGE_NONE 0
+
+/**
+ * Faces are missing (a hole, a deleted face).
+ */
+#define MESHSEAL_DAMAGE_FACES_MISSING 1
+
+/**
+ * A patch whose connectivity is not 1-to-4 (remeshed, or stitched in from elsewhere).
+ */
+#define MESHSEAL_DAMAGE_IRREGULAR_PATCH 2
+
+/**
+ * A local change of connectivity (a flipped edge, a split or a collapse).
+ */
+#define MESHSEAL_DAMAGE_CONNECTIVITY_CHANGED 3
+
+/**
+ * A coarse edge of zero length (its two even vertices coincide): it cannot be judged.
+ */
+#define MESHSEAL_DAMAGE_DEGENERATE_EDGE 4
 
 /**
  * Every coarse edge decided valid: authentic.
@@ -476,6 +543,14 @@ typedef struct meshseal_report_summary {
      * Bytes of the recovered payload (0 when none); see meshseal_report_payload().
      */
     size_t payload_len;
+    /**
+     * ::MESHSEAL_SETTINGS_MATCH, or a MESHSEAL_SETTINGS_SEALED_* code: the
+     * parameters given to meshseal_verify() are not the ones the mesh was
+     * sealed with, which the verifier found by trying the others (the
+     * sentence is in meshseal_report_reason()). A mismatch never makes the
+     * check weaker: the report is the seal's own check, or not authentic.
+     */
+    int32_t settings_mismatch;
 } meshseal_report_summary;
 
 /**
@@ -499,6 +574,14 @@ typedef struct meshseal_region {
      * Upper corner of the region's axis-aligned bounding box.
      */
     double bbox_max[3];
+    /**
+     * ::MESHSEAL_DAMAGE_NONE (a region of invalid or undecidable coarse edges:
+     * the positions were changed), or a MESHSEAL_DAMAGE_* code: the region
+     * holds vertices whose subdivision connectivity is broken (faces missing,
+     * an irregular patch, a local connectivity change, a zero-length coarse
+     * edge). Either way the region is tampered.
+     */
+    int32_t damage;
 } meshseal_region;
 
 /**
@@ -1275,6 +1358,26 @@ int32_t meshseal_report_get_summary(const struct meshseal_report *report,
                                     struct meshseal_report_summary *out);
 
 /**
+ * Why the report is not authentic, as one sentence, when no single region
+ * says it: an indeterminate mesh's precision problem, a structure change
+ * against what the seal recorded, a likely wrong key, the settings the mesh
+ * was sealed with (see settings_mismatch in the summary). NUL-terminated
+ * UTF-8; the empty string when there is none (an authentic report, or one
+ * whose regions say it all).
+ *
+ * @param report   a live report handle. Not NULL.
+ * @param buf      caller buffer of @p capacity bytes. May be NULL when @p capacity is 0 (a
+ *                 size query).
+ * @param capacity size of @p buf in bytes.
+ * @param needed   if not NULL, receives the size needed including the NUL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+ */
+int32_t meshseal_report_reason(const struct meshseal_report *report,
+                               char *buf,
+                               size_t capacity,
+                               size_t *needed);
+
+/**
  * The recovered payload (the bytes given at seal time). (NULL, 0) is a size
  * query; @p needed (may be NULL) receives the payload length (0 when no
  * payload was sealed or it was damaged: see payload_damaged in the summary).
@@ -1367,7 +1470,8 @@ int32_t meshseal_report_edges(const struct meshseal_report *report,
                               size_t *needed);
 
 /**
- * Number of tampered regions (connected sets of invalid vertices, ordered by their lowest vertex).
+ * Number of tampered regions (connected sets of vertices that are not valid: invalid,
+ * undecidable, or whose subdivision connectivity is broken; ordered by their lowest vertex).
  *
  * @param report a live report handle. Not NULL.
  * @param out    receives the count. Not NULL.
@@ -1376,7 +1480,7 @@ int32_t meshseal_report_edges(const struct meshseal_report *report,
 int32_t meshseal_report_region_count(const struct meshseal_report *report, size_t *out);
 
 /**
- * Vertex count and bounding box of one region.
+ * Vertex count, bounding box and damage reason (MESHSEAL_DAMAGE_*) of one region.
  *
  * @param report a live report handle. Not NULL.
  * @param index  region index, below meshseal_report_region_count().
@@ -1435,15 +1539,46 @@ int32_t meshseal_seal(struct meshseal_mesh *mesh,
  * Verify a mesh blindly (no original needed) and create a report of which
  * vertices and coarse edges are valid, and of the tampered regions.
  *
+ * What the result means for authenticity:
+ * - **Any return other than ::MESHSEAL_OK is not authentic.** No report is
+ *   made then (@p out is NULL): the input cannot be a mesh the seal could
+ *   be on, or the call itself is wrong. Treat the mesh as unverified.
+ * - ::MESHSEAL_OK with a report: read the verdict in the summary
+ *   (meshseal_report_get_summary()). Only ::MESHSEAL_VERDICT_AUTHENTIC is
+ *   authentic (every coarse edge decided valid, the seal's identity and the
+ *   structure it recorded found; meshseal_report_authentic() is then true).
+ *   ::MESHSEAL_VERDICT_TAMPERED: some coarse edge is invalid, or the
+ *   subdivision connectivity is broken somewhere (a flipped edge, deleted or
+ *   added faces, a hole, a remeshed or stitched-in patch: located as regions
+ *   whose damage is a MESHSEAL_DAMAGE_* code other than NONE), or the
+ *   structure the seal recorded changed; the regions and the per-vertex
+ *   states (meshseal_report_vertex_states()) say where.
+ *   ::MESHSEAL_VERDICT_INDETERMINATE: nothing invalid, but some edge is
+ *   undecidable (the stored precision cannot carry the seal there): not
+ *   authentic, no tampering shown.
+ * - likely_wrong_key in the summary: most edges fail with no spatial
+ *   structure, as with another key or other settings; the regions then say
+ *   nothing about where the mesh was changed.
+ * - settings_mismatch in the summary (MESHSEAL_SETTINGS_*): @p params are
+ *   not the settings the mesh was sealed with; the verifier found the seal's
+ *   by trying the others, and the report is the seal's own check (never a
+ *   weaker one) or not authentic. meshseal_report_reason() has the sentence.
+ *
+ * A mesh that can be built and is a consistently oriented manifold triangle
+ * mesh always gets a report: connectivity that is not semi-regular is
+ * tampering, located, not an error.
+ *
  * @param mesh   a live mesh handle. Not NULL. Only read: several threads may verify the
  *               same mesh at once, but not while one seals it.
  * @param keys   a live key-set handle (the sealer's secret). Not NULL.
  * @param params a live parameter-set handle with the sealer's values, or NULL for the calibrated defaults.
  * @param out    receives the new report (caller frees it with meshseal_report_free()), or NULL
  *               on error. Not NULL.
- * @return ::MESHSEAL_OK (whether or not the mesh is authentic: see meshseal_report_authentic());
- *         the topological and decomposition
- *         errors listed for meshseal_seal(); ::MESHSEAL_E_INVALID_PARAMETER.
+ * @return ::MESHSEAL_OK and a report, whatever the verdict; otherwise no report, and the mesh
+ *         is not authentic: the topological errors (::MESHSEAL_E_NON_MANIFOLD_EDGE,
+ *         ::MESHSEAL_E_NON_MANIFOLD_VERTEX, ::MESHSEAL_E_INCONSISTENT_ORIENTATION,
+ *         ::MESHSEAL_E_DUPLICATE_FACE); ::MESHSEAL_E_INVALID_PARAMETER; the common argument
+ *         errors (::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE); ::MESHSEAL_E_PANIC.
  */
 int32_t meshseal_verify(const struct meshseal_mesh *mesh,
                         const struct meshseal_keys *keys,

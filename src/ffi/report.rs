@@ -6,7 +6,9 @@ use super::handle::{self, handle};
 use super::mesh::precision_code;
 use super::params::primitives_code;
 use crate::error::{Error, Result};
-use crate::report::{Region, Report};
+use crate::params::Primitives;
+use crate::report::{Region, Report, SettingsMismatch};
+use crate::subdivision::DamageReason;
 
 /// The result of meshseal_verify(), owned by the library (opaque). Immutable:
 /// may be read from several threads at once. Free it with meshseal_report_free().
@@ -67,6 +69,13 @@ pub struct meshseal_report_summary {
     pub identity: u64,
     /// Bytes of the recovered payload (0 when none); see meshseal_report_payload().
     pub payload_len: usize,
+    // --- 0.2 too: the settings the seal was made with ---
+    /// ::MESHSEAL_SETTINGS_MATCH, or a MESHSEAL_SETTINGS_SEALED_* code: the
+    /// parameters given to meshseal_verify() are not the ones the mesh was
+    /// sealed with, which the verifier found by trying the others (the
+    /// sentence is in meshseal_report_reason()). A mismatch never makes the
+    /// check weaker: the report is the seal's own check, or not authentic.
+    pub settings_mismatch: i32,
 }
 
 /// One tampered region (a plain struct the caller owns). Set @p struct_size to
@@ -82,12 +91,72 @@ pub struct meshseal_region {
     pub bbox_min: [f64; 3],
     /// Upper corner of the region's axis-aligned bounding box.
     pub bbox_max: [f64; 3],
+    // --- 0.2: connectivity damage ---
+    /// ::MESHSEAL_DAMAGE_NONE (a region of invalid or undecidable coarse edges:
+    /// the positions were changed), or a MESHSEAL_DAMAGE_* code: the region
+    /// holds vertices whose subdivision connectivity is broken (faces missing,
+    /// an irregular patch, a local connectivity change, a zero-length coarse
+    /// edge). Either way the region is tampered.
+    pub damage: i32,
 }
 
 /// sizeof(meshseal_report_summary) and sizeof(meshseal_region) of version 0.1: the
 /// smallest struct_size accepted. Freeze these numbers when a field is added.
 pub(crate) const SUMMARY_V1: usize = std::mem::offset_of!(meshseal_report_summary, verdict);
-pub(crate) const REGION_V1: usize = std::mem::size_of::<meshseal_region>();
+pub(crate) const REGION_V1: usize = std::mem::offset_of!(meshseal_region, damage);
+
+/// The verifier's parameters are the seal's (or no other settings explain the mesh better).
+pub const MESHSEAL_SETTINGS_MATCH: i32 = 0;
+/// Sealed with the keyed scheme, verified with the paper preset: judged with the keyed scheme.
+pub const MESHSEAL_SETTINGS_SEALED_KEYED: i32 = 1;
+/// Sealed with the paper preset (two primitives), verified with the keyed scheme: not
+/// authentic (the paper's code book is forgeable, so the keyed verifier never accepts it).
+pub const MESHSEAL_SETTINGS_SEALED_PAPER_TWO: i32 = 2;
+/// Sealed with the paper preset (three primitives), verified with the keyed scheme: not authentic.
+pub const MESHSEAL_SETTINGS_SEALED_PAPER_THREE: i32 = 3;
+/// Keyed scheme sealed with the calibrated symbols and descriptor cells, verified with other
+/// values: judged with the calibrated ones.
+pub const MESHSEAL_SETTINGS_SEALED_KEYED_DEFAULTS: i32 = 4;
+/// Paper scheme sealed with three primitives, verified with two: judged with three.
+pub const MESHSEAL_SETTINGS_SEALED_THREE_PRIMITIVES: i32 = 5;
+/// Paper scheme sealed with two primitives, verified with three: not authentic (the seal
+/// cannot carry the check asked for).
+pub const MESHSEAL_SETTINGS_SEALED_TWO_PRIMITIVES: i32 = 6;
+
+/// The region's subdivision connectivity is intact: its positions were changed.
+pub const MESHSEAL_DAMAGE_NONE: i32 = 0;
+/// Faces are missing (a hole, a deleted face).
+pub const MESHSEAL_DAMAGE_FACES_MISSING: i32 = 1;
+/// A patch whose connectivity is not 1-to-4 (remeshed, or stitched in from elsewhere).
+pub const MESHSEAL_DAMAGE_IRREGULAR_PATCH: i32 = 2;
+/// A local change of connectivity (a flipped edge, a split or a collapse).
+pub const MESHSEAL_DAMAGE_CONNECTIVITY_CHANGED: i32 = 3;
+/// A coarse edge of zero length (its two even vertices coincide): it cannot be judged.
+pub const MESHSEAL_DAMAGE_DEGENERATE_EDGE: i32 = 4;
+
+fn settings_code(m: Option<SettingsMismatch>) -> i32 {
+    match m {
+        None => MESHSEAL_SETTINGS_MATCH,
+        Some(SettingsMismatch::SealedKeyed) => MESHSEAL_SETTINGS_SEALED_KEYED,
+        Some(SettingsMismatch::SealedPaper(Primitives::Two)) => MESHSEAL_SETTINGS_SEALED_PAPER_TWO,
+        Some(SettingsMismatch::SealedPaper(Primitives::Three)) => {
+            MESHSEAL_SETTINGS_SEALED_PAPER_THREE
+        }
+        Some(SettingsMismatch::SealedKeyedDefaults) => MESHSEAL_SETTINGS_SEALED_KEYED_DEFAULTS,
+        Some(SettingsMismatch::SealedThreePrimitives) => MESHSEAL_SETTINGS_SEALED_THREE_PRIMITIVES,
+        Some(SettingsMismatch::SealedTwoPrimitives) => MESHSEAL_SETTINGS_SEALED_TWO_PRIMITIVES,
+    }
+}
+
+fn damage_code(d: Option<DamageReason>) -> i32 {
+    match d {
+        None => MESHSEAL_DAMAGE_NONE,
+        Some(DamageReason::FacesMissing) => MESHSEAL_DAMAGE_FACES_MISSING,
+        Some(DamageReason::IrregularPatch) => MESHSEAL_DAMAGE_IRREGULAR_PATCH,
+        Some(DamageReason::ConnectivityChanged) => MESHSEAL_DAMAGE_CONNECTIVITY_CHANGED,
+        Some(DamageReason::DegenerateEdge) => MESHSEAL_DAMAGE_DEGENERATE_EDGE,
+    }
+}
 
 unsafe fn with<'a>(report: *const meshseal_report) -> Result<&'a Report> {
     Ok(&handle::get(report)?.inner)
@@ -166,8 +235,38 @@ pub unsafe extern "C" fn meshseal_report_get_summary(
             has_identity: r.identity.is_some(),
             identity: r.identity.unwrap_or(0),
             payload_len: r.payload.as_ref().map_or(0, |p| p.len()),
+            settings_mismatch: settings_code(r.settings_mismatch),
         };
         write_sized(out, SUMMARY_V1, "out", summary)
+    })
+}
+
+/// Why the report is not authentic, as one sentence, when no single region
+/// says it: an indeterminate mesh's precision problem, a structure change
+/// against what the seal recorded, a likely wrong key, the settings the mesh
+/// was sealed with (see settings_mismatch in the summary). NUL-terminated
+/// UTF-8; the empty string when there is none (an authentic report, or one
+/// whose regions say it all).
+///
+/// @param report   a live report handle. Not NULL.
+/// @param buf      caller buffer of @p capacity bytes. May be NULL when @p capacity is 0 (a
+///                 size query).
+/// @param capacity size of @p buf in bytes.
+/// @param needed   if not NULL, receives the size needed including the NUL.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_BUFFER_TOO_SMALL (nothing written).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_reason(
+    report: *const meshseal_report,
+    buf: *mut std::ffi::c_char,
+    capacity: usize,
+    needed: *mut usize,
+) -> i32 {
+    guard(|| {
+        let r = with(report)?;
+        let mut text = r.reason.as_deref().unwrap_or("").as_bytes().to_vec();
+        text.push(0);
+        output(buf.cast::<u8>(), capacity, text.len(), needed, "buf")?.copy_from_slice(&text);
+        Ok(())
     })
 }
 
@@ -345,7 +444,8 @@ pub unsafe extern "C" fn meshseal_report_edges(
     })
 }
 
-/// Number of tampered regions (connected sets of invalid vertices, ordered by their lowest vertex).
+/// Number of tampered regions (connected sets of vertices that are not valid: invalid,
+/// undecidable, or whose subdivision connectivity is broken; ordered by their lowest vertex).
 ///
 /// @param report a live report handle. Not NULL.
 /// @param out    receives the count. Not NULL.
@@ -362,7 +462,7 @@ pub unsafe extern "C" fn meshseal_report_region_count(
     })
 }
 
-/// Vertex count and bounding box of one region.
+/// Vertex count, bounding box and damage reason (MESHSEAL_DAMAGE_*) of one region.
 ///
 /// @param report a live report handle. Not NULL.
 /// @param index  region index, below meshseal_report_region_count().
@@ -383,6 +483,7 @@ pub unsafe extern "C" fn meshseal_report_region(
             vertex_count: g.vertices.len(),
             bbox_min: g.bbox_min,
             bbox_max: g.bbox_max,
+            damage: damage_code(g.damage),
         };
         write_sized(out, REGION_V1, "out", region)
     })

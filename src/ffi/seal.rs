@@ -112,15 +112,46 @@ pub unsafe extern "C" fn meshseal_seal(
 /// Verify a mesh blindly (no original needed) and create a report of which
 /// vertices and coarse edges are valid, and of the tampered regions.
 ///
+/// What the result means for authenticity:
+/// - **Any return other than ::MESHSEAL_OK is not authentic.** No report is
+///   made then (@p out is NULL): the input cannot be a mesh the seal could
+///   be on, or the call itself is wrong. Treat the mesh as unverified.
+/// - ::MESHSEAL_OK with a report: read the verdict in the summary
+///   (meshseal_report_get_summary()). Only ::MESHSEAL_VERDICT_AUTHENTIC is
+///   authentic (every coarse edge decided valid, the seal's identity and the
+///   structure it recorded found; meshseal_report_authentic() is then true).
+///   ::MESHSEAL_VERDICT_TAMPERED: some coarse edge is invalid, or the
+///   subdivision connectivity is broken somewhere (a flipped edge, deleted or
+///   added faces, a hole, a remeshed or stitched-in patch: located as regions
+///   whose damage is a MESHSEAL_DAMAGE_* code other than NONE), or the
+///   structure the seal recorded changed; the regions and the per-vertex
+///   states (meshseal_report_vertex_states()) say where.
+///   ::MESHSEAL_VERDICT_INDETERMINATE: nothing invalid, but some edge is
+///   undecidable (the stored precision cannot carry the seal there): not
+///   authentic, no tampering shown.
+/// - likely_wrong_key in the summary: most edges fail with no spatial
+///   structure, as with another key or other settings; the regions then say
+///   nothing about where the mesh was changed.
+/// - settings_mismatch in the summary (MESHSEAL_SETTINGS_*): @p params are
+///   not the settings the mesh was sealed with; the verifier found the seal's
+///   by trying the others, and the report is the seal's own check (never a
+///   weaker one) or not authentic. meshseal_report_reason() has the sentence.
+///
+/// A mesh that can be built and is a consistently oriented manifold triangle
+/// mesh always gets a report: connectivity that is not semi-regular is
+/// tampering, located, not an error.
+///
 /// @param mesh   a live mesh handle. Not NULL. Only read: several threads may verify the
 ///               same mesh at once, but not while one seals it.
 /// @param keys   a live key-set handle (the sealer's secret). Not NULL.
 /// @param params a live parameter-set handle with the sealer's values, or NULL for the calibrated defaults.
 /// @param out    receives the new report (caller frees it with meshseal_report_free()), or NULL
 ///               on error. Not NULL.
-/// @return ::MESHSEAL_OK (whether or not the mesh is authentic: see meshseal_report_authentic());
-///         the topological and decomposition
-///         errors listed for meshseal_seal(); ::MESHSEAL_E_INVALID_PARAMETER.
+/// @return ::MESHSEAL_OK and a report, whatever the verdict; otherwise no report, and the mesh
+///         is not authentic: the topological errors (::MESHSEAL_E_NON_MANIFOLD_EDGE,
+///         ::MESHSEAL_E_NON_MANIFOLD_VERTEX, ::MESHSEAL_E_INCONSISTENT_ORIENTATION,
+///         ::MESHSEAL_E_DUPLICATE_FACE); ::MESHSEAL_E_INVALID_PARAMETER; the common argument
+///         errors (::MESHSEAL_E_NULL_POINTER, ::MESHSEAL_E_INVALID_HANDLE); ::MESHSEAL_E_PANIC.
 #[no_mangle]
 pub unsafe extern "C" fn meshseal_verify(
     mesh: *const meshseal_mesh,
