@@ -91,6 +91,15 @@ meshseal_test_target(test_conventions)
 add_test(NAME c_conventions COMMAND test_conventions)
 set_tests_properties(c_conventions PROPERTIES LABELS "c" ENVIRONMENT "${_san_env}")
 
+# ---- connectivity damage (a flipped edge, a deleted face), settings_mismatch, region damage codes
+add_executable(test_damage test_damage.c)
+target_include_directories(test_damage PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_options(test_damage PRIVATE ${_warn_c})
+target_link_libraries(test_damage PRIVATE meshseal::meshseal m)
+meshseal_test_target(test_damage)
+add_test(NAME c_damage COMMAND test_damage)
+set_tests_properties(c_damage PROPERTIES LABELS "c" ENVIRONMENT "${_san_env}")
+
 # ---- the header refuses C89 with a clear message (it needs C99)
 add_test(NAME header_refuses_c89
   COMMAND ${CMAKE_C_COMPILER} -std=c89 -pedantic -fsyntax-only -I "${MESHSEAL_REPO}/include"
@@ -100,7 +109,7 @@ set_tests_properties(header_refuses_c89 PROPERTIES LABELS "c" PASS_REGULAR_EXPRE
 # ---- the C tests under valgrind memcheck (not combinable with ASan)
 find_program(VALGRIND valgrind)
 if(VALGRIND AND NOT MESHSEAL_SANITIZE)
-  foreach(t IN ITEMS test_c_api_shared test_conventions)
+  foreach(t IN ITEMS test_c_api_shared test_conventions test_damage)
     add_test(NAME ${t}_valgrind
       COMMAND ${VALGRIND} --tool=memcheck --error-exitcode=1 --leak-check=full
               --show-leak-kinds=definite,indirect,possible --errors-for-leak-kinds=definite,indirect,possible
