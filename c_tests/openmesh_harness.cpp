@@ -4,7 +4,9 @@
 // significant digits), read both back and verify every vertex valid; apply a
 // rotation + translation + uniform scaling and a vertex/face shuffle, write,
 // read, verify every vertex valid; perturb a local patch and check that the
-// patch (and little else) is flagged.
+// patch (and little else) is flagged; flip one edge, and delete one face, and
+// check that each is a tampered verdict (not an error) with a region at the
+// change that carries its damage code.
 //
 //   openmesh_harness OUTDIR --synthetic      meshes made with OpenMesh's Loop and
 //                                            modified butterfly subdividers
@@ -186,6 +188,96 @@ static void tamper(const Mesh& sealed, const std::string& outdir, const std::str
                 far == 0 ? "yes" : "NO");
 }
 
+static bool on_border(const Mesh& m, const std::vector<Mesh::VertexHandle>& vs) {
+    for (auto v : vs)
+        if (m.is_boundary(v)) return true;
+    return false;
+}
+
+// Verify a mesh whose connectivity was changed around `changed`: a verdict, not
+// an exception; tampered; every changed vertex flagged; a region at the change
+// with the expected damage code; nothing flagged beyond 2 rings of the change
+// outside the damage regions (the structure cannot be recovered there).
+static void check_damage(const Mesh& t, const std::vector<Mesh::VertexHandle>& changed, int32_t expect,
+                         const ms::Keys& keys, const char* what) {
+    ms::Verdict v;
+    try {
+        v = ms::verify(t, keys);
+    } catch (const ms::Error& e) {
+        EXPECT(false, "%s: an error, not a verdict: %s", what, e.what());
+        return;
+    }
+    std::vector<int> d(t.n_vertices(), -1);
+    for (auto c : changed) {
+        std::vector<int> dc = rings(t, c, 3);
+        for (size_t i = 0; i < d.size(); ++i)
+            if (dc[i] >= 0 && (d[i] < 0 || dc[i] < d[i])) d[i] = dc[i];
+    }
+    std::vector<uint8_t> in_damage(t.n_vertices(), 0);
+    int32_t at_change = -1;
+    for (const auto& r : v.regions)
+        for (uint32_t x : r.vertices) {
+            if (r.damage != MESHSEAL_DAMAGE_NONE) in_damage[x] = 1;
+            for (auto c : changed)
+                if (int(x) == c.idx() && r.damage != MESHSEAL_DAMAGE_NONE) at_change = r.damage;
+        }
+    size_t covered = 0, beyond_judged = 0, beyond_unrecovered = 0;
+    for (auto c : changed) covered += !v.vertex_valid[c.idx()];
+    for (size_t i = 0; i < v.vertex_valid.size(); ++i)
+        if (!v.vertex_valid[i] && (d[i] < 0 || d[i] > 2)) ++(in_damage[i] ? beyond_unrecovered : beyond_judged);
+    EXPECT(!v.authentic && v.summary.verdict == MESHSEAL_VERDICT_TAMPERED, "%s: verdict %d", what, v.summary.verdict);
+    EXPECT(covered == changed.size(), "%s: %zu of %zu changed vertices flagged", what, covered, changed.size());
+    EXPECT(at_change == expect, "%s: damage code %d at the change, expected %d", what, at_change, expect);
+    EXPECT(beyond_judged == 0, "%s: %zu judged vertices flagged beyond 2 rings", what, beyond_judged);
+    EXPECT(!v.summary.likely_wrong_key && v.summary.settings_mismatch == MESHSEAL_SETTINGS_MATCH,
+           "%s: the right key and settings named as wrong: %s", what, v.reason.c_str());
+    std::printf("  %-28s tampered=%d, %zu/%zu changed vertices flagged, %zu invalid in %zu region(s), damage %d, "
+                "beyond 2 rings %zu judged / %zu unrecovered\n",
+                what, v.summary.verdict == MESHSEAL_VERDICT_TAMPERED, covered, changed.size(), invalid_count(v),
+                v.summary.region_count, at_change, beyond_judged, beyond_unrecovered);
+}
+
+// One flipped edge (OpenMesh's flip()) and, separately, one deleted face (left
+// as a deleted element, no garbage_collection()), both away from any border.
+static void connectivity(const Mesh& sealed, const ms::Keys& keys) {
+    Mesh t = sealed;
+    t.request_vertex_status();
+    t.request_edge_status();
+    t.request_halfedge_status();
+    t.request_face_status();
+    bool flipped = false;
+    for (size_t i = 0; i < t.n_edges() && !flipped; ++i) {
+        const Mesh::EdgeHandle eh(static_cast<int>((i + t.n_edges() / 3) % t.n_edges()));
+        const auto h = t.halfedge_handle(eh, 0), o = t.halfedge_handle(eh, 1);
+        const std::vector<Mesh::VertexHandle> vs{t.from_vertex_handle(h), t.to_vertex_handle(h),
+                                                 t.to_vertex_handle(t.next_halfedge_handle(h)),
+                                                 t.to_vertex_handle(t.next_halfedge_handle(o))};
+        if (t.is_boundary(eh) || on_border(t, vs) || !t.is_flip_ok(eh) || t.valence(vs[0]) <= 3 ||
+            t.valence(vs[1]) <= 3)
+            continue;
+        t.flip(eh);
+        check_damage(t, vs, MESHSEAL_DAMAGE_CONNECTIVITY_CHANGED, keys, "one edge flipped");
+        flipped = true;
+    }
+    EXPECT(flipped, "no edge to flip");
+
+    Mesh u = sealed;
+    u.request_vertex_status();
+    u.request_edge_status();
+    u.request_halfedge_status();
+    u.request_face_status();
+    for (size_t i = 0; i < u.n_faces(); ++i) {
+        const Mesh::FaceHandle fh(static_cast<int>((i + 2 * u.n_faces() / 3) % u.n_faces()));
+        std::vector<Mesh::VertexHandle> vs;
+        for (auto vh : u.fv_range(fh)) vs.push_back(vh);
+        if (on_border(u, vs)) continue;
+        u.delete_face(fh, false);
+        check_damage(u, vs, MESHSEAL_DAMAGE_FACES_MISSING, keys, "one face deleted");
+        return;
+    }
+    EXPECT(false, "no interior face to delete");
+}
+
 static void pipeline(Mesh mesh, const std::string& name, const std::string& outdir) {
     auto t0 = std::chrono::steady_clock::now();
     std::printf("%s: %zu vertices, %zu faces\n", name.c_str(), mesh.n_vertices(), mesh.n_faces());
@@ -214,6 +306,7 @@ static void pipeline(Mesh mesh, const std::string& name, const std::string& outd
         round_trip(transform_and_shuffle(mesh, 12345), base + ".moved.ply", OpenMesh::IO::Options::Binary, keys,
                    "similarity + shuffle");
         tamper(mesh, outdir, name, keys);
+        connectivity(mesh, keys);
     } catch (const ms::Error& e) {
         EXPECT(false, "%s", e.what());
     }

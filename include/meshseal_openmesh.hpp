@@ -198,19 +198,26 @@ private:
 /** Owning wrapper of a meshseal_mesh handle. */
 using MeshHandle = detail::Handle<meshseal_mesh, meshseal_mesh_free>;
 
-/** A tampered region: its vertices (OpenMesh indices, ascending) and bounding box. */
+/** A tampered region: its vertices (OpenMesh indices, ascending), bounding box, and
+ *  why: MESHSEAL_DAMAGE_NONE (positions changed) or a MESHSEAL_DAMAGE_* code (the
+ *  subdivision connectivity is broken there: faces missing, an irregular patch, a
+ *  changed connectivity such as a flipped edge). */
 struct Region {
     std::vector<uint32_t> vertices;
     double bbox_min[3];
     double bbox_max[3];
+    int32_t damage = MESHSEAL_DAMAGE_NONE;
 };
 
-/** What verify() returns. */
+/** What verify() returns. Only authentic (summary.verdict == MESHSEAL_VERDICT_AUTHENTIC)
+ *  means authentic; summary.likely_wrong_key and summary.settings_mismatch name a wrong
+ *  key or other settings than the seal's, and reason says why in one sentence. */
 struct Verdict {
     bool authentic = false;
     meshseal_report_summary summary{};  ///< counts of the live mesh
-    std::vector<uint8_t> vertex_valid;  ///< per OpenMesh vertex index: 1 valid, 0 invalid
+    std::vector<uint8_t> vertex_valid;  ///< per OpenMesh vertex index: 1 valid, 0 invalid or undecidable
     std::vector<Region> regions;
+    std::string reason;                 ///< meshseal_report_reason(): "" when none
 };
 
 /** Between OpenMesh indices (which count deleted elements) and the meshseal mesh
@@ -297,9 +304,13 @@ meshseal_seal_stats seal(Mesh& mesh, const meshseal_keys* keys, const meshseal_p
     return stats;
 }
 
-/** Verify @p mesh blindly. Throws Error when the mesh cannot be analysed (e.g. not
- *  semi-regular). vertex_valid is indexed by OpenMesh vertex index (deleted vertices
- *  count as valid: they are not part of the mesh); regions hold OpenMesh indices. */
+/** Verify @p mesh blindly. Every manifold, consistently oriented triangle mesh gets a
+ *  Verdict: broken subdivision connectivity (a flipped edge, deleted faces, a remeshed
+ *  patch) is a tampered region with a damage code, not an error. Throws Error when the
+ *  mesh cannot be verified at all (non-manifold, inconsistent orientation, a bad
+ *  parameter): that mesh is not authentic. vertex_valid is indexed by OpenMesh vertex
+ *  index (deleted vertices count as valid: they are not part of the mesh); regions hold
+ *  OpenMesh indices. */
 template <class Mesh>
 Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_params* params = nullptr) {
     IndexMap map;
@@ -327,8 +338,16 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
             r.bbox_min[k] = info.bbox_min[k];
             r.bbox_max[k] = info.bbox_max[k];
         }
+        r.damage = info.damage;
         v.regions.push_back(std::move(r));
     }
+    size_t n = 0;
+    int32_t rc = meshseal_report_reason(report, nullptr, 0, &n);
+    if (rc != MESHSEAL_E_BUFFER_TOO_SMALL) check(rc);
+    std::string reason(n, '\0');
+    check(meshseal_report_reason(report, &reason[0], reason.size(), nullptr));
+    reason.resize(n - 1);
+    v.reason = std::move(reason);
     return v;
 }
 
