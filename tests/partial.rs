@@ -3,15 +3,14 @@
 
 #![allow(clippy::needless_range_loop)]
 mod common;
+use common::attacks::*;
 use common::*;
 use meshseal::subdivision::{decompose_partial, decompose_parts};
 use meshseal::topology::Topology;
 use meshseal::{shapes, Decomposition, Mesh, Precision};
-// Ordered maps and sets: the attacks built below must not depend on a
-// per-process hash seed (a stitched patch once differed between runs).
-use std::collections::{BTreeMap as HashMap, BTreeSet as HashSet};
-
-const NONE: u32 = u32::MAX;
+// Ordered maps and sets: the figures must not depend on a
+// per-process hash seed.
+use std::collections::BTreeSet as HashSet;
 
 fn partial(mesh: &Mesh) -> Decomposition {
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap();
@@ -47,362 +46,6 @@ fn generated() -> Vec<(String, Mesh)> {
 
 fn all_meshes() -> Vec<(String, Mesh)> {
     generated().into_iter().chain(shared_meshes()).collect()
-}
-
-/// A damaged mesh: which of its vertices were changed, and each vertex's index
-/// in the intact mesh (NONE for new vertices).
-struct Attack {
-    mesh: Mesh,
-    changed: Vec<u32>,
-    old_of: Vec<u32>,
-}
-
-fn border_vertices(n: usize, tris: &[[u32; 3]]) -> Vec<bool> {
-    let set: HashSet<(u32, u32)> = tris
-        .iter()
-        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
-        .collect();
-    let mut b = vec![false; n];
-    for &(u, v) in &set {
-        if !set.contains(&(v, u)) {
-            b[u as usize] = true;
-            b[v as usize] = true;
-        }
-    }
-    b
-}
-
-fn neighbours(n: usize, tris: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for t in tris {
-        for k in 0..3 {
-            adj[t[k] as usize].push(t[(k + 1) % 3]);
-            adj[t[(k + 1) % 3] as usize].push(t[k]);
-        }
-    }
-    for a in adj.iter_mut() {
-        a.sort_unstable();
-        a.dedup();
-    }
-    adj
-}
-
-/// Drop vertices without faces; `old_of` maps the kept ones back.
-fn compact(pos: &[[f64; 3]], tris: &[[u32; 3]], old_of: &[u32]) -> (Mesh, Vec<u32>, Vec<u32>) {
-    let mut used = vec![false; pos.len()];
-    for t in tris {
-        for &v in t {
-            used[v as usize] = true;
-        }
-    }
-    let mut new_of = vec![NONE; pos.len()];
-    let mut p = Vec::new();
-    let mut back = Vec::new();
-    for v in 0..pos.len() {
-        if used[v] {
-            new_of[v] = p.len() as u32;
-            p.push(pos[v]);
-            back.push(old_of[v]);
-        }
-    }
-    let t = tris.iter().map(|t| t.map(|v| new_of[v as usize])).collect();
-    (Mesh::new(p, t, Precision::F64).unwrap(), back, new_of)
-}
-
-/// Flip one interior fine edge (no end on a border), chosen by `seed`.
-fn flip(mesh: &Mesh, seed: u64) -> Attack {
-    let tris = mesh.triangles();
-    let n = mesh.vertex_count();
-    let border = border_vertices(n, tris);
-    let adj = neighbours(n, tris);
-    let face_of: HashMap<(u32, u32), usize> = tris
-        .iter()
-        .enumerate()
-        .flat_map(|(f, t)| (0..3).map(move |k| ((t[k], t[(k + 1) % 3]), f)))
-        .collect();
-    let mut r = rng(seed);
-    loop {
-        let f = below(&mut r, tris.len());
-        let k = below(&mut r, 3);
-        let t = tris[f];
-        let (u, v, w) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
-        let Some(&g) = face_of.get(&(v, u)) else {
-            continue;
-        };
-        let x = *tris[g].iter().find(|&&x| x != u && x != v).unwrap();
-        if [u, v, w, x].iter().any(|&y| border[y as usize])
-            || adj[w as usize].contains(&x)
-            || adj[u as usize].len() <= 3
-            || adj[v as usize].len() <= 3
-        {
-            continue;
-        }
-        let mut out = tris.to_vec();
-        out[f] = [w, u, x];
-        out[g] = [x, v, w];
-        return Attack {
-            mesh: Mesh::new(mesh.positions().to_vec(), out, Precision::F64).unwrap(),
-            changed: vec![u, v, w, x],
-            old_of: (0..n as u32).collect(),
-        };
-    }
-}
-
-/// Delete one face whose vertices are all interior.
-fn delete_face(mesh: &Mesh, seed: u64) -> Attack {
-    let tris = mesh.triangles();
-    let n = mesh.vertex_count();
-    let border = border_vertices(n, tris);
-    let mut r = rng(seed);
-    loop {
-        let f = below(&mut r, tris.len());
-        if tris[f].iter().any(|&v| border[v as usize]) {
-            continue;
-        }
-        let mut out = tris.to_vec();
-        out.remove(f);
-        return Attack {
-            mesh: Mesh::new(mesh.positions().to_vec(), out, Precision::F64).unwrap(),
-            changed: tris[f].to_vec(),
-            old_of: (0..n as u32).collect(),
-        };
-    }
-}
-
-/// A disk of faces: the faces touching the vertices within `rings - 1` edges of
-/// a random vertex, away from any border, whose rim is one simple loop.
-/// Returns (patch faces, interior vertices, rim half-edges u -> v of patch faces).
-fn disk(mesh: &Mesh, rings: usize, seed: u64) -> (Vec<usize>, Vec<u32>, Vec<(u32, u32)>) {
-    let tris = mesh.triangles();
-    let n = mesh.vertex_count();
-    let border = border_vertices(n, tris);
-    let adj = neighbours(n, tris);
-    let mut r = rng(seed);
-    'retry: loop {
-        let s = below(&mut r, n) as u32;
-        let mut dist = vec![usize::MAX; n];
-        dist[s as usize] = 0;
-        let mut q = vec![s];
-        let mut i = 0;
-        while i < q.len() {
-            let v = q[i];
-            i += 1;
-            if dist[v as usize] + 1 < rings {
-                for &w in &adj[v as usize] {
-                    if dist[w as usize] == usize::MAX {
-                        dist[w as usize] = dist[v as usize] + 1;
-                        q.push(w);
-                    }
-                }
-            }
-        }
-        let inner: HashSet<u32> = q.iter().copied().collect();
-        let faces: Vec<usize> = (0..tris.len())
-            .filter(|&f| tris[f].iter().any(|v| inner.contains(v)))
-            .collect();
-        let fset: HashSet<usize> = faces.iter().copied().collect();
-        let half: HashSet<(u32, u32)> = faces
-            .iter()
-            .flat_map(|&f| (0..3).map(move |k| (tris[f][k], tris[f][(k + 1) % 3])))
-            .collect();
-        let rim: Vec<(u32, u32)> = half
-            .iter()
-            .copied()
-            .filter(|&(u, v)| !half.contains(&(v, u)))
-            .collect();
-        for &f in &faces {
-            if tris[f].iter().any(|&v| border[v as usize]) {
-                continue 'retry;
-            }
-        }
-        // One simple loop, and the interior is exactly the inner vertices.
-        let mut next = HashMap::new();
-        for &(u, v) in &rim {
-            if next.insert(u, v).is_some() {
-                continue 'retry;
-            }
-        }
-        let mut u = rim[0].0;
-        let mut len = 0;
-        loop {
-            u = next[&u];
-            len += 1;
-            if u == rim[0].0 {
-                break;
-            }
-        }
-        if len != rim.len() {
-            continue 'retry;
-        }
-        let mut interior: Vec<u32> = Vec::new();
-        for v in 0..n as u32 {
-            let all_in = (0..tris.len())
-                .filter(|&f| tris[f].contains(&v))
-                .all(|f| fset.contains(&f));
-            let touches = tris.iter().any(|t| t.contains(&v));
-            if touches && all_in {
-                interior.push(v);
-            }
-        }
-        if interior.len() != inner.len() {
-            continue 'retry;
-        }
-        return (faces, interior, rim);
-    }
-}
-
-/// Follow rim half-edges into one loop.
-fn rim_loop(rim: &[(u32, u32)]) -> Vec<u32> {
-    let next: HashMap<u32, u32> = rim.iter().copied().collect();
-    let mut out = vec![rim[0].0];
-    loop {
-        let v = next[out.last().unwrap()];
-        if v == out[0] {
-            return out;
-        }
-        out.push(v);
-    }
-}
-
-/// Delete a disk of faces (and the vertices left without faces).
-fn hole(mesh: &Mesh, rings: usize, seed: u64) -> Attack {
-    let (faces, _, rim) = disk(mesh, rings, seed);
-    let fset: HashSet<usize> = faces.into_iter().collect();
-    let tris: Vec<[u32; 3]> = (0..mesh.face_count())
-        .filter(|f| !fset.contains(f))
-        .map(|f| mesh.triangles()[f])
-        .collect();
-    let id: Vec<u32> = (0..mesh.vertex_count() as u32).collect();
-    let (m, old_of, new_of) = compact(mesh.positions(), &tris, &id);
-    let changed = rim_loop(&rim).iter().map(|&v| new_of[v as usize]).collect();
-    Attack {
-        mesh: m,
-        changed,
-        old_of,
-    }
-}
-
-/// Replace a disk by a fan around one new vertex (its interior vertices removed).
-fn remesh(mesh: &Mesh, rings: usize, seed: u64) -> Attack {
-    let (faces, interior, rim) = disk(mesh, rings, seed);
-    let fset: HashSet<usize> = faces.into_iter().collect();
-    let mut pos = mesh.positions().to_vec();
-    let c = pos.len() as u32;
-    let mut centre = [0.0; 3];
-    for &v in &interior {
-        for k in 0..3 {
-            centre[k] += pos[v as usize][k] / interior.len() as f64;
-        }
-    }
-    pos.push(centre);
-    let mut tris: Vec<[u32; 3]> = (0..mesh.face_count())
-        .filter(|f| !fset.contains(f))
-        .map(|f| mesh.triangles()[f])
-        .collect();
-    tris.extend(rim.iter().map(|&(u, v)| [u, v, c]));
-    let mut id: Vec<u32> = (0..mesh.vertex_count() as u32).collect();
-    id.push(NONE);
-    let (m, old_of, new_of) = compact(&pos, &tris, &id);
-    let mut changed: Vec<u32> = rim_loop(&rim).iter().map(|&v| new_of[v as usize]).collect();
-    changed.push(new_of[c as usize]);
-    Attack {
-        mesh: m,
-        changed,
-        old_of,
-    }
-}
-
-/// Cut a disk out and stitch a disk of `other` into the hole with a band of
-/// triangles between the two rims.
-fn stitch(mesh: &Mesh, other: &Mesh, rings: usize, seed: u64) -> Attack {
-    let (faces, _, rim) = disk(mesh, rings, seed);
-    let fset: HashSet<usize> = faces.into_iter().collect();
-    let host_loop: Vec<u32> = {
-        // The hole's border half-edges run opposite to the rim half-edges.
-        let rev: Vec<(u32, u32)> = rim.iter().map(|&(u, v)| (v, u)).collect();
-        rim_loop(&rev)
-    };
-    let (ofaces, _, orim) = disk(other, rings, seed + 7);
-    let mut pos = mesh.positions().to_vec();
-    let base = pos.len() as u32;
-    // Foreign vertices placed over the hole.
-    let used: Vec<u32> = {
-        let mut u: Vec<u32> = ofaces.iter().flat_map(|&f| other.triangles()[f]).collect();
-        u.sort_unstable();
-        u.dedup();
-        u
-    };
-    let centroid = |vs: &[u32], p: &[[f64; 3]]| {
-        let mut c = [0.0; 3];
-        for &v in vs {
-            for k in 0..3 {
-                c[k] += p[v as usize][k] / vs.len() as f64;
-            }
-        }
-        c
-    };
-    let radius = |vs: &[u32], p: &[[f64; 3]], c: [f64; 3]| {
-        vs.iter()
-            .map(|&v| {
-                let q = p[v as usize];
-                ((q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2) + (q[2] - c[2]).powi(2)).sqrt()
-            })
-            .sum::<f64>()
-            / vs.len() as f64
-    };
-    let foreign_loop_old = rim_loop(&orim);
-    let (ch, cf) = (
-        centroid(&host_loop, mesh.positions()),
-        centroid(&foreign_loop_old, other.positions()),
-    );
-    let scale = 0.8 * radius(&host_loop, mesh.positions(), ch)
-        / radius(&foreign_loop_old, other.positions(), cf);
-    let mut new_of = HashMap::new();
-    for &v in &used {
-        new_of.insert(v, pos.len() as u32);
-        let p = other.positions()[v as usize];
-        pos.push([
-            ch[0] + scale * (p[0] - cf[0]),
-            ch[1] + scale * (p[1] - cf[1]),
-            ch[2] + scale * (p[2] - cf[2]),
-        ]);
-    }
-    let mut tris: Vec<[u32; 3]> = (0..mesh.face_count())
-        .filter(|f| !fset.contains(f))
-        .map(|f| mesh.triangles()[f])
-        .collect();
-    tris.extend(
-        ofaces
-            .iter()
-            .map(|&f| other.triangles()[f].map(|v| new_of[&v])),
-    );
-    // Zip host loop (forward) and foreign loop (backward).
-    let h = &host_loop;
-    let fl: Vec<u32> = foreign_loop_old.iter().map(|v| new_of[v]).collect();
-    let (l1, l2) = (h.len(), fl.len());
-    let (mut a, mut b) = (0usize, 0usize);
-    let fj = |b: usize| fl[(l2 - b % l2) % l2];
-    while a < l1 || b < l2 {
-        let host = b == l2 || (a < l1 && (a + 1) * l2 <= (b + 1) * l1);
-        if host {
-            tris.push([h[(a + 1) % l1], h[a], fj(b)]);
-            a += 1;
-        } else {
-            tris.push([h[a % l1], fj(b), fj(b + 1)]);
-            b += 1;
-        }
-    }
-    let mut id: Vec<u32> = (0..base).collect();
-    id.extend(std::iter::repeat(NONE).take(pos.len() - base as usize));
-    let (m, old_of, nw) = compact(&pos, &tris, &id);
-    let mut changed: Vec<u32> = host_loop.iter().map(|&v| nw[v as usize]).collect();
-    changed.extend(new_of.values().map(|&v| nw[v as usize]));
-    changed.sort_unstable();
-    Attack {
-        mesh: m,
-        changed,
-        old_of,
-    }
 }
 
 /// Over all combinations of alternatives, the one sharing the most edges with
@@ -493,28 +136,6 @@ fn check_invariants(name: &str, mesh: &Mesh, d: &Decomposition) {
             );
         }
     }
-}
-
-/// Ring distance (fine edges) of every vertex from a set.
-fn ring_distance(mesh: &Mesh, from: &[u32]) -> Vec<u32> {
-    let adj = neighbours(mesh.vertex_count(), mesh.triangles());
-    let mut dist = vec![u32::MAX; mesh.vertex_count()];
-    let mut q: Vec<u32> = from.to_vec();
-    for &v in from {
-        dist[v as usize] = 0;
-    }
-    let mut i = 0;
-    while i < q.len() {
-        let v = q[i];
-        i += 1;
-        for &w in &adj[v as usize] {
-            if dist[w as usize] == u32::MAX {
-                dist[w as usize] = dist[v as usize] + 1;
-                q.push(w);
-            }
-        }
-    }
-    dist
 }
 
 struct Figures {
@@ -859,4 +480,96 @@ fn every_face_of_a_non_subdivided_mesh_is_damaged() {
     assert_eq!(d.damage.len(), 1);
     assert_eq!(d.damage[0].vertices.len(), 12);
     assert_eq!(d.damage[0].faces.len(), 20);
+}
+
+/// Best of `runs` wall times of `f`, in ms.
+fn best_ms(runs: usize, mut f: impl FnMut()) -> f64 {
+    (0..runs)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Many meshes side by side (one mesh, several components), by concatenation.
+fn concat(parts: &[Mesh]) -> Mesh {
+    let (mut pos, mut tris) = (Vec::new(), Vec::new());
+    for (i, m) in parts.iter().enumerate() {
+        let base = pos.len() as u32;
+        pos.extend(
+            m.positions()
+                .iter()
+                .map(|p| [p[0] + 3.0 * i as f64, p[1], p[2]]),
+        );
+        tris.extend(m.triangles().iter().map(|t| t.map(|v| v + base)));
+    }
+    Mesh::new(pos, tris, Precision::F64).unwrap()
+}
+
+#[test]
+fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
+    let time = |m: &Mesh, partial_path: bool| {
+        let topo = Topology::build(m.vertex_count(), m.triangles()).unwrap();
+        best_ms(3, || {
+            if partial_path {
+                std::hint::black_box(decompose_partial(m.positions(), m.triangles(), &topo));
+            } else {
+                std::hint::black_box(decompose_parts(m.positions(), m.triangles(), &topo).unwrap());
+            }
+        })
+    };
+    let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
+    let (strict_ms, intact_ms) = (time(&big, false), time(&big, true));
+    let flipped = flip(&big, 1).mesh;
+    let damaged_ms = time(&flipped, true);
+    let hole_ms = time(&hole(&big, 4, 2).mesh, true);
+    // 1000 small tori, each with a flipped edge: 1000 damaged components.
+    let torus = shapes::torus(10, 6, 2, 0.05, 15, true);
+    let tori: Vec<Mesh> = (0..1000).map(|i| flip(&torus, i).mesh).collect();
+    let many = concat(&tori);
+    let many_ms = time(&many, true);
+    // A fan of 20000 coarse triangles around one vertex, subdivided (80000
+    // faces, a vertex of valence 20000), with a flipped edge.
+    let n = 20000;
+    let mut pos = vec![[0.0, 0.0, 0.0]];
+    let mut tris = Vec::new();
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        pos.push([a.cos(), a.sin(), 0.0]);
+        tris.push([0, 1 + i as u32, 1 + ((i + 1) % n) as u32]);
+    }
+    let (p, t) = shapes::subdivide(&pos, &tris, |a, b| {
+        [
+            (a[0] + b[0]) / 2.0,
+            (a[1] + b[1]) / 2.0,
+            (a[2] + b[2]) / 2.0,
+        ]
+    });
+    let fan = Mesh::new(p, t, Precision::F64).unwrap();
+    let fan_flipped = flip(&fan, 3).mesh;
+    let (fan_strict_ms, fan_ms) = (time(&fan, false), time(&fan_flipped, true));
+    let per = |ms: f64, m: &Mesh| 1e6 * ms / m.face_count() as f64;
+    eprintln!(
+        "icosphere 7 ({} faces): strict {strict_ms:.1} ms, partial intact {intact_ms:.1} ms, one flip {damaged_ms:.1} ms, a hole {hole_ms:.1} ms",
+        big.face_count()
+    );
+    eprintln!(
+        "1000 damaged tori ({} faces): {many_ms:.1} ms ({:.0} ns/face against {:.0} for one big damaged mesh)",
+        many.face_count(),
+        per(many_ms, &many),
+        per(damaged_ms, &flipped)
+    );
+    eprintln!(
+        "fan ({} faces, valence {n}): strict intact {fan_strict_ms:.1} ms, partial with a flip {fan_ms:.1} ms",
+        fan.face_count()
+    );
+    // Loose bounds (a shared machine): the partial path on an intact mesh is
+    // the strict one; a damaged component costs about ten strict passes
+    // (masks, fan holonomies, block clusters, peeling), never a quadratic term.
+    assert!(intact_ms <= 1.5 * strict_ms + 5.0);
+    assert!(damaged_ms <= 15.0 * strict_ms + 20.0);
+    assert!(per(many_ms, &many) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
+    assert!(per(fan_ms, &fan_flipped) <= 8.0 * per(fan_strict_ms, &fan) + 200.0);
 }
