@@ -327,6 +327,10 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
 /// the most valid edges (the first on a tie). K ambiguous components cost one
 /// pass over each and one more over the mesh, not K over the mesh.
 #[allow(clippy::too_many_arguments)]
+/// Ambiguous components whose labelings are judged with the whole mesh when
+/// the first labelings read no code word.
+const WHOLE_MESH_TRIES: usize = 4;
+
 fn tie_by_component(
     dec: Decomposition,
     mesh: &Mesh,
@@ -340,13 +344,44 @@ fn tie_by_component(
     if dec.alternatives.is_empty() {
         return Ok((dec, base));
     }
+    let (pos, tris) = (mesh.positions(), mesh.triangles());
+    let mut choice = vec![0usize; dec.alternatives.len()];
+    let (mut base, mut dec) = (base, dec);
+    if base.recovered.is_none() && !base.anonymous {
+        let mut best_dec = None;
+        // No code word under the first labelings: noise can reorder a
+        // component's labelings, so the first may not be the sealed one. The
+        // largest components' labelings are judged with the whole mesh (a
+        // few passes, whatever the number of components).
+        let mut order: Vec<usize> = (0..choice.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(dec.alternatives[i].faces.len()));
+        for &i in order.iter().take(WHOLE_MESH_TRIES) {
+            let mut pick = choice[i];
+            for o in 1..dec.alternatives[i].options.len() {
+                choice[i] = o;
+                let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
+                    continue;
+                };
+                let r = judge(&d);
+                if super::valid_count(&r.state) > super::valid_count(&base.state) {
+                    base = r;
+                    best_dec = Some(d);
+                    pick = o;
+                }
+            }
+            choice[i] = pick;
+        }
+        // `base` judges `best_dec`: the edge states below index its edges.
+        if let Some(d) = best_dec {
+            dec = d;
+        }
+    }
     let expect = match (&base.recovered, base.anonymous) {
         (Some(rec), _) => Expect::Header(rec),
         (None, true) => Expect::Anonymous,
         // Nothing to judge against: every labeling reads alike.
         (None, false) => return Ok((dec, base)),
     };
-    let (pos, tris) = (mesh.positions(), mesh.triangles());
     // A component whose edges are all valid under the first labeling keeps it
     // (no other can do better): only the others are judged again.
     let mut comp_of_vertex = vec![u32::MAX; pos.len()];
@@ -364,7 +399,6 @@ fn tie_by_component(
             settled[c as usize] = false;
         }
     }
-    let mut choice = vec![0usize; dec.alternatives.len()];
     for (i, c) in choice.iter_mut().enumerate() {
         if settled[i] {
             continue;
@@ -377,11 +411,12 @@ fn tie_by_component(
         for (o, d) in options.iter().enumerate() {
             let Some(d) = d else { continue };
             let valid = valid_edges_at(&sub_pos, d, book, params, &delta, base.level, &expect);
-            if best.map_or(true, |b| valid > b.0) {
+            // Ties keep the labeling chosen so far.
+            if best.map_or(true, |b| valid > b.0 || (valid == b.0 && o == *c)) {
                 best = Some((valid, o));
             }
         }
-        *c = best.map_or(0, |b| b.1);
+        *c = best.map_or(*c, |b| b.1);
     }
     if choice.iter().all(|&c| c == 0) {
         return Ok((dec, base));
