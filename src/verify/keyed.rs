@@ -321,16 +321,16 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
     Ok(report(mesh, dec, best, precision, params))
 }
 
+/// Ambiguous components whose labelings are judged with the whole mesh when
+/// the first labelings read no code word.
+const WHOLE_MESH_TRIES: usize = 4;
+
 /// The tie rule of ambiguous components (several valid labelings, e.g. a
 /// regular torus), each judged on its own edges at the level and against the
 /// code word the whole mesh was read with: per component, the labeling with
 /// the most valid edges (the first on a tie). K ambiguous components cost one
 /// pass over each and one more over the mesh, not K over the mesh.
 #[allow(clippy::too_many_arguments)]
-/// Ambiguous components whose labelings are judged with the whole mesh when
-/// the first labelings read no code word.
-const WHOLE_MESH_TRIES: usize = 4;
-
 fn tie_by_component(
     dec: Decomposition,
     mesh: &Mesh,
