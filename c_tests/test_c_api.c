@@ -28,7 +28,7 @@ static void test_errors(void) {
         MESHSEAL_E_UNREFERENCED_VERTEX, MESHSEAL_E_NOT_SEMI_REGULAR, MESHSEAL_E_AMBIGUOUS_DECOMPOSITION,
         MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE, MESHSEAL_E_INVALID_PARAMETER, MESHSEAL_E_INVALID_KEY,
         MESHSEAL_E_RANDOM_SOURCE, MESHSEAL_E_SEAL_FAILED, MESHSEAL_E_TOO_LARGE, MESHSEAL_E_IO,
-        MESHSEAL_E_PARSE, MESHSEAL_E_PANIC};
+        MESHSEAL_E_PARSE, MESHSEAL_E_CANCELLED, MESHSEAL_E_PANIC};
     size_t n = sizeof codes / sizeof codes[0];
     for (size_t i = 0; i < n; ++i) {
         const char *name = meshseal_error_name(codes[i]);
@@ -39,7 +39,9 @@ static void test_errors(void) {
     CHECK(strcmp(meshseal_error_name(MESHSEAL_E_NOT_SEMI_REGULAR), "not_semi_regular") == 0);
     CHECK(strcmp(meshseal_error_name(MESHSEAL_E_PANIC), "panic") == 0);
     CHECK(strcmp(meshseal_error_name(-1), "unknown") == 0);
-    CHECK(strcmp(meshseal_error_name(24), "unknown") == 0);
+    CHECK(strcmp(meshseal_error_name(MESHSEAL_E_CANCELLED), "cancelled") == 0);
+    CHECK(!meshseal_error_is_mesh_problem(MESHSEAL_E_CANCELLED));
+    CHECK(strcmp(meshseal_error_name(25), "unknown") == 0);
     CHECK(strcmp(meshseal_error_name(100000), "unknown") == 0);
 
     /* A failure sets the message; the copy variant leaves it alone. */
@@ -822,6 +824,89 @@ static void test_seal_errors(void) {
     test_sphere_free(&s);
 }
 
+/* ------------------------------------------------- progress and cancel */
+typedef struct {
+    int calls;
+    int stop_at; /* cancel at this call (0: never) */
+    float last;
+    int ordered;
+} progress_log;
+
+static int32_t on_progress(float fraction, void *user) {
+    progress_log *log = (progress_log *)user;
+    log->ordered &= fraction >= log->last && fraction >= 0.0f && fraction <= 1.0f;
+    log->last = fraction;
+    log->calls++;
+    return log->stop_at > 0 && log->calls >= log->stop_at;
+}
+
+static void test_progress(void) {
+    test_sphere s;
+    CHECK(test_sphere_make(3, &s) == 0);
+    const size_t nv = s.vertex_count;
+    meshseal_keys *k = make_keys();
+    meshseal_params *p = NULL;
+    OK(meshseal_params_new_calibrated(&p));
+    double *before = (double *)malloc(3 * nv * sizeof(double));
+    double *after = (double *)malloc(3 * nv * sizeof(double));
+
+    /* A whole seal: at most 100 calls, non-decreasing, the last one 1.0. */
+    meshseal_mesh *full_mesh = sphere_mesh(&s);
+    progress_log full = {0, 0, 0.0f, 1};
+    OK(meshseal_seal_with_progress(full_mesh, k, p, NULL, on_progress, &full));
+    CHECK(full.calls >= 5 && full.calls <= 100);
+    CHECK(full.ordered && full.last == 1.0f);
+
+    /* Cancelled at several calls: MESHSEAL_E_CANCELLED, the mesh bit-identical,
+     * the stats untouched, no call after the cancelling one. */
+    meshseal_mesh *m = sphere_mesh(&s);
+    OK(meshseal_mesh_positions_f64(m, before, 3 * nv, NULL));
+    const int stops[] = {1, 2, full.calls / 2, full.calls - 1};
+    for (size_t i = 0; i < sizeof stops / sizeof stops[0]; ++i) {
+        progress_log log = {0, stops[i], 0.0f, 1};
+        meshseal_seal_stats st, untouched;
+        memset(&st, 0xab, sizeof st);
+        st.struct_size = sizeof st;
+        untouched = st;
+        EXPECT(meshseal_seal_with_progress(m, k, p, &st, on_progress, &log), MESHSEAL_E_CANCELLED);
+        CHECK(contains(meshseal_last_error_message(), "cancelled"));
+        CHECK(log.calls == stops[i] && log.ordered);
+        CHECK(memcmp(&st, &untouched, sizeof st) == 0);
+        OK(meshseal_mesh_positions_f64(m, after, 3 * nv, NULL));
+        CHECK(memcmp(before, after, 3 * nv * sizeof(double)) == 0);
+    }
+    int32_t prec = -1;
+    OK(meshseal_mesh_precision(m, &prec));
+    CHECK(prec == MESHSEAL_PRECISION_F64);
+    /* NULL callback: a plain seal. */
+    OK(meshseal_seal_with_progress(m, k, p, NULL, NULL, NULL));
+    OK(meshseal_mesh_positions_f64(m, after, 3 * nv, NULL));
+    CHECK(memcmp(before, after, 3 * nv * sizeof(double)) != 0);
+
+    /* A cancelled verify: MESHSEAL_E_CANCELLED and no report. */
+    meshseal_report *r = (meshseal_report *)(uintptr_t)1;
+    progress_log vlog = {0, 1, 0.0f, 1};
+    EXPECT(meshseal_verify_with_progress(m, k, p, &r, on_progress, &vlog), MESHSEAL_E_CANCELLED);
+    CHECK(r == NULL && vlog.calls == 1);
+    progress_log vfull = {0, 0, 0.0f, 1};
+    OK(meshseal_verify_with_progress(m, k, p, &r, on_progress, &vfull));
+    CHECK(vfull.calls >= 5 && vfull.calls <= 100 && vfull.ordered && vfull.last == 1.0f);
+    bool auth = false;
+    OK(meshseal_report_authentic(r, &auth));
+    CHECK(auth);
+    FREED(meshseal_report_free(r));
+    OK(meshseal_verify_with_progress(m, k, p, &r, NULL, NULL));
+    FREED(meshseal_report_free(r));
+
+    free(before);
+    free(after);
+    FREED(meshseal_mesh_free(m));
+    FREED(meshseal_mesh_free(full_mesh));
+    FREED(meshseal_params_free(p));
+    FREED(meshseal_keys_free(k));
+    test_sphere_free(&s);
+}
+
 static void *verify_thread(void *arg) {
     shared *sh = (shared *)arg;
     sh->ok = 1;
@@ -875,6 +960,7 @@ int main(void) {
     test_mesh();
     test_seal_verify();
     test_seal_errors();
+    test_progress();
     test_threads();
     CHECK(meshseal_live_handle_count() == live); /* every handle was freed */
     return finish("C API test");

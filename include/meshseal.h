@@ -231,6 +231,12 @@
 #define MESHSEAL_E_PARSE 23
 
 /**
+ * The progress callback returned non-zero: the call stopped early and changed nothing
+ * (a seal leaves the mesh bit-identical; a verify creates no report). Not a verdict.
+ */
+#define MESHSEAL_E_CANCELLED 24
+
+/**
  * A Rust panic was caught at the C boundary (a bug: please report it with the last error message).
  */
 #define MESHSEAL_E_PANIC 99
@@ -564,6 +570,19 @@ typedef struct meshseal_seal_stats {
     int32_t primitives;
 } meshseal_seal_stats;
 
+/**
+ * A progress callback: @p fraction is the share of the call done, in [0, 1],
+ * never decreasing; @p user is the pointer given with the callback. Return 0 to
+ * continue, non-zero to cancel: the call then returns ::MESHSEAL_E_CANCELLED and
+ * changes nothing. It is called on the calling thread only (never on the worker
+ * threads of meshseal_params_set_threads()), at most 100 times per call (once per
+ * whole percent crossed), the last time with exactly 1.0 when the work is done
+ * (whose return value is ignored). It must return normally: no longjmp, no C++
+ * exception through the library; and it must not call meshseal functions on the
+ * mesh being sealed.
+ */
+typedef int32_t (*meshseal_progress_fn)(float fraction, void *user);
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -645,8 +664,8 @@ int32_t meshseal_last_error_copy(char *buf, size_t capacity, size_t *needed);
  * to ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE): show the message to the user, whose
  * mesh cannot be sealed or verified as it is. False for ::MESHSEAL_OK, for caller
  * bugs (1 to 4), parameter and key errors (17, 18), the environment (19, 21),
- * ::MESHSEAL_E_SEAL_FAILED (20), the CLI-only codes (22, 23), ::MESHSEAL_E_PANIC
- * (99, a meshseal bug) and unknown numbers.
+ * ::MESHSEAL_E_SEAL_FAILED (20), the CLI-only codes (22, 23), ::MESHSEAL_E_CANCELLED
+ * (24, the caller's own request), ::MESHSEAL_E_PANIC (99, a meshseal bug) and unknown numbers.
  *
  * @note Thread-safe. Does not change the last error.
  */
@@ -1432,6 +1451,24 @@ int32_t meshseal_seal(struct meshseal_mesh *mesh,
                       struct meshseal_seal_stats *stats);
 
 /**
+ * meshseal_seal(), reporting progress to @p progress and stoppable by it.
+ *
+ * @param mesh, keys, params, stats as for meshseal_seal().
+ * @param progress the callback (see ::meshseal_progress_fn), or NULL for none (then this
+ *                 is meshseal_seal()).
+ * @param user     passed to every call of @p progress; may be NULL. Not used otherwise.
+ * @return what meshseal_seal() returns, or ::MESHSEAL_E_CANCELLED when @p progress
+ *         returned non-zero: the mesh is then bit-identical to what it was before the
+ *         call and @p stats is not written.
+ */
+int32_t meshseal_seal_with_progress(struct meshseal_mesh *mesh,
+                                    const struct meshseal_keys *keys,
+                                    const struct meshseal_params *params,
+                                    struct meshseal_seal_stats *stats,
+                                    meshseal_progress_fn progress,
+                                    void *user);
+
+/**
  * Verify a mesh blindly (no original needed) and create a report of which
  * vertices and coarse edges are valid, and of the tampered regions.
  *
@@ -1449,6 +1486,24 @@ int32_t meshseal_verify(const struct meshseal_mesh *mesh,
                         const struct meshseal_keys *keys,
                         const struct meshseal_params *params,
                         struct meshseal_report **out);
+
+/**
+ * meshseal_verify(), reporting progress to @p progress and stoppable by it.
+ *
+ * @param mesh, keys, params, out as for meshseal_verify().
+ * @param progress the callback (see ::meshseal_progress_fn), or NULL for none (then this
+ *                 is meshseal_verify()).
+ * @param user     passed to every call of @p progress; may be NULL. Not used otherwise.
+ * @return what meshseal_verify() returns, or ::MESHSEAL_E_CANCELLED when @p progress
+ *         returned non-zero: @p *out is then NULL. A cancelled verification says nothing
+ *         about authenticity (it is not a verdict).
+ */
+int32_t meshseal_verify_with_progress(const struct meshseal_mesh *mesh,
+                                      const struct meshseal_keys *keys,
+                                      const struct meshseal_params *params,
+                                      struct meshseal_report **out,
+                                      meshseal_progress_fn progress,
+                                      void *user);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -31,12 +31,13 @@ pub enum ErrorCode {
     TooLarge = 21,
     Io = 22,
     Parse = 23,
+    Cancelled = 24,
     Panic = 99,
 }
 
 impl ErrorCode {
     /// Every code, in numeric order (for tables and exhaustive tests).
-    pub const ALL: [ErrorCode; 25] = [
+    pub const ALL: [ErrorCode; 26] = [
         ErrorCode::Ok,
         ErrorCode::NullPointer,
         ErrorCode::InvalidHandle,
@@ -61,6 +62,7 @@ impl ErrorCode {
         ErrorCode::TooLarge,
         ErrorCode::Io,
         ErrorCode::Parse,
+        ErrorCode::Cancelled,
         ErrorCode::Panic,
     ];
 
@@ -91,6 +93,7 @@ impl ErrorCode {
             ErrorCode::TooLarge => "too_large",
             ErrorCode::Io => "io",
             ErrorCode::Parse => "parse",
+            ErrorCode::Cancelled => "cancelled",
             ErrorCode::Panic => "panic",
         }
     }
@@ -155,6 +158,8 @@ pub enum Error {
     Io(String),
     /// Malformed file (CLI), with the position in the message.
     Parse(String),
+    /// The progress callback asked to stop; nothing was changed.
+    Cancelled,
     /// A Rust panic was caught at the C boundary (a bug: please report it).
     Panic(String),
 }
@@ -186,6 +191,7 @@ impl Error {
             Error::TooLarge(_) => ErrorCode::TooLarge,
             Error::Io(_) => ErrorCode::Io,
             Error::Parse(_) => ErrorCode::Parse,
+            Error::Cancelled => ErrorCode::Cancelled,
             Error::Panic(_) => ErrorCode::Panic,
         }
     }
@@ -245,6 +251,7 @@ impl fmt::Display for Error {
             Error::TooLarge(m) => write!(f, "too large: {m}"),
             Error::Io(m) => write!(f, "{m}"),
             Error::Parse(m) => write!(f, "{m}"),
+            Error::Cancelled => write!(f, "cancelled by the progress callback; nothing was changed"),
             Error::Panic(m) => write!(f, "internal panic (a bug, please report it): {m}"),
         }
     }

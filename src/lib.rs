@@ -38,6 +38,7 @@ mod parallel;
 pub mod params;
 mod params_text;
 pub mod primitives;
+pub mod progress;
 pub mod quantizer;
 pub mod report;
 pub mod seal;
@@ -55,12 +56,12 @@ pub use params::{Normalization, Params, Precision, Primitives, Scheme};
 pub use report::{
     EdgeState, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
 };
-pub use seal::{seal, seal_with, seal_with_payload, SealOptions};
+pub use seal::{seal, seal_with, seal_with_payload, seal_with_progress, SealOptions};
 pub use subdivision::{
     decompose, decompose_partial, CoarseEdge, Damage, DamageReason, Decomposition,
 };
 pub use topology::ShapeInfo;
-pub use verify::verify;
+pub use verify::{verify, verify_with_progress};
 
 /// Library version, as in Cargo.toml.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,9 +1,19 @@
 //! The optional parallel path: the per-edge work of sealing and verifying is
-//! independent, so it can be split in contiguous chunks over scoped threads and
-//! joined in edge order. Results are identical to the sequential path.
+//! independent, so it is split in contiguous blocks, computed on scoped threads
+//! (the calling thread takes blocks too) and joined in block order. Results are
+//! identical to the sequential path whatever the thread count.
+
+use crate::error::Result;
+use crate::progress::Tracker;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Below this many items a second thread costs more than it saves.
 const MIN_PER_THREAD: usize = 4096;
+
+/// Blocks per pass: the granularity of progress reports, cancellation and load
+/// balancing (blocks are claimed one at a time, so an uneven block does not
+/// leave a thread idle for long).
+const BLOCKS: usize = 64;
 
 /// Threads to use for `requested` (0 = all available cores).
 pub(crate) fn thread_count(requested: u32) -> usize {
@@ -21,44 +31,150 @@ pub(crate) fn map<T: Sync, R: Send>(
     threads: usize,
     f: impl Fn(&T) -> R + Sync,
 ) -> Vec<R> {
-    let threads = threads.min(items.len() / MIN_PER_THREAD).max(1);
-    if threads == 1 {
-        return items.iter().map(f).collect();
+    match map_tracked(items, threads, f, &mut Tracker::none()) {
+        Ok(v) => v,
+        Err(_) => unreachable!("an untracked map is never cancelled"),
     }
-    let chunk = items.len().div_ceil(threads);
-    let f = &f;
+}
+
+/// [`map`], reporting the share of blocks done to `tracker` (as the fraction
+/// of its current phase) from the calling thread after each block the calling
+/// thread finishes; a cancellation stops every thread at its next block and
+/// returns the error.
+pub(crate) fn map_tracked<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+    tracker: &mut Tracker,
+) -> Result<Vec<R>> {
+    let n = items.len();
+    let threads = threads.min(n / MIN_PER_THREAD).max(1);
+    if threads == 1 && !tracker.active() {
+        return Ok(items.iter().map(f).collect());
+    }
+    let size = n.div_ceil(BLOCKS).max(1);
+    let blocks = n.div_ceil(size);
+    if threads == 1 {
+        let mut out = Vec::with_capacity(n);
+        for (b, part) in items.chunks(size).enumerate() {
+            out.extend(part.iter().map(&f));
+            tracker.at((b + 1) as f32 / blocks as f32)?;
+        }
+        return Ok(out);
+    }
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    // Claim blocks until none is left (or the call was cancelled); each block's
+    // results with its index.
+    let work = |on_block: &mut dyn FnMut() -> bool| {
+        let mut mine: Vec<(usize, Vec<R>)> = Vec::new();
+        while !stop.load(Ordering::Relaxed) {
+            let b = next.fetch_add(1, Ordering::Relaxed);
+            if b >= blocks {
+                break;
+            }
+            let part = &items[b * size..((b + 1) * size).min(n)];
+            mine.push((b, part.iter().map(&f).collect()));
+            done.fetch_add(1, Ordering::Relaxed);
+            if !on_block() {
+                stop.store(true, Ordering::Relaxed);
+            }
+        }
+        mine
+    };
     // A worker of a C call is inside its panic boundary too (its panic is
     // re-raised on the calling thread and reported there), so it stays silent.
     let quiet = crate::ffi::error::Boundary::active();
-    std::thread::scope(|s| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| {
+    let mut cancelled = Ok(());
+    let mut parts: Vec<Vec<(usize, Vec<R>)>> = std::thread::scope(|s| {
+        let work = &work;
+        let handles: Vec<_> = (1..threads)
+            .map(|_| {
                 s.spawn(move || {
                     let _inside = quiet.then(crate::ffi::error::Boundary::enter);
-                    part.iter().map(f).collect::<Vec<R>>()
+                    work(&mut || true)
                 })
             })
             .collect();
-        let mut out = Vec::with_capacity(items.len());
+        let mut report = || {
+            let r = tracker.at(done.load(Ordering::Relaxed) as f32 / blocks as f32);
+            let go = r.is_ok();
+            if cancelled.is_ok() {
+                cancelled = r;
+            }
+            go
+        };
+        let mut all = vec![work(&mut report)];
         for h in handles {
             match h.join() {
-                Ok(v) => out.extend(v),
+                Ok(v) => all.push(v),
                 Err(panic) => std::panic::resume_unwind(panic),
             }
         }
-        out
-    })
+        all
+    });
+    cancelled?;
+    let mut slots: Vec<Option<Vec<R>>> = (0..blocks).map(|_| None).collect();
+    for (b, v) in parts.drain(..).flatten() {
+        slots[b] = Some(v);
+    }
+    let mut out = Vec::with_capacity(n);
+    for v in slots {
+        out.extend(v.expect("every block was computed"));
+    }
+    tracker.at(1.0)?;
+    Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::error::Error;
+
     #[test]
     fn same_as_sequential_in_order() {
         let items: Vec<u64> = (0..20_000).collect();
         let seq: Vec<u64> = items.iter().map(|x| x * x + 1).collect();
         for t in [1, 2, 3, 8] {
             assert_eq!(super::map(&items, t, |x| x * x + 1), seq);
+            let mut calls = Vec::new();
+            let mut cb = |f: f32| {
+                calls.push(f);
+                true
+            };
+            let mut tracker = Tracker::new(&mut cb);
+            tracker.phase(0.0, 1.0).unwrap();
+            let got = map_tracked(&items, t, |x| x * x + 1, &mut tracker).unwrap();
+            assert_eq!(got, seq, "{t} threads");
+            assert!(calls.windows(2).all(|w| w[0] <= w[1]));
+            assert!(calls.len() <= 100);
+        }
+    }
+
+    #[test]
+    fn cancelled_on_every_thread_count() {
+        let items: Vec<u64> = (0..50_000).collect();
+        for t in [1, 2, 4] {
+            let computed = AtomicUsize::new(0);
+            let mut cb = |f: f32| f < 0.2;
+            let mut tracker = Tracker::new(&mut cb);
+            tracker.phase(0.0, 1.0).unwrap();
+            let r = map_tracked(
+                &items,
+                t,
+                |x| {
+                    computed.fetch_add(1, Ordering::Relaxed);
+                    *x
+                },
+                &mut tracker,
+            );
+            assert_eq!(r, Err(Error::Cancelled), "{t} threads");
+            if t == 1 {
+                // Stopped at the report that crossed 20%, before the next block.
+                let n = computed.load(Ordering::Relaxed);
+                assert!(n >= items.len() / 5 && n < items.len() / 4, "{n}");
+            }
         }
     }
 }

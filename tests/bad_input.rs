@@ -496,6 +496,29 @@ fn catalogue(seen: &mut BTreeSet<i32>) {
         );
     }
 
+    // --- cancelled by the progress callback (issue 14; tests/progress.rs) ---
+    let mut m = sphere();
+    let before = m.clone();
+    expect_err(
+        seal_with_progress(
+            &mut m,
+            &keys(),
+            &Params::calibrated(),
+            &SealOptions::default(),
+            &mut |_| false,
+        ),
+        ErrorCode::Cancelled,
+        &["cancelled"],
+        seen,
+    );
+    assert_eq!(m, before, "a cancelled seal leaves the mesh as it was");
+    expect_err(
+        verify_with_progress(&m, &keys(), &Params::calibrated(), &mut |_| false),
+        ErrorCode::Cancelled,
+        &["cancelled"],
+        seen,
+    );
+
     // --- too large (declared counts are checked before anything is read) ---
     if let Some(tris) = huge_zeroed_triangles((u32::MAX / 4) as usize) {
         expect_err(
@@ -588,6 +611,7 @@ fn codes_are_stable() {
         (21, "too_large"),
         (22, "io"),
         (23, "parse"),
+        (24, "cancelled"),
         (99, "panic"),
     ];
     assert_eq!(ErrorCode::ALL.len(), expect.len());
@@ -596,7 +620,7 @@ fn codes_are_stable() {
         assert_eq!(code.name(), name);
         assert_eq!(ErrorCode::from_i32(n), Some(*code));
     }
-    assert_eq!(ErrorCode::from_i32(24), None);
+    assert_eq!(ErrorCode::from_i32(25), None);
     assert_eq!(ErrorCode::from_i32(-1), None);
 }
 

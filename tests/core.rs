@@ -485,19 +485,34 @@ fn parameters_are_checked_by_seal_and_verify() {
 
 #[test]
 fn parallel_path_gives_identical_results() {
-    let mesh = shapes::icosphere(6, 0.05, 50); // 30720 edges: enough for several threads
+    // Issue 14: identical results for 1, 2 and 4 threads (bit for bit).
+    let mesh = shapes::icosphere(6, 0.05, 50); // 30720 edges: enough for 4 threads
     let seq = Params::calibrated();
-    let mut par = seq.clone();
-    par.threads = 0;
-    let (mut a, mut b) = (mesh.clone(), mesh.clone());
     let opts = SealOptions {
         payload: vec![],
         identity: Some(7),
     };
+    let bits = |m: &Mesh| -> Vec<u64> {
+        m.positions()
+            .iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect()
+    };
+    let mut a = mesh.clone();
     let sa = seal_with(&mut a, &key(), &seq, &opts).unwrap();
-    let sb = seal_with(&mut b, &key(), &par, &opts).unwrap();
-    assert_eq!(a, b, "sealed positions differ between 1 and all threads");
-    assert_eq!(sa, sb);
+    for t in [2, 4] {
+        let mut par = seq.clone();
+        par.threads = t;
+        let mut b = mesh.clone();
+        let sb = seal_with(&mut b, &key(), &par, &opts).unwrap();
+        assert!(
+            bits(&a) == bits(&b),
+            "sealed positions differ between 1 and {t} threads"
+        );
+        assert_eq!(a, b);
+        assert_eq!(sa, sb, "threads = {t}");
+    }
     let attacked = noise(
         &a,
         &patch(&a, 0.05, 1),
@@ -506,14 +521,11 @@ fn parallel_path_gives_identical_results() {
         Precision::F32,
     );
     for m in [&a, &attacked] {
-        for t in [2, 3, 0] {
+        let one = verify(m, &key(), &seq).unwrap();
+        for t in [2, 4] {
             let mut p = seq.clone();
             p.threads = t;
-            assert_eq!(
-                verify(m, &key(), &seq).unwrap(),
-                verify(m, &key(), &p).unwrap(),
-                "threads = {t}"
-            );
+            assert_eq!(one, verify(m, &key(), &p).unwrap(), "threads = {t}");
         }
     }
 }

@@ -76,7 +76,7 @@ parameters (the verifier must use the sealer's):
   --step-phi DEG              D_phi in degrees (3 primitives)
   --step-levels N             the seal may halve the steps up to N-1 times to fit the mesh
                               (calibrated 8, paper 1)
-  --threads N                 threads for the per-edge work (1 default, 0 = all cores)
+  --threads N                 threads for the per-edge work (0 = all cores, the default)
   --alpha-theta A             compensation factors in [0.5, 1]
   --alpha-r A
   --alpha-phi A
@@ -438,8 +438,10 @@ impl ParamArgs {
                 ))
             }
         };
-        // The tool's default is float32 files whatever the preset.
+        // The tool's default is float32 files whatever the preset, on every core
+        // (the results do not depend on the thread count).
         params.target_precision = Precision::F32;
+        params.threads = 0;
         for (name, v) in &self.sets {
             let num = || {
                 v.parse::<f64>()

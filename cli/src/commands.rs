@@ -195,8 +195,12 @@ pub fn seal(a: &SealArgs) -> Res<u8> {
         payload: a.payload.clone(),
         identity: a.identity,
     };
-    let stats = meshseal::seal_with(&mut mesh, &keys, &a.params, &options)
-        .map_err(|e| format!("{name}: {e}"))?;
+    let mut bar = crate::progress::Bar::stderr("sealing");
+    let stats = meshseal::seal_with_progress(&mut mesh, &keys, &a.params, &options, &mut |f| {
+        bar.update(f)
+    });
+    bar.finish();
+    let stats = stats.map_err(|e| format!("{name}: {e}"))?;
     let out = MeshOut {
         positions: mesh.positions(),
         triangles: mesh.triangles(),
@@ -441,7 +445,10 @@ pub fn verify(a: &VerifyArgs) -> Res<u8> {
     let keys = load_key(&a.key)?;
     let name = a.input.display().to_string();
     let mesh = load_mesh(&a.input)?;
-    let r = meshseal::verify(&mesh, &keys, &a.params).map_err(|e| format!("{name}: {e}"))?;
+    let mut bar = crate::progress::Bar::stderr("verifying");
+    let r = meshseal::verify_with_progress(&mesh, &keys, &a.params, &mut |f| bar.update(f));
+    bar.finish();
+    let r = r.map_err(|e| format!("{name}: {e}"))?;
     if let Some(path) = &a.report {
         std::fs::write(path, report_json(&r, &name).pretty())
             .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;

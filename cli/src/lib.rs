@@ -8,4 +8,5 @@ pub mod demo;
 pub mod fail;
 pub mod io;
 pub mod json;
+pub mod progress;
 pub mod render;

@@ -54,12 +54,15 @@ pub const MESHSEAL_E_TOO_LARGE: i32 = 21;
 pub const MESHSEAL_E_IO: i32 = 22;
 /// Malformed file (not produced by the C API).
 pub const MESHSEAL_E_PARSE: i32 = 23;
+/// The progress callback returned non-zero: the call stopped early and changed nothing
+/// (a seal leaves the mesh bit-identical; a verify creates no report). Not a verdict.
+pub const MESHSEAL_E_CANCELLED: i32 = 24;
 /// A Rust panic was caught at the C boundary (a bug: please report it with the last error message).
 pub const MESHSEAL_E_PANIC: i32 = 99;
 
 /// The C constants, in the order of [`ErrorCode::ALL`] (checked by a test).
 #[cfg(test)]
-pub(crate) const C_CODES: [i32; 25] = [
+pub(crate) const C_CODES: [i32; 26] = [
     MESHSEAL_OK,
     MESHSEAL_E_NULL_POINTER,
     MESHSEAL_E_INVALID_HANDLE,
@@ -84,6 +87,7 @@ pub(crate) const C_CODES: [i32; 25] = [
     MESHSEAL_E_TOO_LARGE,
     MESHSEAL_E_IO,
     MESHSEAL_E_PARSE,
+    MESHSEAL_E_CANCELLED,
     MESHSEAL_E_PANIC,
 ];
 
@@ -311,8 +315,8 @@ pub unsafe extern "C" fn meshseal_last_error_copy(
 /// to ::MESHSEAL_E_ZERO_LENGTH_COARSE_EDGE): show the message to the user, whose
 /// mesh cannot be sealed or verified as it is. False for ::MESHSEAL_OK, for caller
 /// bugs (1 to 4), parameter and key errors (17, 18), the environment (19, 21),
-/// ::MESHSEAL_E_SEAL_FAILED (20), the CLI-only codes (22, 23), ::MESHSEAL_E_PANIC
-/// (99, a meshseal bug) and unknown numbers.
+/// ::MESHSEAL_E_SEAL_FAILED (20), the CLI-only codes (22, 23), ::MESHSEAL_E_CANCELLED
+/// (24, the caller's own request), ::MESHSEAL_E_PANIC (99, a meshseal bug) and unknown numbers.
 ///
 /// @note Thread-safe. Does not change the last error.
 #[no_mangle]

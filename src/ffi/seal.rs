@@ -8,6 +8,7 @@ use super::mesh::{meshseal_mesh, precision_code};
 use super::params::{meshseal_params, params_or_default, primitives_code};
 use super::report::{meshseal_report, wrap_report};
 use crate::report::SealStats;
+use std::ffi::c_void;
 
 /// What meshseal_seal() reports (a plain struct the caller owns). Set
 /// @p struct_size to sizeof(meshseal_seal_stats) before the call.
@@ -69,6 +70,27 @@ impl From<&SealStats> for meshseal_seal_stats {
     }
 }
 
+/// A progress callback: @p fraction is the share of the call done, in [0, 1],
+/// never decreasing; @p user is the pointer given with the callback. Return 0 to
+/// continue, non-zero to cancel: the call then returns ::MESHSEAL_E_CANCELLED and
+/// changes nothing. It is called on the calling thread only (never on the worker
+/// threads of meshseal_params_set_threads()), at most 100 times per call (once per
+/// whole percent crossed), the last time with exactly 1.0 when the work is done
+/// (whose return value is ignored). It must return normally: no longjmp, no C++
+/// exception through the library; and it must not call meshseal functions on the
+/// mesh being sealed.
+pub type meshseal_progress_fn =
+    Option<unsafe extern "C" fn(fraction: f32, user: *mut c_void) -> i32>;
+
+/// The Rust callback of a C one.
+fn callback(
+    progress: unsafe extern "C" fn(f32, *mut c_void) -> i32,
+    user: *mut c_void,
+) -> impl FnMut(f32) -> bool {
+    // SAFETY: the caller promised a valid function and user pointer for the call.
+    move |f| unsafe { progress(f, user) } == 0
+}
+
 /// Seal a mesh in place: move its odd vertices so that every coarse edge
 /// carries the key-dependent watermark. Connectivity and vertex order are
 /// unchanged; read the new positions with meshseal_mesh_positions_f32() / _f64().
@@ -94,6 +116,27 @@ pub unsafe extern "C" fn meshseal_seal(
     params: *const meshseal_params,
     stats: *mut meshseal_seal_stats,
 ) -> i32 {
+    meshseal_seal_with_progress(mesh, keys, params, stats, None, std::ptr::null_mut())
+}
+
+/// meshseal_seal(), reporting progress to @p progress and stoppable by it.
+///
+/// @param mesh, keys, params, stats as for meshseal_seal().
+/// @param progress the callback (see ::meshseal_progress_fn), or NULL for none (then this
+///                 is meshseal_seal()).
+/// @param user     passed to every call of @p progress; may be NULL. Not used otherwise.
+/// @return what meshseal_seal() returns, or ::MESHSEAL_E_CANCELLED when @p progress
+///         returned non-zero: the mesh is then bit-identical to what it was before the
+///         call and @p stats is not written.
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_seal_with_progress(
+    mesh: *mut meshseal_mesh,
+    keys: *const meshseal_keys,
+    params: *const meshseal_params,
+    stats: *mut meshseal_seal_stats,
+    progress: meshseal_progress_fn,
+    user: *mut c_void,
+) -> i32 {
     guard(|| {
         if !stats.is_null() {
             struct_size(stats, STATS_V1, "stats")?;
@@ -101,7 +144,17 @@ pub unsafe extern "C" fn meshseal_seal(
         let k = handle::get(keys)?;
         let p = params_or_default(params)?;
         let m = handle::get_mut(mesh)?;
-        let s = crate::seal(&mut m.inner, &k.inner, &p)?;
+        let options = crate::SealOptions::default();
+        let s = match progress {
+            None => crate::seal(&mut m.inner, &k.inner, &p)?,
+            Some(f) => crate::seal_with_progress(
+                &mut m.inner,
+                &k.inner,
+                &p,
+                &options,
+                &mut callback(f, user),
+            )?,
+        };
         if !stats.is_null() {
             write_sized(stats, STATS_V1, "stats", meshseal_seal_stats::from(&s))?;
         }
@@ -128,13 +181,37 @@ pub unsafe extern "C" fn meshseal_verify(
     params: *const meshseal_params,
     out: *mut *mut meshseal_report,
 ) -> i32 {
+    meshseal_verify_with_progress(mesh, keys, params, out, None, std::ptr::null_mut())
+}
+
+/// meshseal_verify(), reporting progress to @p progress and stoppable by it.
+///
+/// @param mesh, keys, params, out as for meshseal_verify().
+/// @param progress the callback (see ::meshseal_progress_fn), or NULL for none (then this
+///                 is meshseal_verify()).
+/// @param user     passed to every call of @p progress; may be NULL. Not used otherwise.
+/// @return what meshseal_verify() returns, or ::MESHSEAL_E_CANCELLED when @p progress
+///         returned non-zero: @p *out is then NULL. A cancelled verification says nothing
+///         about authenticity (it is not a verdict).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_verify_with_progress(
+    mesh: *const meshseal_mesh,
+    keys: *const meshseal_keys,
+    params: *const meshseal_params,
+    out: *mut *mut meshseal_report,
+    progress: meshseal_progress_fn,
+    user: *mut c_void,
+) -> i32 {
     guard(|| {
         out_ptr(out, "out")?;
         out.write(std::ptr::null_mut());
         let m = handle::get(mesh)?;
         let k = handle::get(keys)?;
         let p = params_or_default(params)?;
-        let report = crate::verify(&m.inner, &k.inner, &p)?;
+        let report = match progress {
+            None => crate::verify(&m.inner, &k.inner, &p)?,
+            Some(f) => crate::verify_with_progress(&m.inner, &k.inner, &p, &mut callback(f, user))?,
+        };
         out.write(into_raw(wrap_report(report)));
         Ok(())
     })

@@ -18,6 +18,7 @@ use crate::identity::{encode, Layout, SealHeader};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
+use crate::progress::Tracker;
 use crate::report::{SealStats, Steps};
 use crate::subdivision::{decompose_parts, CoarseEdge};
 use crate::topology::{Topology, NONE};
@@ -78,13 +79,17 @@ pub(super) fn seal(
     params: &Params,
     payload: &[u8],
     identity: Option<u64>,
+    tracker: &mut Tracker,
 ) -> Result<SealStats> {
     let target = params.target_precision;
     let input = mesh.positions();
     let pos = stored_input(mesh, target)?;
     let tris = mesh.triangles();
+    tracker.phase(0.0, 0.02)?;
     let topo = Topology::build(pos.len(), tris)?;
+    tracker.phase(0.02, 0.05)?;
     let dec = decompose_parts(&pos, tris, &topo)?;
+    tracker.phase(0.05, 0.06)?;
     let book = KeyedBook::new(keys, params);
     let diagonal = mesh.diagonal();
 
@@ -130,7 +135,8 @@ pub(super) fn seal(
             symmetric: frames.len() > 1,
         }
     };
-    let mut edges = crate::parallel::map(&dec.edges, threads, read);
+    tracker.phase(0.06, 0.12)?;
+    let mut edges = crate::parallel::map_tracked(&dec.edges, threads, read, tracker)?;
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
     // further out).
@@ -231,7 +237,8 @@ pub(super) fn seal(
         })
     };
     let order: Vec<usize> = (0..dec.edges.len()).collect();
-    let placed = crate::parallel::map(&order, threads, place);
+    tracker.phase(0.13, 1.0)?;
+    let placed = crate::parallel::map_tracked(&order, threads, place, tracker)?;
     let mut out = pos.clone();
     let (mut resealed, mut symmetric) = (0, 0);
     let mut cell_abs = Vec::with_capacity(dec.edges.len());

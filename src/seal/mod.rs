@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision, Scheme};
+use crate::progress::Tracker;
 use crate::report::SealStats;
 use crate::wavelet::v3;
 
@@ -56,6 +57,31 @@ pub fn seal_with(
     params: &Params,
     options: &SealOptions,
 ) -> Result<SealStats> {
+    seal_tracked(mesh, keys, params, options, &mut Tracker::none())
+}
+
+/// [`seal_with`], reporting progress to `progress` (the fraction done, see
+/// [`crate::progress`]): at most 100 calls on the calling thread, fractions
+/// never decreasing, the last one exactly 1.0 on success. Returning `false`
+/// cancels: the call returns [`Error::Cancelled`] and the mesh is unchanged,
+/// bit for bit.
+pub fn seal_with_progress(
+    mesh: &mut Mesh,
+    keys: &KeySet,
+    params: &Params,
+    options: &SealOptions,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<SealStats> {
+    seal_tracked(mesh, keys, params, options, &mut Tracker::new(progress))
+}
+
+fn seal_tracked(
+    mesh: &mut Mesh,
+    keys: &KeySet,
+    params: &Params,
+    options: &SealOptions,
+    tracker: &mut Tracker,
+) -> Result<SealStats> {
     params.validate()?;
     let payload = &options.payload[..];
     if payload.len() > crate::identity::MAX_PAYLOAD {
@@ -65,13 +91,15 @@ pub fn seal_with(
             payload.len()
         )));
     }
-    match params.scheme {
+    let out = match params.scheme {
         Scheme::Paper if !payload.is_empty() => Err(Error::InvalidArgument(
             "the paper scheme carries no payload (use the keyed scheme)".into(),
         )),
-        Scheme::Paper => paper::seal(mesh, keys, params),
-        Scheme::Keyed => keyed::seal(mesh, keys, params, payload, options.identity),
-    }
+        Scheme::Paper => paper::seal(mesh, keys, params, tracker),
+        Scheme::Keyed => keyed::seal(mesh, keys, params, payload, options.identity, tracker),
+    }?;
+    tracker.finish();
+    Ok(out)
 }
 
 /// The input rounded to the target precision, refused when that rounding is

@@ -12,6 +12,7 @@ use crate::keys::{DerivedKeys, KeySet};
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision, Primitives, Scheme};
 use crate::primitives::{acute_angle, bin_of, frame, measure, EdgeFrame};
+use crate::progress::Tracker;
 use crate::quantizer::compensate;
 use crate::report::{SealStats, Steps};
 use crate::subdivision::decompose_parts;
@@ -26,13 +27,21 @@ const R_CAP: f64 = 0.9 * R_MAX;
 const SEAL_MARGIN: f64 = 0.02;
 
 /// Seal `mesh` in place with the paper's code book (parameters already checked).
-pub(super) fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<SealStats> {
+pub(super) fn seal(
+    mesh: &mut Mesh,
+    keys: &KeySet,
+    params: &Params,
+    tracker: &mut Tracker,
+) -> Result<SealStats> {
     let target = params.target_precision;
     let input = mesh.positions();
     let pos = stored_input(mesh, target)?;
     let tris = mesh.triangles();
+    tracker.phase(0.0, 0.1)?;
     let topo = Topology::build(pos.len(), tris)?;
+    tracker.phase(0.1, 0.25)?;
     let dec = decompose_parts(&pos, tris, &topo)?;
+    tracker.phase(0.25, 0.3)?;
     let derived = keys.derive(params);
     let want_phi = params.primitives == Primitives::Three;
     let step_level = if params.step_levels > 1 {
@@ -53,11 +62,13 @@ pub(super) fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<Se
             ))
         })
     };
-    let placed = crate::parallel::map(
+    tracker.phase(0.3, 1.0)?;
+    let placed = crate::parallel::map_tracked(
         &dec.edges,
         crate::parallel::thread_count(params.threads),
         place,
-    );
+        tracker,
+    )?;
     let mut out = pos.clone();
     let mut resealed = 0;
     let mut with_phi = 0;

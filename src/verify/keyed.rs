@@ -20,6 +20,7 @@ use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision};
+use crate::progress::Tracker;
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
 use crate::subdivision::{decompose_partial, CoarseEdge, Decomposition};
 use crate::topology::Topology;
@@ -72,7 +73,8 @@ fn edge_frame_lists(
     scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
     params: &Params,
     delta: &(impl Fn(u32) -> f64 + Sync),
-) -> EdgeFrames {
+    tracker: &mut Tracker,
+) -> Result<EdgeFrames> {
     let per_edge = |e: &CoarseEdge| -> Vec<(EdgeFrame, f64, f64)> {
         let mut frames = Vec::with_capacity(2);
         edge_frames(pos, e, sigma(e), delta, &mut frames);
@@ -86,7 +88,7 @@ fn edge_frame_lists(
             .collect()
     };
     let threads = crate::parallel::thread_count(params.threads);
-    let all = crate::parallel::map(edges, threads, per_edge);
+    let all = crate::parallel::map_tracked(edges, threads, per_edge, tracker)?;
     let mut start = Vec::with_capacity(edges.len() + 1);
     let mut list = Vec::with_capacity(edges.len());
     let mut symmetric = 0;
@@ -96,11 +98,11 @@ fn edge_frame_lists(
         list.extend(f);
         start.push(list.len() as u32);
     }
-    EdgeFrames {
+    Ok(EdgeFrames {
         start,
         list,
         symmetric,
-    }
+    })
 }
 
 /// The candidates of every `stride`-th edge at `level` (the others get none):
@@ -303,17 +305,25 @@ fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> J
     Judged { state }
 }
 
-pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+pub(super) fn verify(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    tracker: &mut Tracker,
+) -> Result<Report> {
+    tracker.phase(0.0, 0.06)?;
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    tracker.phase(0.06, 0.16)?;
     // Where the 1-to-4 structure is broken the damage is located, the rest judged.
     let dec = decompose_partial(mesh.positions(), mesh.triangles(), &topo);
+    tracker.phase(0.16, 0.17)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = params.tolerance_factor * precision.unit_roundoff();
     let delta = |v: u32| factor * v3(pos[v as usize]).length();
     let book = KeyedBook::new(keys, params);
 
-    let judge = |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta);
+    let judge = |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta, tracker);
     let (dec, best) = super::tie_rule(dec, mesh, &topo, judge, Outcome::valid)?;
     Ok(report(mesh, dec, best, precision, params))
 }
@@ -343,8 +353,10 @@ fn judge_decomposition(
     book: &KeyedBook,
     params: &Params,
     delta: &(impl Fn(u32) -> f64 + Sync),
-) -> Outcome {
+    tracker: &mut Tracker,
+) -> Result<Outcome> {
     let (tri_comp, signs) = orientations(pos, dec, delta);
+    tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
     let scale = |e: &CoarseEdge| {
@@ -358,19 +370,23 @@ fn judge_decomposition(
         &scale,
         params,
         delta,
-    );
+        tracker,
+    )?;
     // Components whose orientation is not decided: the other sign too.
     let ambiguous = signs.contains(&0);
-    let minus = ambiguous.then(|| {
-        edge_frame_lists(
+    let minus = if ambiguous {
+        Some(edge_frame_lists(
             pos,
             &dec.edges,
             &|e| if sign_of(e) > 0 { 1.0 } else { -1.0 },
             &scale,
             params,
             delta,
-        )
-    });
+            tracker,
+        )?)
+    } else {
+        None
+    };
     let frame_sets: Vec<&EdgeFrames> = std::iter::once(&plus).chain(minus.as_ref()).collect();
     let n = dec.edges.len();
     let stride = (n / LEVEL_SAMPLE).max(1);
@@ -385,23 +401,26 @@ fn judge_decomposition(
     // best, the first whose votes decode to a header with a valid MAC that
     // names that level (symmetric meshes agree at every level: congruent edges
     // share code books, so agreement alone cannot tell).
-    let mut scored: Vec<(u32, u32)> = (0..LEVELS)
-        .map(|k| {
-            let c = at(k, stride);
-            let refs: Vec<&Candidates> = c.iter().collect();
-            (
-                level_score(&votes(&refs, book, k, usize::MAX), book.bits),
-                k,
-            )
-        })
-        .filter(|s| s.0 > 0)
-        .collect();
+    tracker.phase(0.4, 0.6)?;
+    let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
+    for k in 0..LEVELS {
+        let c = at(k, stride);
+        let refs: Vec<&Candidates> = c.iter().collect();
+        let score = level_score(&votes(&refs, book, k, usize::MAX), book.bits);
+        if score > 0 {
+            scored.push((score, k));
+        }
+        tracker.at((k + 1) as f32 / LEVELS as f32)?;
+    }
     scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut level = scored.first().map_or(0, |s| s.1);
     let mut found = None;
     let mut decidable_share = 0.0;
     let mut sets_owned: Vec<Candidates> = Vec::new();
-    for &(_, k) in scored.iter().take(LEVEL_TRIES) {
+    tracker.phase(0.6, 0.9)?;
+    for (t, &(_, k)) in scored.iter().take(LEVEL_TRIES).enumerate() {
+        // Most headers decode at the first try; the others share what is left.
+        tracker.at(1.0 - 0.5f32.powi(t as i32))?;
         let c = at(k, 1);
         let refs: Vec<&Candidates> = c.iter().collect();
         let all_votes = votes(&refs, book, k, usize::MAX);
@@ -436,7 +455,7 @@ fn judge_decomposition(
             } else {
                 EdgeState::Undecidable
             };
-            return Outcome {
+            return Ok(Outcome {
                 state: vec![s; n],
                 level,
                 recovered: None,
@@ -444,7 +463,7 @@ fn judge_decomposition(
                 symmetric: plus.symmetric,
                 wrong_key,
                 decidable_share,
-            };
+            });
         }
         level = k;
         sets_owned = at(level, 1);
@@ -453,6 +472,7 @@ fn judge_decomposition(
         Some(rec) => Expect::Header(rec),
         None => Expect::Anonymous,
     };
+    tracker.phase(0.9, 1.0)?;
     let mut state = judge(&sets_owned[0], book, level, &expect).state;
     if let Some(minus) = sets_owned.get(1) {
         // Per undecided component, the orientation with more valid edges.
@@ -471,7 +491,7 @@ fn judge_decomposition(
             }
         }
     }
-    Outcome {
+    Ok(Outcome {
         state,
         level,
         recovered: found,
@@ -479,7 +499,7 @@ fn judge_decomposition(
         symmetric: plus.symmetric,
         wrong_key: false,
         decidable_share,
-    }
+    })
 }
 
 fn report(

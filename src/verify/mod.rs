@@ -12,32 +12,59 @@ use crate::error::Result;
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Scheme};
+use crate::progress::Tracker;
 use crate::report::{EdgeState, Region, Report, Verdict};
 use crate::subdivision::CoarseEdge;
 
 /// Verify `mesh` against `keys`. The keyed scheme reads the mode the mesh was
 /// sealed with from the mesh itself; `params` must name the same scheme and M.
 pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+    verify_tracked(mesh, keys, params, &mut Tracker::none())
+}
+
+/// [`verify`], reporting progress to `progress` (the fraction done, see
+/// [`crate::progress`]): at most 100 calls on the calling thread, fractions
+/// never decreasing, the last one exactly 1.0 on success. Returning `false`
+/// cancels: the call returns [`crate::Error::Cancelled`] (no report: a
+/// cancelled verification says nothing about the mesh).
+pub fn verify_with_progress(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<Report> {
+    verify_tracked(mesh, keys, params, &mut Tracker::new(progress))
+}
+
+fn verify_tracked(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    tracker: &mut Tracker,
+) -> Result<Report> {
     params.validate()?;
-    match params.scheme {
-        Scheme::Paper => paper::verify(mesh, keys, params),
-        Scheme::Keyed => keyed::verify(mesh, keys, params),
-    }
+    let out = match params.scheme {
+        Scheme::Paper => paper::verify(mesh, keys, params, tracker),
+        Scheme::Keyed => keyed::verify(mesh, keys, params, tracker),
+    }?;
+    tracker.finish();
+    Ok(out)
 }
 
 /// The tie rule with the key: for each component with several valid
 /// labelings (a regular torus), the labeling under which the most coarse edges
 /// are valid, one component at a time (they are independent). `judge` judges
-/// a whole decomposition; `valid` counts its valid edges. Returns the chosen
-/// decomposition and its judgement.
+/// a whole decomposition (an error, e.g. a cancellation, stops the rule);
+/// `valid` counts its valid edges. Returns the chosen decomposition and its
+/// judgement.
 pub(crate) fn tie_rule<R>(
     dec: crate::subdivision::Decomposition,
     mesh: &Mesh,
     topo: &crate::topology::Topology,
-    judge: impl Fn(&crate::subdivision::Decomposition) -> R,
+    mut judge: impl FnMut(&crate::subdivision::Decomposition) -> Result<R>,
     valid: impl Fn(&R) -> usize,
 ) -> Result<(crate::subdivision::Decomposition, R)> {
-    let mut best = judge(&dec);
+    let mut best = judge(&dec)?;
     if dec.alternatives.is_empty() {
         return Ok((dec, best));
     }
@@ -50,7 +77,7 @@ pub(crate) fn tie_rule<R>(
             let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
                 continue;
             };
-            let r = judge(&d);
+            let r = judge(&d)?;
             if valid(&r) > valid(&best) {
                 best = r;
                 pick = o;
@@ -62,7 +89,7 @@ pub(crate) fn tie_rule<R>(
         return Ok((dec, best));
     }
     let dec = dec.with_choice(pos, tris, topo, &choice)?;
-    let best = judge(&dec);
+    let best = judge(&dec)?;
     Ok((dec, best))
 }
 

@@ -17,6 +17,7 @@ use crate::keys::{DerivedKeys, KeySet};
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives};
 use crate::primitives::{bin_of, frame, measure};
+use crate::progress::Tracker;
 use crate::quantizer::{symbols_of, ClassRange, SymbolSet};
 use crate::report::{EdgeState, Report};
 use crate::seal::ladder_position;
@@ -29,9 +30,17 @@ use crate::wavelet::v3;
 const MAX_BINS: usize = 64;
 
 /// Verify with the paper's code book (parameters already checked).
-pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+pub(super) fn verify(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    tracker: &mut Tracker,
+) -> Result<Report> {
+    tracker.phase(0.0, 0.15)?;
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    tracker.phase(0.15, 0.4)?;
     let dec = decompose_with(mesh, &topo)?;
+    tracker.phase(0.4, 1.0)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = if params.precision_aware {
@@ -48,7 +57,7 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
     // more valid edges kept.
     let check =
         |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta);
-    let level_of = |d: &Decomposition| -> (u32, EdgeResults) {
+    let level_of = |d: &Decomposition| -> Result<(u32, EdgeResults)> {
         let x = ladder_position(pos, d, params);
         let k = (x.floor() as u32).min(levels - 1);
         let frac = x - x.floor();
@@ -66,7 +75,8 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
                 best = (n, r);
             }
         }
-        best
+        tracker.at(0.5)?;
+        Ok(best)
     };
 
     let (dec, (level, result)) =
