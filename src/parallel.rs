@@ -53,12 +53,54 @@ pub(crate) fn map_tracked<T: Sync, R: Send>(
         return Ok(items.iter().map(f).collect());
     }
     let size = n.div_ceil(BLOCKS).max(1);
-    let blocks = n.div_ceil(size);
+    let parts = blocks(n.div_ceil(size), threads, tracker, |b| {
+        items[b * size..((b + 1) * size).min(n)]
+            .iter()
+            .map(&f)
+            .collect::<Vec<R>>()
+    })?;
+    let mut out = Vec::with_capacity(n);
+    for v in parts {
+        out.extend(v);
+    }
+    Ok(out)
+}
+
+/// `f` of contiguous ranges that cover `0..n` in order (one range when one
+/// thread is used), on up to `threads` threads: for passes that build their
+/// own output per range (then joined in range order by the caller).
+pub(crate) fn map_ranges<R: Send>(
+    n: usize,
+    threads: usize,
+    f: impl Fn(std::ops::Range<usize>) -> R + Sync,
+) -> Vec<R> {
+    let threads = threads.min(n / MIN_PER_THREAD).max(1);
     if threads == 1 {
-        let mut out = Vec::with_capacity(n);
-        for (b, part) in items.chunks(size).enumerate() {
-            out.extend(part.iter().map(&f));
-            tracker.at((b + 1) as f32 / blocks as f32)?;
+        return vec![f(0..n)];
+    }
+    let size = n.div_ceil(BLOCKS).max(1);
+    let out = blocks(n.div_ceil(size), threads, &mut Tracker::none(), |b| {
+        f(b * size..((b + 1) * size).min(n))
+    });
+    match out {
+        Ok(v) => v,
+        Err(_) => unreachable!("an untracked pass is never cancelled"),
+    }
+}
+
+/// `block(b)` for b in `0..count`, in order, on `threads` threads (the calling
+/// thread included) claiming blocks one at a time; progress as in [`map_tracked`].
+fn blocks<R: Send>(
+    count: usize,
+    threads: usize,
+    tracker: &mut Tracker,
+    block: impl Fn(usize) -> R + Sync,
+) -> Result<Vec<R>> {
+    if threads <= 1 {
+        let mut out = Vec::with_capacity(count);
+        for b in 0..count {
+            out.push(block(b));
+            tracker.at((b + 1) as f32 / count as f32)?;
         }
         return Ok(out);
     }
@@ -66,16 +108,15 @@ pub(crate) fn map_tracked<T: Sync, R: Send>(
     let done = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     // Claim blocks until none is left (or the call was cancelled); each block's
-    // results with its index.
+    // result with its index.
     let work = |on_block: &mut dyn FnMut() -> bool| {
-        let mut mine: Vec<(usize, Vec<R>)> = Vec::new();
+        let mut mine: Vec<(usize, R)> = Vec::new();
         while !stop.load(Ordering::Relaxed) {
             let b = next.fetch_add(1, Ordering::Relaxed);
-            if b >= blocks {
+            if b >= count {
                 break;
             }
-            let part = &items[b * size..((b + 1) * size).min(n)];
-            mine.push((b, part.iter().map(&f).collect()));
+            mine.push((b, block(b)));
             done.fetch_add(1, Ordering::Relaxed);
             if !on_block() {
                 stop.store(true, Ordering::Relaxed);
@@ -87,7 +128,7 @@ pub(crate) fn map_tracked<T: Sync, R: Send>(
     // re-raised on the calling thread and reported there), so it stays silent.
     let quiet = crate::ffi::error::Boundary::active();
     let mut cancelled = Ok(());
-    let mut parts: Vec<Vec<(usize, Vec<R>)>> = std::thread::scope(|s| {
+    let parts: Vec<Vec<(usize, R)>> = std::thread::scope(|s| {
         let work = &work;
         let handles: Vec<_> = (1..threads)
             .map(|_| {
@@ -98,7 +139,7 @@ pub(crate) fn map_tracked<T: Sync, R: Send>(
             })
             .collect();
         let mut report = || {
-            let r = tracker.at(done.load(Ordering::Relaxed) as f32 / blocks as f32);
+            let r = tracker.at(done.load(Ordering::Relaxed) as f32 / count as f32);
             let go = r.is_ok();
             if cancelled.is_ok() {
                 cancelled = r;
@@ -115,16 +156,15 @@ pub(crate) fn map_tracked<T: Sync, R: Send>(
         all
     });
     cancelled?;
-    let mut slots: Vec<Option<Vec<R>>> = (0..blocks).map(|_| None).collect();
-    for (b, v) in parts.drain(..).flatten() {
+    let mut slots: Vec<Option<R>> = (0..count).map(|_| None).collect();
+    for (b, v) in parts.into_iter().flatten() {
         slots[b] = Some(v);
     }
-    let mut out = Vec::with_capacity(n);
-    for v in slots {
-        out.extend(v.expect("every block was computed"));
-    }
     tracker.at(1.0)?;
-    Ok(out)
+    Ok(slots
+        .into_iter()
+        .map(|v| v.expect("every block was computed"))
+        .collect())
 }
 
 #[cfg(test)]
@@ -149,6 +189,17 @@ mod tests {
             assert_eq!(got, seq, "{t} threads");
             assert!(calls.windows(2).all(|w| w[0] <= w[1]));
             assert!(calls.len() <= 100);
+        }
+    }
+
+    #[test]
+    fn ranges_cover_in_order() {
+        for (n, t) in [(0, 2), (10, 4), (20_000, 1), (20_000, 2), (50_001, 4)] {
+            let r = map_ranges(n, t, |r| r);
+            assert_eq!(r.first().map(|r| r.start), Some(0));
+            assert_eq!(r.last().map(|r| r.end), Some(n));
+            assert!(r.windows(2).all(|w| w[0].end == w[1].start));
+            assert_eq!(r.len() > 1, t > 1 && n >= 2 * MIN_PER_THREAD);
         }
     }
 

@@ -117,12 +117,45 @@ fn candidates(
     stride: usize,
 ) -> Candidates {
     let n = frames.start.len() - 1;
+    let threads = crate::parallel::thread_count(params.threads);
+    let mut parts = crate::parallel::map_ranges(n, threads, |r| {
+        candidates_in(frames, book, params, level, stride, r)
+    });
+    if parts.len() == 1 {
+        return parts.pop().expect("one part");
+    }
+    // Join the ranges' CSRs in order.
+    let mut all = Candidates {
+        start: Vec::with_capacity(n + 1),
+        list: Vec::with_capacity(parts.iter().map(|p| p.list.len()).sum()),
+        overflow: Vec::with_capacity(n),
+    };
+    all.start.push(0);
+    for p in parts {
+        let base = all.list.len() as u32;
+        all.start.extend(p.start[1..].iter().map(|s| s + base));
+        all.list.extend(p.list);
+        all.overflow.extend(p.overflow);
+    }
+    all
+}
+
+/// [`candidates`] of the edges in `range` (a CSR of its own).
+fn candidates_in(
+    frames: &EdgeFrames,
+    book: &KeyedBook,
+    params: &Params,
+    level: u32,
+    stride: usize,
+    range: std::ops::Range<usize>,
+) -> Candidates {
+    let n = range.len();
     let mut start = Vec::with_capacity(n + 1);
     let mut list = Vec::with_capacity(n / stride.max(1) + 1);
     let mut overflow = vec![false; n];
     let mut keys = Vec::with_capacity(4);
     start.push(0u32);
-    for i in 0..n {
+    for (o, i) in range.enumerate() {
         if stride <= 1 || i % stride == 0 {
             let before = list.len();
             for (f, q, window) in
@@ -140,7 +173,7 @@ fn candidates(
                         MAX_COMBOS,
                         &mut keys,
                     ) {
-                        overflow[i] = true;
+                        overflow[o] = true;
                         continue;
                     }
                     // The exact reading's key, when this is the exact frame and step.
@@ -165,7 +198,7 @@ fn candidates(
                     }
                 }
             }
-            overflow[i] |= list.len() - before > 2 * MAX_COMBOS;
+            overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
         }
         start.push(list.len() as u32);
     }
@@ -273,10 +306,16 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
     hits
 }
 
-fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> Judged {
+fn judge(
+    cands: &Candidates,
+    book: &KeyedBook,
+    level: u32,
+    expect: &Expect,
+    threads: usize,
+) -> Judged {
     let n = cands.start.len() - 1;
-    let state = (0..n)
-        .map(|i| {
+    let judge_range = |r: std::ops::Range<usize>| -> Vec<EdgeState> {
+        r.map(|i| {
             if cands.overflow[i] {
                 return EdgeState::Undecidable;
             }
@@ -301,7 +340,9 @@ fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> J
                 EdgeState::Invalid
             }
         })
-        .collect();
+        .collect()
+    };
+    let state = crate::parallel::map_ranges(n, threads, judge_range).concat();
     Judged { state }
 }
 
@@ -473,10 +514,11 @@ fn judge_decomposition(
         None => Expect::Anonymous,
     };
     tracker.phase(0.9, 1.0)?;
-    let mut state = judge(&sets_owned[0], book, level, &expect).state;
+    let threads = crate::parallel::thread_count(params.threads);
+    let mut state = judge(&sets_owned[0], book, level, &expect, threads).state;
     if let Some(minus) = sets_owned.get(1) {
         // Per undecided component, the orientation with more valid edges.
-        let other = judge(minus, book, level, &expect).state;
+        let other = judge(minus, book, level, &expect, threads).state;
         let k = signs.len();
         let mut score = vec![(0i64, 0i64); k];
         for (i, e) in dec.edges.iter().enumerate() {
