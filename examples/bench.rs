@@ -10,7 +10,13 @@
 //!
 //! Options:
 //! * `--quick`            10K and 100K only, fewer runs.
-//! * `--threads N`        the parallel path (compare the wall-clock tables).
+//! * `--threads N`        also measure seal and verify with `Params::threads = N`
+//!   (wall-clock medians, same runs) and report the speed-up over one thread.
+//! * `--budget T`         the translation budget (default: the calibrated 2
+//!   diagonals; a size whose mesh cannot be sealed at it falls back to 0 and
+//!   says so in its row).
+//! * `--trace`            with `--profile seal|verify`: print the CPU time at
+//!   each progress report (the fractions are the phases, see src/progress.rs).
 //! * `--runs N`           runs per measurement at every size (default: 15/9/5/3).
 //! * `--sizes a,b,...`    a subset of `10k,100k,1m,4m`.
 //! * `--no-openmesh`      skip the OpenMesh baseline (otherwise it is built
@@ -22,12 +28,17 @@
 //! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`, `seal`,
 //!   `verify`, `import`) N times on SIZE, for `perf record`.
 //!
+//! The last table compares the figures with the targets of issue 14 (at 1M
+//! vertices, one core) and says whether each is met.
+//!
 //! Peak extra memory is measured with a counting global allocator: the peak
 //! of live heap bytes during one call, minus what was live before it (the
 //! input `Mesh` and the f32/u32 buffers are not counted; the call's result is).
 
 use meshseal::topology::Topology;
-use meshseal::{decompose, seal, verify, KeySet, Mesh, Params};
+use meshseal::{
+    decompose, seal, seal_with_progress, verify, verify_with_progress, KeySet, Mesh, Params,
+};
 use sha2::{Digest, Sha256};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
@@ -386,6 +397,31 @@ struct Row {
     verify: Meas,
     sha: Meas,
     openmesh: Option<(f64, f64)>,
+    /// The translation budget the mesh was sealed with.
+    budget: f64,
+    /// verify with a progress callback (median CPU ms, interleaved with plain
+    /// runs) and the plain runs of the same loop; callback calls per verify.
+    progress: (f64, f64, usize),
+    /// With `--threads N`: seal and verify on 1 and N threads.
+    scaling: Option<Scaling>,
+}
+
+/// (wall, calling thread's CPU) medians in ms on one thread and on `threads`.
+#[derive(Clone, Copy)]
+struct Scaling {
+    threads: u32,
+    seal: [(f64, f64); 2],
+    verify: [(f64, f64); 2],
+}
+
+impl Scaling {
+    /// Wall speed-up (what this machine gave, with its load) and the speed-up
+    /// on idle cores estimated from the critical path: one-thread CPU over the
+    /// calling thread's CPU with N threads (it runs every serial phase and
+    /// its share of the blocks).
+    fn speedups(t: [(f64, f64); 2]) -> (f64, f64) {
+        (t[0].0 / t[1].0, t[0].1 / t[1].1)
+    }
 }
 
 fn default_runs(label: &str) -> usize {
@@ -406,6 +442,8 @@ fn main() {
     let mut profile: Option<(String, String, usize)> = None;
     let mut threads = 1u32;
     let mut keep_ply: Option<PathBuf> = None;
+    let mut budget: Option<f64> = None;
+    let mut trace = false;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
@@ -418,6 +456,8 @@ fn main() {
                     .collect();
             }
             "--no-openmesh" => with_openmesh = false,
+            "--budget" => budget = args.next().and_then(|n| n.parse().ok()),
+            "--trace" => trace = true,
             "--keep-ply" => keep_ply = Some(PathBuf::from(args.next().expect("--keep-ply DIR"))),
             // The parallel path: with N > 1 only the wall-clock table is meaningful
             // (thread CPU time counts the calling thread alone).
@@ -447,6 +487,9 @@ fn main() {
     let keys = KeySet::from_secret([42; 32]);
     let mut params = Params::calibrated();
     params.threads = threads;
+    if let Some(b) = budget {
+        params.translation_budget = b;
+    }
 
     if let Some((op, size, n)) = profile {
         let label: &'static str = Box::leak(size.to_ascii_lowercase().into_boxed_str());
@@ -470,6 +513,26 @@ fn main() {
                 "topology" => drop(black_box(
                     Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap(),
                 )),
+                "seal" if trace => {
+                    let mut m = mesh.clone();
+                    let c = thread_cpu_ms();
+                    let opts = meshseal::SealOptions::default();
+                    let mut cb = |f: f32| {
+                        eprintln!("  {f:.2} at {:.1} ms", thread_cpu_ms() - c);
+                        true
+                    };
+                    black_box(seal_with_progress(&mut m, &keys, &params, &opts, &mut cb).unwrap());
+                }
+                "verify" if trace => {
+                    let c = thread_cpu_ms();
+                    let mut cb = |f: f32| {
+                        eprintln!("  {f:.2} at {:.1} ms", thread_cpu_ms() - c);
+                        true
+                    };
+                    drop(black_box(
+                        verify_with_progress(&sealed, &keys, &params, &mut cb).unwrap(),
+                    ))
+                }
                 "seal" => {
                     let mut m = mesh.clone();
                     black_box(seal(&mut m, &keys, &params).unwrap());
@@ -520,6 +583,18 @@ fn main() {
         );
         let mesh = Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap();
         let decomposition = measure(runs, || (), |_| decompose(&mesh).unwrap());
+        // The calibrated budget where the mesh can be sealed with it, else 0.
+        let mut params = params.clone();
+        params.threads = 1;
+        let mut probe = mesh.clone();
+        if let Err(meshseal::Error::SealFailed(why)) = seal(&mut probe, &keys, &params) {
+            eprintln!(
+                "[{label}] cannot seal at budget {}: {why}; using budget 0",
+                params.translation_budget
+            );
+            params.translation_budget = 0.0;
+        }
+        drop(probe);
         let seal_t = measure(
             runs,
             || mesh.clone(),
@@ -530,11 +605,57 @@ fn main() {
         );
         let mut sealed = mesh.clone();
         seal(&mut sealed, &keys, &params).unwrap();
-        drop(mesh);
         let report = verify(&sealed, &keys, &params).unwrap();
         assert!(report.authentic, "{label}: sealed mesh does not verify");
         drop(report);
         let verify_t = measure(runs, || (), |_| verify(&sealed, &keys, &params).unwrap());
+        // The callback's overhead: plain and tracked verify interleaved, so
+        // that both see the same machine load.
+        let (mut plain, mut tracked, mut calls) = (Vec::new(), Vec::new(), 0);
+        for _ in 0..runs {
+            let c = thread_cpu_ms();
+            drop(black_box(verify(&sealed, &keys, &params).unwrap()));
+            plain.push(thread_cpu_ms() - c);
+            let mut n = 0;
+            let c = thread_cpu_ms();
+            let r = verify_with_progress(&sealed, &keys, &params, &mut |_| {
+                n += 1;
+                true
+            });
+            tracked.push(thread_cpu_ms() - c);
+            drop(black_box(r.unwrap()));
+            calls = n;
+        }
+        let progress = (median(tracked), median(plain), calls);
+        let scaling = (threads > 1).then(|| {
+            let mut par = params.clone();
+            par.threads = threads;
+            // (wall, calling thread's CPU) medians.
+            let time = |p: &Params, op: &str| {
+                let (mut w, mut c) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
+                for _ in 0..runs {
+                    let mut m = mesh.clone();
+                    let c0 = thread_cpu_ms();
+                    let t0 = Instant::now();
+                    if op == "seal" {
+                        black_box(seal(&mut m, &keys, p).unwrap());
+                    } else {
+                        drop(black_box(verify(&sealed, &keys, p).unwrap()));
+                    }
+                    w.push(t0.elapsed().as_secs_f64() * 1e3);
+                    c.push(thread_cpu_ms() - c0);
+                }
+                (median(w), median(c))
+            };
+            let (s1, sn) = (time(&params, "seal"), time(&par, "seal"));
+            let (v1, vn) = (time(&params, "verify"), time(&par, "verify"));
+            eprintln!(
+                "[{label}] {threads} threads: seal wall {:.1} -> {:.1} ms, CPU of the calling thread {:.1} -> {:.1} ms; verify wall {:.1} -> {:.1}, CPU {:.1} -> {:.1}",
+                s1.0, sn.0, s1.1, sn.1, v1.0, vn.0, v1.1, vn.1
+            );
+            Scaling { threads, seal: [s1, sn], verify: [v1, vn] }
+        });
+        drop(mesh);
 
         // Baselines on the sealed data (what a host would store and read back).
         let (xyz, idx) = flatten(sealed.positions(), sealed.triangles());
@@ -565,6 +686,9 @@ fn main() {
             verify: verify_t,
             sha,
             openmesh,
+            budget: params.translation_budget,
+            progress,
+            scaling,
         };
         eprintln!(
             "[{label}] wall medians: decompose {:.1} ms, seal {:.1} ms, verify {:.1} ms, sha256 {:.1} ms, openmesh {}",
@@ -588,19 +712,20 @@ fn print_tables(rows: &[Row]) {
     let ns_v = |ms: f64, nv: usize| ms * 1e6 / nv as f64;
     let bpv = |b: usize, nv: usize| b as f64 / nv as f64;
     println!("\n### Times: median thread CPU ms (one core), and ratios to the baselines\n");
-    println!("| size | mesh | vertices | runs | decompose | seal | verify | import | SHA-256 | OpenMesh read | verify / SHA-256 | verify / OpenMesh |");
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| size | mesh | vertices | runs | budget | decompose | seal | verify | import | SHA-256 | OpenMesh read | verify / SHA-256 | verify / OpenMesh |");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let om = r.openmesh.map_or("n/a".into(), |v| format!("{:.1}", v.0));
         let om_ratio = r
             .openmesh
             .map_or("n/a".into(), |v| format!("{:.2}x", r.verify.cpu / v.0));
         println!(
-            "| {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.1}x | {} |",
+            "| {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.1}x | {} |",
             r.label,
             r.shape,
             r.nv,
             r.runs,
+            r.budget,
             r.decompose.cpu,
             r.seal.cpu,
             r.verify.cpu,
@@ -643,4 +768,168 @@ fn print_tables(rows: &[Row]) {
             bpv(r.import.peak, r.nv),
         );
     }
+    println!(
+        "\n### Progress callback: verify with and without it (CPU medians, interleaved runs)\n"
+    );
+    println!("| size | plain ms | with callback ms | overhead | calls |");
+    println!("|---|---:|---:|---:|---:|");
+    for r in rows {
+        let (t, p, n) = r.progress;
+        println!(
+            "| {} | {p:.1} | {t:.1} | {:+.1}% | {n} |",
+            r.label,
+            100.0 * (t - p) / p
+        );
+    }
+    if rows.iter().any(|r| r.scaling.is_some()) {
+        println!("\n### Threads: wall and calling-thread CPU medians (ms), same runs\n");
+        println!("Wall speed-up is what this (shared) machine gave; the critical-path");
+        println!("estimate is one-thread CPU over the calling thread's CPU with N threads.\n");
+        println!("| size | threads | seal wall 1 / N | wall speed-up | critical-path speed-up | verify wall 1 / N | wall speed-up | critical-path speed-up |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+        for r in rows {
+            if let Some(sc) = r.scaling {
+                let (sw, scp) = Scaling::speedups(sc.seal);
+                let (vw, vcp) = Scaling::speedups(sc.verify);
+                println!(
+                    "| {} | {} | {:.1} / {:.1} | {sw:.2}x | {scp:.2}x | {:.1} / {:.1} | {vw:.2}x | {vcp:.2}x |",
+                    r.label, sc.threads, sc.seal[0].0, sc.seal[1].0, sc.verify[0].0, sc.verify[1].0
+                );
+            }
+        }
+    }
+    print_targets(rows);
+}
+
+/// The targets of issue 14 and whether this run meets them.
+fn print_targets(rows: &[Row]) {
+    println!("\n### Targets (issue 14; 1M vertices, one core, thread CPU medians)\n");
+    println!("| target | measured | met? |");
+    println!("|---|---|---|");
+    let verdict = |ok: bool| if ok { "yes" } else { "**no**" };
+    let line = |what: &str, measured: String, ok: Option<bool>| {
+        println!(
+            "| {what} | {measured} | {} |",
+            ok.map_or("not measured", verdict)
+        );
+    };
+    let m1 = rows.iter().find(|r| r.label == "1m");
+    let at_1m = |what: &str, limit: f64, get: &dyn Fn(&Row) -> f64| match m1 {
+        Some(r) => {
+            let v = get(r);
+            line(
+                what,
+                format!("{v:.1} ms ({:.1}x the target)", v / limit),
+                Some(v <= limit),
+            )
+        }
+        None => line(what, "1m not in --sizes".into(), None),
+    };
+    at_1m("verify <= 150 ms", 150.0, &|r| r.verify.cpu);
+    at_1m("seal <= 250 ms", 250.0, &|r| r.seal.cpu);
+    at_1m("decomposition <= 80 ms", 80.0, &|r| r.decompose.cpu);
+    match m1.and_then(|r| r.openmesh.map(|o| (r, o.0))) {
+        Some((r, om)) => line(
+            "verify <= 0.2x the OpenMesh read",
+            format!("{:.2}x (OpenMesh {om:.1} ms)", r.verify.cpu / om),
+            Some(r.verify.cpu <= 0.2 * om),
+        ),
+        None => line("verify <= 0.2x the OpenMesh read", "n/a".into(), None),
+    }
+    match m1 {
+        Some(r) => line(
+            "verify <= 4x SHA-256",
+            format!(
+                "{:.1}x (SHA-256 {:.1} ms)",
+                r.verify.cpu / r.sha.cpu,
+                r.sha.cpu
+            ),
+            Some(r.verify.cpu <= 4.0 * r.sha.cpu),
+        ),
+        None => line("verify <= 4x SHA-256", "1m not in --sizes".into(), None),
+    }
+    // Linearity: every size from 100K to 4M within +-25% of the median time
+    // per vertex over those sizes.
+    let big: Vec<&Row> = rows
+        .iter()
+        .filter(|r| matches!(r.label, "100k" | "1m" | "4m"))
+        .collect();
+    for (what, get) in [
+        ("decompose", (|r: &Row| r.decompose.cpu) as fn(&Row) -> f64),
+        ("seal", |r: &Row| r.seal.cpu),
+        ("verify", |r: &Row| r.verify.cpu),
+    ] {
+        let name = format!("{what}: time per vertex within +-25%, 100K..4M");
+        if big.len() < 2 {
+            line(&name, "needs two of 100k, 1m, 4m".into(), None);
+            continue;
+        }
+        let per: Vec<f64> = big.iter().map(|r| get(r) * 1e6 / r.nv as f64).collect();
+        let mid = median(per.clone());
+        let worst = per
+            .iter()
+            .map(|x| (x / mid - 1.0).abs())
+            .fold(0.0f64, f64::max);
+        let list: Vec<String> = big
+            .iter()
+            .zip(&per)
+            .map(|(r, x)| format!("{} {x:.0}", r.label))
+            .collect();
+        line(
+            &name,
+            format!(
+                "{} ns/v (worst {:.0}% off the median)",
+                list.join(", "),
+                100.0 * worst
+            ),
+            Some(worst <= 0.25),
+        );
+    }
+    let (peak, at) = rows
+        .iter()
+        .flat_map(|r| {
+            [r.decompose.peak, r.seal.peak, r.verify.peak]
+                .map(|b| (b as f64 / r.nv as f64, r.label))
+        })
+        .fold((0.0, ""), |a, b| if b.0 > a.0 { b } else { a });
+    line(
+        "peak extra memory <= 150 B/vertex",
+        format!("{peak:.0} B/v (worst at {at})"),
+        (!rows.is_empty()).then_some(peak <= 150.0),
+    );
+    match m1.and_then(|r| r.scaling) {
+        Some(sc) => {
+            let (sw, scp) = Scaling::speedups(sc.seal);
+            let (vw, vcp) = Scaling::speedups(sc.verify);
+            line(
+                &format!("threads >= 1.7x on 2 cores (here {} threads)", sc.threads),
+                format!(
+                    "critical path: seal {scp:.2}x, verify {vcp:.2}x; wall on this machine: seal {sw:.2}x, verify {vw:.2}x"
+                ),
+                Some(scp >= 1.7 && vcp >= 1.7),
+            )
+        }
+        None => line(
+            "threads >= 1.7x on 2 cores",
+            "run with --threads 2 --sizes 1m".into(),
+            None,
+        ),
+    }
+    let worst = rows
+        .iter()
+        .map(|r| (r.progress.0 - r.progress.1) / r.progress.1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    line(
+        "progress callback overhead < 1%",
+        format!(
+            "{:+.1}% at worst (interleaved medians; the machine's noise is larger)",
+            100.0 * worst
+        ),
+        (!rows.is_empty()).then_some(worst < 0.01),
+    );
+    line(
+        "whole-process meshseal verify <= 0.5x OpenMesh (1.1M binary PLY)",
+        "not measured here (see BENCHMARKS.md: --keep-ply)".into(),
+        None,
+    );
 }
