@@ -217,29 +217,42 @@ const LEVEL_SAMPLE: usize = 4096;
 
 /// (slot, value) votes of every candidate whose box sits in one cell (the
 /// wrong candidates of an edge add random values, which a plurality ignores).
-fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> Vec<(u64, u32)> {
+fn votes(
+    cands: &[&Candidates],
+    book: &KeyedBook,
+    level: u32,
+    sample: usize,
+    threads: usize,
+) -> Vec<(u64, u32)> {
     let mut out = Vec::new();
     for c in cands {
         let n = c.start.len() - 1;
         let stride = (n / sample.max(1)).max(1) as u64;
-        for i in 0..n {
-            if c.overflow[i] {
-                continue;
-            }
-            // Every stride-th edge: congruent edges share descriptor keys, so a
-            // sample keyed by them could hold all of them or none.
-            if stride > 1 && i as u64 % stride != 0 {
-                continue;
-            }
-            for k in c.of(i) {
-                if !k.central {
+        let in_range = |r: std::ops::Range<usize>| {
+            let mut out = Vec::new();
+            for i in r {
+                if c.overflow[i] {
                     continue;
                 }
-                let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
-                if let Some(v) = eb.value_of_box(book, k.u, k.err) {
-                    out.push((k.slot, v));
+                // Every stride-th edge: congruent edges share descriptor keys, so a
+                // sample keyed by them could hold all of them or none.
+                if stride > 1 && i as u64 % stride != 0 {
+                    continue;
+                }
+                for k in c.of(i) {
+                    if !k.central {
+                        continue;
+                    }
+                    let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+                    if let Some(v) = eb.value_of_box(book, k.u, k.err) {
+                        out.push((k.slot, v));
+                    }
                 }
             }
+            out
+        };
+        for part in crate::parallel::map_ranges(n, threads, in_range) {
+            out.extend(part);
         }
     }
     out
@@ -442,12 +455,13 @@ fn judge_decomposition(
     // best, the first whose votes decode to a header with a valid MAC that
     // names that level (symmetric meshes agree at every level: congruent edges
     // share code books, so agreement alone cannot tell).
+    let threads = crate::parallel::thread_count(params.threads);
     tracker.phase(0.4, 0.6)?;
     let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
     for k in 0..LEVELS {
         let c = at(k, stride);
         let refs: Vec<&Candidates> = c.iter().collect();
-        let score = level_score(&votes(&refs, book, k, usize::MAX), book.bits);
+        let score = level_score(&votes(&refs, book, k, usize::MAX, threads), book.bits);
         if score > 0 {
             scored.push((score, k));
         }
@@ -464,7 +478,7 @@ fn judge_decomposition(
         tracker.at(1.0 - 0.5f32.powi(t as i32))?;
         let c = at(k, 1);
         let refs: Vec<&Candidates> = c.iter().collect();
-        let all_votes = votes(&refs, book, k, usize::MAX);
+        let all_votes = votes(&refs, book, k, usize::MAX, threads);
         if k == level {
             decidable_share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
         }
@@ -514,7 +528,6 @@ fn judge_decomposition(
         None => Expect::Anonymous,
     };
     tracker.phase(0.9, 1.0)?;
-    let threads = crate::parallel::thread_count(params.threads);
     let mut state = judge(&sets_owned[0], book, level, &expect, threads).state;
     if let Some(minus) = sets_owned.get(1) {
         // Per undecided component, the orientation with more valid edges.
