@@ -11,4 +11,5 @@ pub mod demo;
 pub mod fail;
 pub mod io;
 pub mod json;
+pub mod progress;
 pub mod render;

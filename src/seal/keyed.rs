@@ -21,6 +21,7 @@ use crate::identity::{encode, Layout, SealHeader};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
+use crate::progress::Tracker;
 use crate::report::{SealStats, Steps};
 use crate::subdivision::{decompose_parts, CoarseEdge};
 use crate::topology::{Topology, NONE};
@@ -101,13 +102,17 @@ pub(super) fn seal(
     params: &Params,
     payload: &[u8],
     identity: Option<u64>,
+    tracker: &mut Tracker,
 ) -> Result<SealStats> {
     let target = params.target_precision;
     let input = mesh.positions();
     let pos = stored_input(mesh, target)?;
     let tris = mesh.triangles();
+    tracker.phase(0.0, 0.02)?;
     let topo = Topology::build(pos.len(), tris)?;
+    tracker.phase(0.02, 0.05)?;
     let dec = decompose_parts(&pos, tris, &topo)?;
+    tracker.phase(0.05, 0.06)?;
     let book = KeyedBook::new(keys, params);
     let diagonal = mesh.diagonal();
 
@@ -166,7 +171,8 @@ pub(super) fn seal(
             symmetric: frames.len() > 1,
         }
     };
-    let edges = crate::parallel::map(&dec.edges, threads, read);
+    tracker.phase(0.06, 0.12)?;
+    let edges = crate::parallel::map_tracked(&dec.edges, threads, read, tracker)?;
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
     // further out).
@@ -207,7 +213,9 @@ pub(super) fn seal(
         }
     };
     let last_failure = std::cell::RefCell::new(None);
-    let seal_at = |level: u32| -> Result<Option<Placed>> {
+    let first_level = level;
+    tracker.phase(0.13, 1.0)?;
+    let mut seal_at = |level: u32| -> Result<Option<Placed>> {
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge.
         let mut edges = edges.clone();
         for r in edges.iter_mut() {
@@ -296,7 +304,12 @@ pub(super) fn seal(
             )))
         };
         let order: Vec<usize> = (0..dec.edges.len()).collect();
-        let placed = crate::parallel::map(&order, threads, place);
+        // Progress follows the first attempt (a retry at a coarser level is rare).
+        let placed = if level == first_level {
+            crate::parallel::map_tracked(&order, threads, place, tracker)?
+        } else {
+            crate::parallel::map(&order, threads, place)
+        };
         let mut out = pos.clone();
         let mut failed = None;
         let (mut resealed, mut symmetric) = (0, 0);

@@ -20,6 +20,7 @@ use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision};
+use crate::progress::Tracker;
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
 use crate::subdivision::{decompose_partial, CoarseEdge, Decomposition};
 use crate::topology::Topology;
@@ -73,7 +74,8 @@ fn edge_frame_lists(
     scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
     params: &Params,
     delta: &(impl Fn(u32) -> f64 + Sync),
-) -> EdgeFrames {
+    tracker: &mut Tracker,
+) -> Result<EdgeFrames> {
     let per_edge = |e: &CoarseEdge| -> Vec<(EdgeFrame, f64, f64)> {
         let mut frames = Vec::with_capacity(2);
         edge_frames(pos, e, sigma(e), delta, &mut frames);
@@ -87,7 +89,7 @@ fn edge_frame_lists(
             .collect()
     };
     let threads = crate::parallel::thread_count(params.threads);
-    let all = crate::parallel::map(edges, threads, per_edge);
+    let all = crate::parallel::map_tracked(edges, threads, per_edge, tracker)?;
     let mut start = Vec::with_capacity(edges.len() + 1);
     let mut list = Vec::with_capacity(edges.len());
     let mut symmetric = 0;
@@ -97,11 +99,11 @@ fn edge_frame_lists(
         list.extend(f);
         start.push(list.len() as u32);
     }
-    EdgeFrames {
+    Ok(EdgeFrames {
         start,
         list,
         symmetric,
-    }
+    })
 }
 
 /// The candidates of every `stride`-th edge at `level` (the others get none):
@@ -116,12 +118,45 @@ fn candidates(
     stride: usize,
 ) -> Candidates {
     let n = frames.start.len() - 1;
+    let threads = crate::parallel::thread_count(params.threads);
+    let mut parts = crate::parallel::map_ranges(n, threads, |r| {
+        candidates_in(frames, book, params, level, stride, r)
+    });
+    if parts.len() == 1 {
+        return parts.pop().expect("one part");
+    }
+    // Join the ranges' CSRs in order.
+    let mut all = Candidates {
+        start: Vec::with_capacity(n + 1),
+        list: Vec::with_capacity(parts.iter().map(|p| p.list.len()).sum()),
+        overflow: Vec::with_capacity(n),
+    };
+    all.start.push(0);
+    for p in parts {
+        let base = all.list.len() as u32;
+        all.start.extend(p.start[1..].iter().map(|s| s + base));
+        all.list.extend(p.list);
+        all.overflow.extend(p.overflow);
+    }
+    all
+}
+
+/// [`candidates`] of the edges in `range` (a CSR of its own).
+fn candidates_in(
+    frames: &EdgeFrames,
+    book: &KeyedBook,
+    params: &Params,
+    level: u32,
+    stride: usize,
+    range: std::ops::Range<usize>,
+) -> Candidates {
+    let n = range.len();
     let mut start = Vec::with_capacity(n + 1);
     let mut list = Vec::with_capacity(n / stride.max(1) + 1);
     let mut overflow = vec![false; n];
     let mut keys = Vec::with_capacity(4);
     start.push(0u32);
-    for i in 0..n {
+    for (o, i) in range.enumerate() {
         if stride <= 1 || i % stride == 0 {
             let before = list.len();
             for (f, scale, window) in
@@ -140,7 +175,7 @@ fn candidates(
                         MAX_COMBOS,
                         &mut keys,
                     ) {
-                        overflow[i] = true;
+                        overflow[o] = true;
                         continue;
                     }
                     // The exact reading's key, when this is the exact frame and step.
@@ -165,7 +200,7 @@ fn candidates(
                     }
                 }
             }
-            overflow[i] |= list.len() - before > 2 * MAX_COMBOS;
+            overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
         }
         start.push(list.len() as u32);
     }
@@ -184,29 +219,42 @@ const LEVEL_SAMPLE: usize = 4096;
 
 /// (slot, value) votes of every candidate whose box sits in one cell (the
 /// wrong candidates of an edge add random values, which a plurality ignores).
-fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> Vec<(u64, u32)> {
+fn votes(
+    cands: &[&Candidates],
+    book: &KeyedBook,
+    level: u32,
+    sample: usize,
+    threads: usize,
+) -> Vec<(u64, u32)> {
     let mut out = Vec::new();
     for c in cands {
         let n = c.start.len() - 1;
         let stride = (n / sample.max(1)).max(1) as u64;
-        for i in 0..n {
-            if c.overflow[i] {
-                continue;
-            }
-            // Every stride-th edge: congruent edges share descriptor keys, so a
-            // sample keyed by them could hold all of them or none.
-            if stride > 1 && i as u64 % stride != 0 {
-                continue;
-            }
-            for k in c.of(i) {
-                if !k.central {
+        let in_range = |r: std::ops::Range<usize>| {
+            let mut out = Vec::new();
+            for i in r {
+                if c.overflow[i] {
                     continue;
                 }
-                let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
-                if let Some(v) = eb.value_of_box(book, k.u, k.err) {
-                    out.push((k.slot, v));
+                // Every stride-th edge: congruent edges share descriptor keys, so a
+                // sample keyed by them could hold all of them or none.
+                if stride > 1 && i as u64 % stride != 0 {
+                    continue;
+                }
+                for k in c.of(i) {
+                    if !k.central {
+                        continue;
+                    }
+                    let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+                    if let Some(v) = eb.value_of_box(book, k.u, k.err) {
+                        out.push((k.slot, v));
+                    }
                 }
             }
+            out
+        };
+        for part in crate::parallel::map_ranges(n, threads, in_range) {
+            out.extend(part);
         }
     }
     out
@@ -273,10 +321,16 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
     hits
 }
 
-fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> Judged {
+fn judge(
+    cands: &Candidates,
+    book: &KeyedBook,
+    level: u32,
+    expect: &Expect,
+    threads: usize,
+) -> Judged {
     let n = cands.start.len() - 1;
-    let state = (0..n)
-        .map(|i| {
+    let judge_range = |r: std::ops::Range<usize>| -> Vec<EdgeState> {
+        r.map(|i| {
             if cands.overflow[i] {
                 return EdgeState::Undecidable;
             }
@@ -301,23 +355,34 @@ fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> J
                 EdgeState::Invalid
             }
         })
-        .collect();
+        .collect()
+    };
+    let state = crate::parallel::map_ranges(n, threads, judge_range).concat();
     Judged { state }
 }
 
-pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+pub(super) fn verify(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    tracker: &mut Tracker,
+) -> Result<Report> {
+    tracker.phase(0.0, 0.06)?;
     let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    tracker.phase(0.06, 0.16)?;
     // Where the 1-to-4 structure is broken the damage is located, the rest judged.
     let dec = decompose_partial(mesh.positions(), mesh.triangles(), &topo);
+    tracker.phase(0.16, 0.17)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = params.tolerance_factor * precision.unit_roundoff();
     let delta = |v: u32| factor * v3(pos[v as usize]).length();
     let book = KeyedBook::new(keys, params);
 
-    let judge = |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta);
-    let base = judge(&dec);
-    let (dec, best) = tie_by_component(dec, mesh, &topo, base, &judge, &book, params, factor)?;
+    let mut judge =
+        |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta, &mut *tracker);
+    let base = judge(&dec)?;
+    let (dec, best) = tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, factor)?;
     Ok(report(mesh, dec, best, precision, params))
 }
 
@@ -336,7 +401,7 @@ fn tie_by_component(
     mesh: &Mesh,
     topo: &Topology,
     base: Outcome,
-    judge: &dyn Fn(&Decomposition) -> Outcome,
+    judge: &mut dyn FnMut(&Decomposition) -> Result<Outcome>,
     book: &KeyedBook,
     params: &Params,
     factor: f64,
@@ -362,7 +427,7 @@ fn tie_by_component(
                 let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
                     continue;
                 };
-                let r = judge(&d);
+                let r = judge(&d)?;
                 if super::valid_count(&r.state) > super::valid_count(&base.state) {
                     base = r;
                     best_dec = Some(d);
@@ -422,7 +487,7 @@ fn tie_by_component(
         return Ok((dec, base));
     }
     let dec = dec.with_choice(pos, tris, topo, &choice)?;
-    let out = judge(&dec);
+    let out = judge(&dec)?;
     Ok((dec, out))
 }
 
@@ -453,9 +518,20 @@ fn valid_edges_at(
             0 => s,
             x => x as f64,
         };
-        let frames = edge_frame_lists(pos, &dec.edges, &sigma, &scale, params, delta);
+        // One small component: no progress of its own (the caller's pass is).
+        let Ok(frames) = edge_frame_lists(
+            pos,
+            &dec.edges,
+            &sigma,
+            &scale,
+            params,
+            delta,
+            &mut Tracker::none(),
+        ) else {
+            return 0;
+        };
         let cands = candidates(&frames, book, params, level, 1);
-        per_sign.push(judge(&cands, book, level, expect).state);
+        per_sign.push(judge(&cands, book, level, expect, 1).state);
     }
     // Per component, the orientation with more valid edges.
     let mut score = vec![[0usize; 2]; signs.len()];
@@ -521,8 +597,10 @@ fn judge_decomposition(
     book: &KeyedBook,
     params: &Params,
     delta: &(impl Fn(u32) -> f64 + Sync),
-) -> Outcome {
+    tracker: &mut Tracker,
+) -> Result<Outcome> {
     let (tri_comp, signs) = orientations(pos, dec, delta);
+    tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
     let spread = damage_spread(pos, dec, &tri_comp, &lambda);
@@ -537,19 +615,23 @@ fn judge_decomposition(
         &scale,
         params,
         delta,
-    );
+        tracker,
+    )?;
     // Components whose orientation is not decided: the other sign too.
     let ambiguous = signs.contains(&0);
-    let minus = ambiguous.then(|| {
-        edge_frame_lists(
+    let minus = if ambiguous {
+        Some(edge_frame_lists(
             pos,
             &dec.edges,
             &|e| if sign_of(e) > 0 { 1.0 } else { -1.0 },
             &scale,
             params,
             delta,
-        )
-    });
+            tracker,
+        )?)
+    } else {
+        None
+    };
     let frame_sets: Vec<&EdgeFrames> = std::iter::once(&plus).chain(minus.as_ref()).collect();
     let n = dec.edges.len();
     let stride = (n / LEVEL_SAMPLE).max(1);
@@ -564,17 +646,18 @@ fn judge_decomposition(
     // best, the first whose votes decode to a header with a valid MAC that
     // names that level (symmetric meshes agree at every level: congruent edges
     // share code books, so agreement alone cannot tell).
-    let mut scored: Vec<(u32, u32)> = (0..LEVELS)
-        .map(|k| {
-            let c = at(k, stride);
-            let refs: Vec<&Candidates> = c.iter().collect();
-            (
-                level_score(&votes(&refs, book, k, usize::MAX), book.bits),
-                k,
-            )
-        })
-        .filter(|s| s.0 > 0)
-        .collect();
+    let threads = crate::parallel::thread_count(params.threads);
+    tracker.phase(0.4, 0.6)?;
+    let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
+    for k in 0..LEVELS {
+        let c = at(k, stride);
+        let refs: Vec<&Candidates> = c.iter().collect();
+        let score = level_score(&votes(&refs, book, k, usize::MAX, threads), book.bits);
+        if score > 0 {
+            scored.push((score, k));
+        }
+        tracker.at((k + 1) as f32 / LEVELS as f32)?;
+    }
     scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut level = scored.first().map_or(0, |s| s.1);
     let mut found = None;
@@ -583,10 +666,13 @@ fn judge_decomposition(
     // is a random one, often too fine to read.
     let mut best_share: f64 = 0.0;
     let mut sets_owned: Vec<Candidates> = Vec::new();
-    for &(_, k) in scored.iter().take(LEVEL_TRIES) {
+    tracker.phase(0.6, 0.9)?;
+    for (t, &(_, k)) in scored.iter().take(LEVEL_TRIES).enumerate() {
+        // Most headers decode at the first try; the others share what is left.
+        tracker.at(1.0 - 0.5f32.powi(t as i32))?;
         let c = at(k, 1);
         let refs: Vec<&Candidates> = c.iter().collect();
-        let all_votes = votes(&refs, book, k, usize::MAX);
+        let all_votes = votes(&refs, book, k, usize::MAX, threads);
         let share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
         best_share = best_share.max(share);
         if k == level {
@@ -623,7 +709,7 @@ fn judge_decomposition(
             } else {
                 EdgeState::Undecidable
             };
-            return Outcome {
+            return Ok(Outcome {
                 state: vec![s; n],
                 level,
                 recovered: None,
@@ -631,7 +717,7 @@ fn judge_decomposition(
                 symmetric: plus.symmetric,
                 wrong_key,
                 decidable_share,
-            };
+            });
         }
         level = k;
         sets_owned = at(level, 1);
@@ -640,10 +726,11 @@ fn judge_decomposition(
         Some(rec) => Expect::Header(rec),
         None => Expect::Anonymous,
     };
-    let mut state = judge(&sets_owned[0], book, level, &expect).state;
+    tracker.phase(0.9, 1.0)?;
+    let mut state = judge(&sets_owned[0], book, level, &expect, threads).state;
     if let Some(minus) = sets_owned.get(1) {
         // Per undecided component, the orientation with more valid edges.
-        let other = judge(minus, book, level, &expect).state;
+        let other = judge(minus, book, level, &expect, threads).state;
         let k = signs.len();
         let mut score = vec![(0i64, 0i64); k];
         for (i, e) in dec.edges.iter().enumerate() {
@@ -658,7 +745,7 @@ fn judge_decomposition(
             }
         }
     }
-    Outcome {
+    Ok(Outcome {
         state,
         level,
         recovered: found,
@@ -666,7 +753,7 @@ fn judge_decomposition(
         symmetric: plus.symmetric,
         wrong_key: false,
         decidable_share,
-    }
+    })
 }
 
 fn report(

@@ -12,6 +12,7 @@ use crate::error::Result;
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
+use crate::progress::Tracker;
 use crate::report::{EdgeState, Region, Report, SettingsMismatch, Verdict};
 use crate::subdivision::CoarseEdge;
 
@@ -27,12 +28,38 @@ use crate::subdivision::CoarseEdge;
 /// three-primitive paper seal with three, and a paper seal is never authentic
 /// under keyed settings.
 pub fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
+    verify_tracked(mesh, keys, params, &mut Tracker::none())
+}
+
+/// [`verify`], reporting progress to `progress` (the fraction done, see
+/// [`crate::progress`]): at most 100 calls on the calling thread, fractions
+/// never decreasing, the last one exactly 1.0 on success. Returning `false`
+/// cancels: the call returns [`crate::Error::Cancelled`] (no report: a
+/// cancelled verification says nothing about the mesh).
+pub fn verify_with_progress(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    progress: &mut dyn FnMut(f32) -> bool,
+) -> Result<Report> {
+    verify_tracked(mesh, keys, params, &mut Tracker::new(progress))
+}
+
+fn verify_tracked(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    tracker: &mut Tracker,
+) -> Result<Report> {
     params.validate()?;
     let report = match params.scheme {
-        Scheme::Paper => paper::verify(mesh, keys, params)?,
-        Scheme::Keyed => keyed::verify(mesh, keys, params)?,
+        Scheme::Paper => paper::verify(mesh, keys, params, tracker)?,
+        Scheme::Keyed => keyed::verify(mesh, keys, params, tracker)?,
     };
-    settings_of_the_seal(mesh, keys, params, report)
+    // The search for the seal's settings (rare) reports no progress.
+    let out = settings_of_the_seal(mesh, keys, params, report)?;
+    tracker.finish();
+    Ok(out)
 }
 
 /// The given settings fail in a way that other settings could explain.
@@ -79,13 +106,18 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
             if (params.symbols, params.descriptor_cells)
                 != (keyed_defaults.symbols, keyed_defaults.descriptor_cells)
             {
-                let alt = keyed::verify(mesh, keys, &keyed_defaults)?;
+                let alt = keyed::verify(mesh, keys, &keyed_defaults, &mut Tracker::none())?;
                 if keyed_seal_found(&alt) {
                     return Ok(named(alt, SettingsMismatch::SealedKeyedDefaults));
                 }
             }
             for primitives in [Primitives::Three, Primitives::Two] {
-                if carries(&paper::verify(mesh, keys, &paper_with(primitives))?) {
+                if carries(&paper::verify(
+                    mesh,
+                    keys,
+                    &paper_with(primitives),
+                    &mut Tracker::none(),
+                )?) {
                     // Judged as given (fail closed): the paper's code book is
                     // forgeable, so the keyed verifier never accepts it.
                     return Ok(named(r, SettingsMismatch::SealedPaper(primitives)));
@@ -95,7 +127,7 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
         }
         Scheme::Paper => {
             if failing(&r) {
-                let alt = keyed::verify(mesh, keys, &keyed_defaults)?;
+                let alt = keyed::verify(mesh, keys, &keyed_defaults, &mut Tracker::none())?;
                 if keyed_seal_found(&alt) {
                     return Ok(named(alt, SettingsMismatch::SealedKeyed));
                 }
@@ -107,7 +139,7 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
                         primitives: Primitives::Two,
                         ..params.clone()
                     };
-                    let alt = paper::verify(mesh, keys, &two)?;
+                    let alt = paper::verify(mesh, keys, &two, &mut Tracker::none())?;
                     let (v2, v3) = (valid_count(&alt.edge_state), valid_count(&r.edge_state));
                     if carries(&alt) && 2 * v3 < v2 {
                         return Ok(named(r, SettingsMismatch::SealedTwoPrimitives));
@@ -120,7 +152,7 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
                         primitives: Primitives::Three,
                         ..params.clone()
                     };
-                    let alt = paper::verify(mesh, keys, &three)?;
+                    let alt = paper::verify(mesh, keys, &three, &mut Tracker::none())?;
                     if carries(&alt) {
                         return Ok(named(alt, SettingsMismatch::SealedThreePrimitives));
                     }
@@ -136,16 +168,17 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
 /// The tie rule with the key: for each component with several valid
 /// labelings (a regular torus), the labeling under which the most coarse edges
 /// are valid, one component at a time (they are independent). `judge` judges
-/// a whole decomposition; `valid` counts its valid edges. Returns the chosen
-/// decomposition and its judgement.
+/// a whole decomposition (an error, e.g. a cancellation, stops the rule);
+/// `valid` counts its valid edges. Returns the chosen decomposition and its
+/// judgement.
 pub(crate) fn tie_rule<R>(
     dec: crate::subdivision::Decomposition,
     mesh: &Mesh,
     topo: &crate::topology::Topology,
-    judge: impl Fn(&crate::subdivision::Decomposition) -> R,
+    mut judge: impl FnMut(&crate::subdivision::Decomposition) -> Result<R>,
     valid: impl Fn(&R) -> usize,
 ) -> Result<(crate::subdivision::Decomposition, R)> {
-    let mut best = judge(&dec);
+    let mut best = judge(&dec)?;
     if dec.alternatives.is_empty() {
         return Ok((dec, best));
     }
@@ -158,7 +191,7 @@ pub(crate) fn tie_rule<R>(
             let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
                 continue;
             };
-            let r = judge(&d);
+            let r = judge(&d)?;
             if valid(&r) > valid(&best) {
                 best = r;
                 pick = o;
@@ -170,7 +203,7 @@ pub(crate) fn tie_rule<R>(
         return Ok((dec, best));
     }
     let dec = dec.with_choice(pos, tris, topo, &choice)?;
-    let best = judge(&dec);
+    let best = judge(&dec)?;
     Ok((dec, best))
 }
 
