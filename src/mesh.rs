@@ -145,15 +145,28 @@ impl Mesh {
 
     /// The precision verification assumes: F32 when the positions were given in
     /// f32, or when every f64 coordinate is exactly representable in f32 (data
-    /// that was stored in float32 and widened on the way); `Digits(N)` when the
-    /// coordinates read like text with N significant digits (6..=15: N is the
-    /// fewest digits that reproduce every coordinate of an evenly spread sample
-    /// of up to 4096); F64 otherwise.
+    /// that was stored in float32 and widened on the way), unless that float32
+    /// data reads like 6-digit text (below); `Digits(N)` when the coordinates
+    /// read like text with N significant digits (6..=15: N is the fewest digits
+    /// that reproduce every coordinate of an evenly spread sample of up to
+    /// 4096); F64 otherwise.
+    ///
+    /// Float32 data reads like 6-digit text when every sampled coordinate is the
+    /// float32 nearest to a 6-significant-digit decimal and at least one is not
+    /// that decimal exactly (small integers and halves, exact in both, stay
+    /// F32): a file written with 6 digits (OpenMesh's default `write_mesh`, a
+    /// C++ stream's default) and read into float32. 7-digit text (vcglib's and
+    /// MeshLab's default) is within the float32 tolerance (`tolerance_factor`
+    /// 8 x 2^-24 > 5e-7) and stays F32; 6 digits are ten times coarser.
     ///
     /// Assuming a coarser precision than the data has only widens the
     /// verifier's tolerance boxes, which can make edges undecidable but never
     /// valid, so a crafted mix of coordinates buys an attacker nothing.
     pub fn effective_precision(&self) -> Precision {
+        let n = 3 * self.positions.len();
+        let step = (n / DIGITS_SAMPLE).max(1);
+        let sample = || self.positions.iter().flatten().step_by(step).copied();
+        let round = crate::params::round_digits;
         if self.precision == Precision::F32
             || self
                 .positions
@@ -161,17 +174,16 @@ impl Mesh {
                 .flatten()
                 .all(|&c| c as f32 as f64 == c)
         {
-            return Precision::F32;
+            let six = sample().all(|x| round(x, 6) as f32 as f64 == x)
+                && sample().any(|x| round(x, 6) != x);
+            return if six {
+                Precision::Digits(6)
+            } else {
+                Precision::F32
+            };
         }
-        let coords: Vec<f64> = self.positions.iter().flatten().copied().collect();
-        let step = (coords.len() / DIGITS_SAMPLE).max(1);
-        let sample: Vec<f64> = coords.iter().step_by(step).copied().collect();
         (6..=15u8)
-            .find(|&n| {
-                sample
-                    .iter()
-                    .all(|&x| crate::params::round_digits(x, n) == x)
-            })
+            .find(|&d| sample().all(|x| round(x, d) == x))
             .map_or(Precision::F64, Precision::Digits)
     }
 
@@ -315,6 +327,20 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.effective_precision(), Precision::Digits(7));
+        // Float32 data read from 6-digit text (OpenMesh's default writer).
+        let m = Mesh::from_flat_f32(
+            &[0.123457, 0.0, 0.0, 1.0, 0.5, 0.0, 0.0, 1.25, -4.56789],
+            &[0, 1, 2],
+        )
+        .unwrap();
+        assert_eq!(m.effective_precision(), Precision::Digits(6));
+        // 7-digit text in float32 (vcglib's default) stays f32.
+        let m = Mesh::from_flat_f32(
+            &[0.1234567, 0.0, 0.0, 1.0, 0.5, 0.0, 0.0, 1.25, -4.567891],
+            &[0, 1, 2],
+        )
+        .unwrap();
+        assert_eq!(m.effective_precision(), Precision::F32);
         let x = 0.1 + f64::EPSILON;
         let m =
             Mesh::from_flat_f64(&[x, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0], &[0, 1, 2]).unwrap();

@@ -627,11 +627,25 @@ fn indeterminate_reason(n: usize, stored: Precision, sealed_for: Option<Precisio
          at this position to carry the seal",
         stored.name()
     );
+    // Digits a text copy needs to keep a seal made for `p`.
+    let needs = |p: Precision| match p {
+        Precision::F32 => "9 digits or binary (float)".to_string(),
+        Precision::F64 => "17 digits or binary (double)".to_string(),
+        Precision::Digits(n) => format!("{n} digits or binary"),
+    };
+    let finer = |p: Precision| p.unit_roundoff() < stored.unit_roundoff();
     match (stored, sealed_for) {
-        (Precision::Digits(d), Some(p)) if p != stored => s.push_str(&format!(
+        (Precision::Digits(d), Some(p)) if finer(p) => s.push_str(&format!(
             "; the mesh looks rounded to {d} significant digits but was sealed for {}: re-save it \
-             with 9 digits or binary, or seal for digits:{d}",
-            p.name()
+             with {}, or seal for digits:{d}",
+            p.name(),
+            needs(p)
+        )),
+        // The header did not decode: say what a seal finer than the copy needs.
+        (Precision::Digits(d), None) => s.push_str(&format!(
+            "; the mesh looks rounded to {d} significant digits: if it was sealed for a finer \
+             precision, re-save it with as many digits as it was sealed for (9 digits or binary \
+             for the default f32, 17 for f64), or seal for digits:{d}"
         )),
         _ => s.push_str(
             " (it may have been moved beyond the seal's translation budget, or stored at a lower \
