@@ -2,6 +2,8 @@
 //! reader (the CLI has the full one), shuffles and similarity transforms.
 #![allow(dead_code, clippy::needless_range_loop)]
 
+pub mod anywhere;
+
 use meshseal::{Mesh, Precision};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
