@@ -6,6 +6,7 @@
 #include <float.h>
 #include <math.h>
 #include <pthread.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -510,6 +511,30 @@ static void test_seal_verify(void) {
     /* The keyed code book (the default) reports its cell size in step_r; the
      * paper's steps (theta, phi) are 0 there. */
     CHECK(st.step_theta_deg == 0 && step_theta > 0 && st.step_r > 0);
+    /* What the seal achieved: the budget sealed for, its cell (= step_r), the
+     * level and the sensitivity (over the diagonal). */
+    CHECK(st.translation_budget == 2.0);
+    CHECK(st.cell_size == st.step_r);
+    CHECK(st.step_level < 40);
+    CHECK(st.sensitivity > 0 && st.sensitivity < 1e-2);
+    {
+        /* A caller built against 0.1 (struct_size up to primitives) gets those
+         * fields only: the bytes after them are untouched. */
+        const size_t v1 = offsetof(meshseal_seal_stats, translation_budget);
+        meshseal_seal_stats old;
+        memset(&old, 0xab, sizeof old);
+        old.struct_size = v1;
+        meshseal_mesh *m1 = sphere_mesh(&s);
+        OK(meshseal_seal(m1, k, p, &old));
+        CHECK(old.edges_sealed == st.edges_sealed && old.precision == MESHSEAL_PRECISION_F32);
+        const unsigned char *tail = (const unsigned char *)&old + v1;
+        size_t untouched = 0;
+        for (size_t i = 0; i < sizeof old - v1; ++i) untouched += tail[i] == 0xab;
+        CHECK(untouched == sizeof old - v1);
+        old.struct_size = v1 - 1;
+        EXPECT(meshseal_seal(m1, k, p, &old), MESHSEAL_E_INVALID_ARGUMENT);
+        FREED(meshseal_mesh_free(m1));
+    }
     int32_t prec = -1;
     OK(meshseal_mesh_precision(m, &prec));
     CHECK(prec == MESHSEAL_PRECISION_F32);

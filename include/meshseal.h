@@ -562,6 +562,27 @@ typedef struct meshseal_seal_stats {
      * Number of primitives carrying the symbol (MESHSEAL_PRIMITIVES_*).
      */
     int32_t primitives;
+    /**
+     * Translation budget sealed for, in bounding-box diagonals (keyed scheme):
+     * a copy moved by a similarity that keeps it within its sealed distance
+     * from the origin plus this many diagonals stays decidable.
+     */
+    double translation_budget;
+    /**
+     * Side of a keyed cell, in units of an edge's local length (keyed scheme;
+     * the same value as step_r).
+     */
+    double cell_size;
+    /**
+     * Estimated sensitivity, over the bounding-box diagonal: the patch-noise
+     * amplitude that moves a typical coefficient out of its cell (keyed
+     * scheme). Smaller changes may pass unseen.
+     */
+    double sensitivity;
+    /**
+     * The cell level chosen (keyed scheme) or step-ladder level (paper scheme).
+     */
+    uint32_t step_level;
 } meshseal_seal_stats;
 
 #ifdef __cplusplus

@@ -42,11 +42,24 @@ pub struct meshseal_seal_stats {
     pub precision: i32,
     /// Number of primitives carrying the symbol (MESHSEAL_PRIMITIVES_*).
     pub primitives: i32,
+    /// Translation budget sealed for, in bounding-box diagonals (keyed scheme):
+    /// a copy moved by a similarity that keeps it within its sealed distance
+    /// from the origin plus this many diagonals stays decidable.
+    pub translation_budget: f64,
+    /// Side of a keyed cell, in units of an edge's local length (keyed scheme;
+    /// the same value as step_r).
+    pub cell_size: f64,
+    /// Estimated sensitivity, over the bounding-box diagonal: the patch-noise
+    /// amplitude that moves a typical coefficient out of its cell (keyed
+    /// scheme). Smaller changes may pass unseen.
+    pub sensitivity: f64,
+    /// The cell level chosen (keyed scheme) or step-ladder level (paper scheme).
+    pub step_level: u32,
 }
 
-/// sizeof(meshseal_seal_stats) of version 0.1: the smallest struct_size accepted.
-/// Freeze this number when a field is added.
-pub(crate) const STATS_V1: usize = std::mem::size_of::<meshseal_seal_stats>();
+/// sizeof(meshseal_seal_stats) of version 0.1 (up to `primitives`): the
+/// smallest struct_size accepted.
+pub(crate) const STATS_V1: usize = std::mem::offset_of!(meshseal_seal_stats, translation_budget);
 
 impl From<&SealStats> for meshseal_seal_stats {
     fn from(s: &SealStats) -> Self {
@@ -65,6 +78,10 @@ impl From<&SealStats> for meshseal_seal_stats {
             step_phi_deg: s.steps.phi_deg,
             precision: precision_code(s.precision),
             primitives: primitives_code(s.primitives),
+            translation_budget: s.translation_budget,
+            cell_size: s.cell_size,
+            sensitivity: s.sensitivity,
+            step_level: s.step_level,
         }
     }
 }
