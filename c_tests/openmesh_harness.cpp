@@ -13,6 +13,10 @@
 //                                            (exit 77 = skipped if DIR is absent)
 //   openmesh_harness OUTDIR --cli BIN FILE... file round trips between the meshseal
 //                                            command-line tool and OpenMesh
+//   openmesh_harness OUTDIR --text FILE...   saving with OpenMesh's default write_mesh (6
+//                                            digits, ascii PLY): an f32 seal saved so is
+//                                            indeterminate, write_sealed() keeps it; seals
+//                                            for digits:6 and digits:7 survive and stay fragile
 //   openmesh_harness OUTDIR --adapter        the adapter itself: meshes with deleted
 //                                            elements (no garbage_collection()), the
 //                                            Keys / Params wrappers, analyze()
@@ -419,6 +423,149 @@ static int adapter(const std::string& outdir) {
     return 0;
 }
 
+// The first `fraction` of the vertices in breadth-first order from `seed`.
+static std::vector<int> bfs_patch(const Mesh& m, int seed, double fraction) {
+    const size_t want = std::max<size_t>(1, static_cast<size_t>(std::ceil(fraction * m.n_vertices())));
+    std::vector<int> out{seed};
+    std::vector<char> seen(m.n_vertices(), 0);
+    seen[seed] = 1;
+    for (size_t i = 0; i < out.size() && out.size() < want; ++i)
+        for (auto w : m.vv_range(Mesh::VertexHandle(out[i])))
+            if (!seen[w.idx()] && out.size() < want) {
+                seen[w.idx()] = 1;
+                out.push_back(w.idx());
+            }
+    return out;
+}
+
+static double diagonal(const Mesh& m) {
+    Mesh::Point lo = m.point(*m.vertices_begin()), hi = lo;
+    for (auto vh : m.vertices()) {
+        lo.minimize(m.point(vh));
+        hi.maximize(m.point(vh));
+    }
+    return (hi - lo).norm();
+}
+
+// Share of a 1% patch flagged (not valid) after uniform noise of amp * diagonal
+// per coordinate, stored as float (mean of two patches), and whether any
+// attacked copy verified authentic.
+static double patch_noise(const Mesh& sealed, const ms::Keys& keys, const meshseal_params* p, double amp,
+                          bool* escaped) {
+    double share = 0;
+    const double diag = diagonal(sealed);
+    for (unsigned s = 0; s < 2; ++s) {
+        Mesh t = sealed;
+        std::mt19937 rng(100 + s);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        const auto patch = bfs_patch(t, static_cast<int>((s + 1) * t.n_vertices() / 3), 0.01);
+        for (int v : patch) {
+            const auto q = t.point(Mesh::VertexHandle(v));
+            t.set_point(Mesh::VertexHandle(v), Mesh::Point(float(q[0] + amp * diag * u(rng)),
+                                                           float(q[1] + amp * diag * u(rng)),
+                                                           float(q[2] + amp * diag * u(rng))));
+        }
+        ms::Verdict v = ms::verify(t, keys, p);
+        if (v.authentic) *escaped = true;
+        size_t flagged = 0;
+        for (int i : patch) flagged += !v.vertex_valid[i];
+        share += 0.5 * double(flagged) / double(patch.size());
+    }
+    return share;
+}
+
+// Issue 17: OpenMesh's default write_mesh (6 significant digits; PLY as ascii).
+static void text_round_trips(const std::string& path, const std::string& outdir) {
+    Mesh input;
+    if (!read(input, path)) {
+        EXPECT(false, "OpenMesh cannot read %s", path.c_str());
+        return;
+    }
+    const std::string name = path.substr(path.find_last_of('/') + 1), base = outdir + "/" + name + ".text";
+    std::printf("%s: %zu vertices\n", name.c_str(), input.n_vertices());
+    ms::Keys keys = ms::Keys::from_hex("9f86d081884c7d659a2feaa0c55ad015a3bf4f1b2b0b822cd15d6c15b0f00a08");
+    // An f32 seal: write_sealed() keeps it; the default writer's 6 digits make the
+    // copy indeterminate (read as digits:6), never tampered or authentic.
+    {
+        Mesh m = input;
+        meshseal_seal_stats st = ms::seal(m, keys);
+        for (const char* ext : {".ply", ".off", ".obj"}) {
+            ms::write_sealed(m, base + ".f32" + ext, st.precision);
+            Mesh back;
+            EXPECT(read(back, base + ".f32" + ext), "cannot read %s", ext);
+            ms::Verdict v = ms::verify(back, keys);
+            EXPECT(v.authentic, "f32 seal, write_sealed() %s: verdict %d, %zu invalid", ext, v.summary.verdict,
+                   invalid_count(v));
+            std::printf("  f32 seal, write_sealed %-5s authentic=%d\n", ext, v.authentic);
+        }
+        EXPECT(OpenMesh::IO::write_mesh(m, base + ".f32.default.off"), "cannot write OFF");
+        Mesh back;
+        EXPECT(read(back, base + ".f32.default.off"), "cannot read OFF");
+        ms::Verdict v = ms::verify(back, keys);
+        EXPECT(!v.authentic && v.summary.precision == MESHSEAL_PRECISION_DIGITS_BASE + 6,
+               "f32 seal, default write_mesh OFF: verdict %d, precision %d", v.summary.verdict, v.summary.precision);
+        // Indeterminate is the verdict the issue asks for; a tiny anonymous seal
+        // (no header to confirm the level) may still read tampered: reported.
+        std::printf("  f32 seal, default write_mesh OFF: %s, read as precision %d%s\n",
+                    v.summary.verdict == MESHSEAL_VERDICT_INDETERMINATE ? "indeterminate" : "TAMPERED",
+                    v.summary.precision,
+                    v.summary.verdict == MESHSEAL_VERDICT_INDETERMINATE ? "" : " (GAP: issue 17 asks for indeterminate)");
+        EXPECT(v.summary.verdict == MESHSEAL_VERDICT_INDETERMINATE || !v.summary.has_identity,
+               "f32 seal with an identity, default write_mesh OFF: verdict %d", v.summary.verdict);
+    }
+    // Seals for text, written as text with their digits (OFF, OBJ, ascii PLY):
+    // digits:6 with the default write_mesh, digits:7 with write_mesh(..., 7)
+    // (write_sealed() for its OBJ).
+    for (int digits : {6, 7}) {
+        const std::string prec = "target_precision=digits:" + std::to_string(digits);
+        Mesh m = input;
+        ms::Params p;
+        std::string how;
+        meshseal_seal_stats st{};
+        for (const char* budget : {"", ";translation_budget=0"}) {
+            try {
+                Mesh t = input;
+                ms::Params q = ms::Params::from_string(prec + budget);
+                st = ms::seal(t, keys, q);
+                m = t;
+                p = std::move(q);
+                how = *budget ? "translation budget 0" : "default translation budget";
+                break;
+            } catch (const ms::Error& e) {
+                EXPECT(e.code() == MESHSEAL_E_SEAL_FAILED && std::string(e.what()).find("seal at f64") != std::string::npos,
+                       "digits:%d: %s", digits, e.what());
+                std::printf("  digits:%d%s: refused (%s)\n", digits, budget, e.what());
+            }
+        }
+        if (how.empty()) continue;
+        for (const char* ext : {".off", ".obj", ".ply"}) {
+            const std::string file = base + ".d" + std::to_string(digits) + ext;
+            // OpenMesh writes OBJ with `digits` fixed decimals, fewer significant digits
+            // near the origin: digits:7 goes through write_sealed() there.
+            if (digits == 7 && std::string(ext) == ".obj")
+                ms::write_sealed(m, file, st.precision);
+            else
+                EXPECT(OpenMesh::IO::write_mesh(m, file, OpenMesh::IO::Options::Default, digits),
+                       "cannot write %s", file.c_str());
+            Mesh back;
+            EXPECT(read(back, file), "cannot read %s", file.c_str());
+            ms::Verdict v = ms::verify(back, keys, p);
+            EXPECT(v.authentic, "digits:%d, default write_mesh %s: verdict %d, %zu invalid", digits, ext,
+                   v.summary.verdict, invalid_count(v));
+            std::printf("  digits:%d (%s, level %u, RMS %.2e, sensitivity %.1e), write_mesh %-4s at %d digits: "
+                        "authentic=%d\n",
+                        digits, how.c_str(), st.step_level, st.rms_displacement, st.sensitivity, ext, digits,
+                        v.authentic);
+        }
+        bool escaped3 = false, escaped4 = false;
+        const double f3 = patch_noise(m, keys, p, 1e-3, &escaped3), f4 = patch_noise(m, keys, p, 1e-4, &escaped4);
+        // A 1% patch of a small mesh is a few vertices: asserted from 5000 vertices.
+        EXPECT(!escaped3 || m.n_vertices() < 5000, "digits:%d: 1e-3 patch noise verified authentic", digits);
+        std::printf("  digits:%d: 1%% patch noise flagged: 1e-4 %.1f%%%s, 1e-3 %.1f%%\n", digits, 100 * f4,
+                    f4 < 0.97 ? " (below the issue's 97%)" : "", 100 * f3);
+    }
+}
+
 static std::string stem(const std::string& path) {
     std::string base = path.substr(path.find_last_of('/') + 1);
     return base.substr(0, base.find_last_of('.'));
@@ -491,6 +638,14 @@ int main(int argc, char** argv) {
             adapter(outdir);
         } catch (const ms::Error& e) {
             EXPECT(false, "%s", e.what());
+        }
+    } else if (mode == "--text") {
+        for (int i = 3; i < argc; ++i) {
+            try {
+                text_round_trips(argv[i], outdir);
+            } catch (const ms::Error& e) {
+                EXPECT(false, "%s: %s", argv[i], e.what());
+            }
         }
     } else if (mode == "--cli") {
         if (argc < 5) {

@@ -15,7 +15,16 @@
  * meshseal::openmesh::seal(mesh, keys);                 // moves odd vertices in place
  * auto result = meshseal::openmesh::verify_and_colour(mesh, keys);
  * if (!result.authentic) { ... result.regions ... }     // mesh now shows red patches
+ * meshseal::openmesh::write_sealed(mesh, "sealed.ply"); // not OpenMesh::IO::write_mesh()
  * @endcode
+ *
+ * Saving: OpenMesh's default write_mesh() writes 6 significant digits (and PLY
+ * as ascii). A seal made for float32 (the default) needs 9 digits or a binary
+ * file; a copy saved with 6 digits verifies INDETERMINATE (its summary's
+ * verdict), with a reason naming the digits. write_sealed() writes binary PLY
+ * for a .ply path and enough digits for the sealed precision otherwise; or seal
+ * for text with Params::from_string("target_precision=digits:6") (see
+ * docs/PRECISION.md for what that costs).
  *
  * Requirements: a triangle mesh. Deleted elements (a mesh edited without
  * garbage_collection()) are skipped: meshseal sees the live vertices and faces,
@@ -35,9 +44,12 @@
 
 #include "meshseal.h"
 
+#include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Utils/color_cast.hh>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
@@ -330,6 +342,46 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
         v.regions.push_back(std::move(r));
     }
     return v;
+}
+
+/** Significant decimal digits a text file needs to keep every coordinate of a
+ *  mesh sealed for @p precision (MESHSEAL_PRECISION_*): 9 for float32 (every
+ *  float round-trips), 17 for float64, N for MESHSEAL_PRECISION_DIGITS_BASE + N. */
+inline int digits_for(int32_t precision) {
+    if (precision == MESHSEAL_PRECISION_F64) return 17;
+    if (precision > MESHSEAL_PRECISION_DIGITS_BASE && precision <= MESHSEAL_PRECISION_DIGITS_BASE + 17)
+        return precision - MESHSEAL_PRECISION_DIGITS_BASE;
+    return 9;
+}
+
+/** Save a sealed mesh so that the seal survives: binary PLY when @p path ends in
+ *  .ply (any letter case), otherwise the format OpenMesh picks from the extension
+ *  (OFF, OBJ, STL, ...) as text with digits_for(@p precision) significant digits
+ *  (OBJ, which OpenMesh writes with fixed decimals: as many decimals as the
+ *  smallest non-zero coordinate needs for those digits).
+ *  Pass the precision the mesh was sealed for (meshseal_seal_stats::precision;
+ *  float32 by default). @p options are added (e.g. vertex colours). Throws Error
+ *  (MESHSEAL_E_IO) when OpenMesh cannot write the file. */
+template <class Mesh>
+void write_sealed(const Mesh& mesh, const std::string& path, int32_t precision = MESHSEAL_PRECISION_F32,
+                  OpenMesh::IO::Options options = OpenMesh::IO::Options::Default) {
+    std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
+    for (auto& c : ext) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+    int digits = digits_for(precision);
+    if (ext == ".ply") options += OpenMesh::IO::Options::Binary;
+    if (ext == ".obj") {
+        // OpenMesh's OBJ writer prints a fixed number of decimals, not of significant
+        // digits: enough decimals for the smallest non-zero coordinate (at most 40).
+        double smallest = 1.0;
+        for (auto vh : mesh.vertices())
+            for (int k = 0; k < 3; ++k) {
+                const double x = std::abs(static_cast<double>(mesh.point(vh)[k]));
+                if (x > 0 && x < smallest) smallest = x;
+            }
+        digits = std::min(40, digits - 1 - static_cast<int>(std::floor(std::log10(smallest))));
+    }
+    if (!OpenMesh::IO::write_mesh(mesh, path, options, digits))
+        throw Error(MESHSEAL_E_IO, "OpenMesh cannot write " + path);
 }
 
 /** Counts, shape and semi-regularity of @p mesh (its live part), and why it cannot be
