@@ -67,7 +67,8 @@ parameters (the verifier must use the sealer's):
                               float32-safe)
   --precision f32|f64|digits:N  precision of the sealed file (default f32, what OpenMesh
                               and MeshLab store; digits:N for text with N significant
-                              digits, 6..17: digits:6 survives OpenMesh's default write)
+                              digits, 6..17, e.g. digits:6 for OpenMesh's default write;
+                              refused where the grid is too coarse: see docs/PRECISION.md)
   --translation-budget T      keyed: stay decidable when moved up to T diagonals (default 2)
   --primitives 2|3            theta and r (the paper), or also the azimuth phi
   --symbols M                 number of symbols, 2..=256

@@ -522,3 +522,91 @@ fn demo_runs_and_every_row_is_as_expected() {
         1
     );
 }
+
+/// Rewrite an OFF file with every coordinate rounded to `digits` significant
+/// digits (what a C++ stream or OpenMesh's default `write_mesh` writes).
+fn resave_off(src: &Path, dst: &Path, digits: u8) {
+    let text = std::fs::read_to_string(src).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let nv: usize = lines[1].split_whitespace().next().unwrap().parse().unwrap();
+    for line in &mut lines[2..2 + nv] {
+        let t: Vec<String> = line
+            .split_whitespace()
+            .map(|x| meshseal::params::round_digits(x.parse().unwrap(), digits).to_string())
+            .collect();
+        *line = t.join(" ");
+    }
+    std::fs::write(dst, lines.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn the_seal_says_what_it_achieved_and_a_six_digit_copy_gets_a_hint() {
+    let d = scratch("six_digits");
+    let key = key_file(&d);
+    let input = d.join("sphere.off");
+    write_off(&input, &meshseal::shapes::icosphere(4, 0.05, 1));
+    let sealed = d.join("sealed.off");
+    let r = run(&["seal", "--key", s(&key), "--json", s(&input), s(&sealed)]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j = json(&r.stdout);
+    assert_eq!(j.get("precision").str(), "f32");
+    assert_eq!(j.get("translation_budget").num(), 2.0);
+    let (cell, sens) = (j.get("cell_size").num(), j.get("sensitivity").num());
+    assert!(
+        cell > 0.0 && j.get("steps").get("r").num() == cell,
+        "{}",
+        r.stdout
+    );
+    assert!(sens > 0.0 && sens < 1e-2, "sensitivity {sens}");
+    assert!(j.has("level"));
+    // The text form states the same.
+    let r = run(&["seal", "--key", s(&key), s(&input), s(&d.join("again.off"))]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stdout
+            .contains("sealed for f32, translation budget 2 diagonal(s)")
+            && r.stdout.contains("sensitivity")
+            && r.stdout.contains("cell "),
+        "{}",
+        r.stdout
+    );
+    // Saved with 6 digits: indeterminate (exit 3), with the hint.
+    let six = d.join("six.off");
+    resave_off(&sealed, &six, 6);
+    let r = run(&["verify", "--key", s(&key), s(&six)]);
+    eprintln!("{}", r.stdout);
+    assert_eq!(r.code, 3, "{}", r.stdout);
+    for want in [
+        "looks rounded to 6 significant digits",
+        "9 digits or binary",
+        "seal for digits:6",
+    ] {
+        assert!(r.stdout.contains(want), "{want:?} missing: {}", r.stdout);
+    }
+    // Nine digits keep it.
+    let nine = d.join("nine.off");
+    resave_off(&sealed, &nine, 9);
+    assert_eq!(run(&["verify", "--key", s(&key), s(&nine)]).code, 0);
+    // Sealed for digits:6 (at the sealed placement: no translation budget),
+    // a 6-digit copy is authentic.
+    let text = d.join("text.off");
+    let r = run(&[
+        "seal",
+        "--key",
+        s(&key),
+        "--precision",
+        "digits:6",
+        "--translation-budget",
+        "0",
+        "--json",
+        s(&input),
+        s(&text),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(json(&r.stdout).get("precision").str(), "digits:6");
+    let resaved = d.join("text6.off");
+    resave_off(&text, &resaved, 6);
+    let r = run(&["verify", "--key", s(&key), "--json", s(&resaved)]);
+    assert_eq!(r.code, 0, "{}", r.stdout);
+    assert_eq!(json(&r.stdout).get("precision").str(), "digits:6");
+}
