@@ -2,19 +2,22 @@
 //! mode the mesh was sealed with, its structure) and an optional payload,
 //! spread over the coarse edges as `bits`-bit chunks, and recovered blindly.
 //!
-//! Every edge carries one chunk: the keyed value of the cell that holds its
-//! coefficient ([`crate::codebook`]) equals the chunk of its slot. The slot is
-//! a keyed hash of the edge's descriptor, so chunks are repeated all over the
-//! surface. The verifier reads each edge's cell value, takes the plurality per
-//! slot, and checks the keyed MAC of the header (and of the payload). So:
-//! * an edge sealed under another identity (another seal with the same key)
-//!   carries other chunks and is invalid, like an edge with random content,
-//!   unless its chunk happens to agree (2^-bits);
+//! Every edge carries one value: the keyed value of the cell that holds its
+//! coefficient ([`crate::codebook`]) equals the value of its slot. The slot is
+//! a keyed hash of the edge's descriptor. A quarter of the edges (slot hash 0
+//! mod 4) carry the header's chunks, repeated all over the surface; the others
+//! carry the payload's chunks (when there is one), each masked by a keyed hash
+//! of the identity and the edge's slot, or (without payload) that hash alone.
+//! The verifier reads each edge's cell value, takes the plurality per header
+//! chunk, checks the header's keyed MAC, then unmasks and reads the payload.
+//! So:
+//! * an edge sealed under another identity (another seal with the same key) is
+//!   invalid, like an edge with random content: on the three quarters bound to
+//!   the identity edge by edge it passes with probability 2^-bits; on the
+//!   header quarter it passes when its header chunk happens to agree (each of
+//!   the ~20 chunks with probability 2^-bits);
 //! * a minority of damaged edges cannot change the recovered identity, and a
 //!   damaged payload is reported as not recovered, never wrong (MAC).
-//!
-//! Layout: without a payload every edge carries a header chunk; with one, the
-//! edges whose slot hash is 0 mod 4 carry the header and the others the payload.
 
 use crate::codebook::KeyedBook;
 use crate::params::Precision;
@@ -22,11 +25,13 @@ use crate::params::Precision;
 /// Largest payload in bytes.
 pub const MAX_PAYLOAD: usize = 256;
 /// Version of the header format.
-pub const HEADER_VERSION: u64 = 1;
-const HEADER_FIELD_BITS: u32 = 4 + 6 + 6 + 6 + 16 + 32 + 16 + 64;
+pub const HEADER_VERSION: u64 = 2;
+const HEADER_FIELD_BITS: u32 = 4 + 6 + 6 + 6 + 16 + 32 + 16 + 16 + 64;
 const MAC_BITS: u32 = 32;
 const DOMAIN_HEADER: u64 = 0x6d73_6864; // "mshd"
 const DOMAIN_PAYLOAD: u64 = 0x6d73_7064; // "mspd"
+const DOMAIN_PARTS: u64 = 0x6d73_7074; // "mspt"
+const ROUND_EDGE: u64 = 0x6564_6765; // "edge"
 
 /// What the seal records about itself.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -42,6 +47,8 @@ pub struct SealHeader {
     /// Connected components and coarse edges of the sealed mesh (saturated).
     pub components: u32,
     pub coarse_edges: u32,
+    /// Keyed 16-bit digest of the components' coarse-edge counts ([`parts_digest`]).
+    pub parts: u32,
     /// Payload length in bytes.
     pub payload_len: u32,
 }
@@ -103,6 +110,7 @@ impl SealHeader {
         b.push(self.components.min(0xffff) as u64, 16);
         b.push(self.coarse_edges as u64, 32);
         b.push(self.payload_len as u64, 16);
+        b.push(self.parts as u64 & 0xffff, 16);
         b.push(self.id, 64);
         b.words
     }
@@ -123,6 +131,7 @@ impl SealHeader {
         let components = take(16) as u32;
         let coarse_edges = take(32) as u32;
         let payload_len = take(16) as u32;
+        let parts = take(16) as u32;
         let id = take(64);
         if payload_len as usize > MAX_PAYLOAD {
             return None;
@@ -134,9 +143,77 @@ impl SealHeader {
             level,
             components,
             coarse_edges,
+            parts,
             payload_len,
         })
     }
+}
+
+/// Coarse edges per connected component (components in any order; those
+/// without coarse edges are not counted). `component_of_vertex` labels the
+/// fine vertices, `odd` lists each coarse edge's odd vertex.
+pub fn component_edge_counts(component_of_vertex: &[u32], odd: &[u32]) -> Vec<u32> {
+    let n = component_of_vertex
+        .iter()
+        .map(|&c| c + 1)
+        .max()
+        .unwrap_or(0) as usize;
+    let mut counts = vec![0u32; n];
+    for &v in odd {
+        counts[component_of_vertex[v as usize] as usize] += 1;
+    }
+    counts.retain(|&c| c > 0);
+    counts
+}
+
+/// Connected components of a triangle mesh: a label per vertex (0..count, in
+/// order of each component's lowest vertex) and the count.
+pub fn vertex_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize) {
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            let q = p[x as usize];
+            p[x as usize] = p[q as usize];
+            x = q;
+        }
+        x
+    }
+    let mut parent: Vec<u32> = (0..vertex_count as u32).collect();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (find(&mut parent, t[k]), find(&mut parent, t[(k + 1) % 3]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut label = vec![u32::MAX; vertex_count];
+    let mut out = vec![0u32; vertex_count];
+    let mut count = 0u32;
+    for v in 0..vertex_count as u32 {
+        let r = find(&mut parent, v) as usize;
+        if label[r] == u32::MAX {
+            label[r] = count;
+            count += 1;
+        }
+        out[v as usize] = label[r];
+    }
+    (out, count as usize)
+}
+
+/// Keyed 16-bit digest of the multiset of per-component coarse-edge counts:
+/// deleting one part and duplicating another of another size changes it even
+/// when the totals agree.
+pub fn parts_digest(counts: &[u32], book: &KeyedBook) -> u32 {
+    let mut sorted = counts.to_vec();
+    sorted.sort_unstable();
+    let bytes: Vec<u8> = sorted.iter().flat_map(|c| c.to_le_bytes()).collect();
+    book.mac(DOMAIN_PARTS, &bytes) & 0xffff
+}
+
+/// The mask that binds an edge (by its slot hash) to a seal's identity.
+#[inline]
+pub fn edge_mask(book: &KeyedBook, id: u64, slot_hash: u64) -> u32 {
+    book.round_value(ROUND_EDGE, id, &[slot_hash]) & ((1u32 << book.bits) - 1)
 }
 
 /// Chunks of a bit string of `nbits` bits plus its 32-bit MAC.
@@ -197,20 +274,45 @@ impl Layout {
         (self.header + self.payload) as usize
     }
 
-    /// The chunk index carried by an edge with this slot hash.
+    /// Number of header chunks (they come first).
+    pub fn header_chunks(&self) -> usize {
+        self.header as usize
+    }
+
+    /// The chunk index carried by an edge with this slot hash: a header chunk,
+    /// a payload chunk, or None for an edge bound to the identity alone.
     #[inline]
-    pub fn chunk_of(&self, slot_hash: u64) -> usize {
+    pub fn chunk_of(&self, slot_hash: u64) -> Option<usize> {
         let h = slot_hash >> 2;
-        if self.payload == 0 || slot_hash & 3 == 0 {
-            (h % self.header as u64) as usize
+        if slot_hash & 3 == 0 {
+            Some((h % self.header as u64) as usize)
+        } else if self.payload > 0 {
+            Some((self.header as u64 + h % self.payload as u64) as usize)
         } else {
-            (self.header as u64 + h % self.payload as u64) as usize
+            None
         }
     }
 
     /// Whether an edge carries the header.
     pub fn is_header(&self, slot_hash: u64) -> bool {
-        self.payload == 0 || slot_hash & 3 == 0
+        slot_hash & 3 == 0
+    }
+
+    /// Whether an edge carries the payload.
+    pub fn is_payload(&self, slot_hash: u64) -> bool {
+        self.payload > 0 && slot_hash & 3 != 0
+    }
+
+    /// The value an edge with this slot hash carries under code word `chunks`
+    /// of identity `id` (u32::MAX for a chunk whose value is unknown).
+    #[inline]
+    pub fn value(&self, chunks: &[u32], id: u64, slot_hash: u64, book: &KeyedBook) -> u32 {
+        match self.chunk_of(slot_hash) {
+            Some(c) if self.is_header(slot_hash) => chunks[c],
+            Some(c) if chunks[c] == u32::MAX => u32::MAX,
+            Some(c) => chunks[c] ^ edge_mask(book, id, slot_hash),
+            None => edge_mask(book, id, slot_hash),
+        }
     }
 }
 
@@ -272,14 +374,20 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// Count `(slot_hash, value)` votes under a layout.
+    /// Count the `(slot_hash, value)` votes of the edges that carry a chunk
+    /// under a layout (payload votes as read, not unmasked).
     pub fn new(votes: &[(u64, u32)], layout: &Layout) -> Tally {
-        let mut pairs: Vec<(usize, u32)> = votes
+        let pairs: Vec<(usize, u32)> = votes
             .iter()
-            .map(|&(s, v)| (layout.chunk_of(s), v))
+            .filter_map(|&(s, v)| layout.chunk_of(s).map(|c| (c, v)))
             .collect();
+        Tally::of_pairs(pairs, layout.chunks())
+    }
+
+    /// Count `(chunk, value)` votes over `chunks` chunks.
+    fn of_pairs(mut pairs: Vec<(usize, u32)>, chunks: usize) -> Tally {
         pairs.sort_unstable();
-        let mut per_chunk: Vec<Vec<(u32, u32)>> = vec![Vec::new(); layout.chunks()];
+        let mut per_chunk: Vec<Vec<(u32, u32)>> = vec![Vec::new(); chunks];
         let mut i = 0;
         while i < pairs.len() {
             let run = pairs[i..].iter().take_while(|p| **p == pairs[i]).count();
@@ -365,6 +473,23 @@ pub struct Recovered {
     pub weak: Vec<bool>,
 }
 
+impl Recovered {
+    /// What an edge with this slot hash must carry: `None` when its chunk is
+    /// not established (the edge is undecidable), `Some(None)` when no value
+    /// is known (every cell invalid).
+    pub fn expected(&self, slot_hash: u64, book: &KeyedBook) -> Option<Option<u32>> {
+        if let Some(c) = self.layout.chunk_of(slot_hash) {
+            if self.weak.get(c).copied().unwrap_or(false) {
+                return None;
+            }
+        }
+        let v = self
+            .layout
+            .value(&self.chunks, self.header.id, slot_hash, book);
+        Some((v != u32::MAX).then_some(v))
+    }
+}
+
 /// Recover the header (and payload) from `(slot_hash, value)` votes.
 pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
     let bits = book.bits;
@@ -378,72 +503,55 @@ pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
         }
         SealHeader::from_field_bytes(&fields)
     };
-    // Without a payload every edge carries the header; try that first.
-    let plain = Layout::new(0, bits);
-    let tally = Tally::new(votes, &plain);
-    if let Some((chunks, header)) = tally.decide(0..h, header_of) {
-        if header.payload_len == 0 {
-            return Some(Recovered {
-                header,
-                layout: plain,
-                chunks,
-                payload: None,
-                weak: vec![false; h],
-            });
-        }
-    }
-    // With a payload: the header from a quarter of the edges, then the payload.
-    for len in [1u32] {
-        let probe = Layout::new(len, bits);
-        let t = Tally::new(
-            &votes
-                .iter()
-                .copied()
-                .filter(|v| probe.is_header(v.0))
-                .collect::<Vec<_>>(),
-            &probe,
-        );
-        let Some((mut chunks, header)) = t.decide(0..h, header_of) else {
-            continue;
-        };
-        if header.payload_len == 0 {
-            continue;
-        }
-        let layout = Layout::new(header.payload_len, bits);
-        let tally = Tally::new(votes, &layout);
-        let n = header.payload_len;
-        let id = header.id;
-        let payload_of = |c: &[u32]| -> Option<Vec<u8>> {
-            let mut plain = c.to_vec();
-            mask_payload(&mut plain, id, book);
-            let (bytes, mac) = bytes_of(&plain, 8 * n, bits);
-            (mac == book.mac(DOMAIN_PAYLOAD, &bytes)).then_some(bytes)
-        };
-        let decided = tally.decide(h..layout.chunks(), payload_of);
-        let (payload, weak) = match decided {
-            Some((pc, bytes)) => {
-                chunks.extend(pc);
-                (Some(bytes), vec![false; layout.chunks()])
-            }
-            None => {
-                // Judge against the plurality, but its weak chunks prove nothing.
-                let mut weak = tally.weak_chunks();
-                weak[..h].iter_mut().for_each(|w| *w = false);
-                for c in &tally.per_chunk[h..] {
-                    chunks.push(c.first().map_or(u32::MAX, |v| v.0));
-                }
-                (None, weak)
-            }
-        };
+    // The header from the quarter of the edges that carry it.
+    let probe = Layout::new(0, bits);
+    let (mut chunks, header) = Tally::new(votes, &probe).decide(0..h, header_of)?;
+    let layout = Layout::new(header.payload_len, bits);
+    if header.payload_len == 0 {
         return Some(Recovered {
             header,
             layout,
             chunks,
-            payload,
-            weak,
+            payload: None,
+            weak: vec![false; h],
         });
     }
-    None
+    // Then the payload, each vote unmasked by the identity and its slot.
+    let (n, id) = (header.payload_len, header.id);
+    let pairs: Vec<(usize, u32)> = votes
+        .iter()
+        .filter(|v| layout.is_payload(v.0))
+        .filter_map(|&(s, v)| layout.chunk_of(s).map(|c| (c, v ^ edge_mask(book, id, s))))
+        .collect();
+    let tally = Tally::of_pairs(pairs, layout.chunks());
+    let payload_of = |c: &[u32]| -> Option<Vec<u8>> {
+        let mut plain = c.to_vec();
+        mask_payload(&mut plain, id, book);
+        let (bytes, mac) = bytes_of(&plain, 8 * n, bits);
+        (mac == book.mac(DOMAIN_PAYLOAD, &bytes)).then_some(bytes)
+    };
+    let (payload, weak) = match tally.decide(h..layout.chunks(), payload_of) {
+        Some((pc, bytes)) => {
+            chunks.extend(pc);
+            (Some(bytes), vec![false; layout.chunks()])
+        }
+        None => {
+            // Judge against the plurality, but its weak chunks prove nothing.
+            let mut weak = tally.weak_chunks();
+            weak[..h].iter_mut().for_each(|w| *w = false);
+            for c in &tally.per_chunk[h..] {
+                chunks.push(c.first().map_or(u32::MAX, |v| v.0));
+            }
+            (None, weak)
+        }
+    };
+    Some(Recovered {
+        header,
+        layout,
+        chunks,
+        payload,
+        weak,
+    })
 }
 
 #[cfg(test)]
@@ -463,15 +571,23 @@ mod tests {
             level: 17,
             components: 3,
             coarse_edges: 12345,
+            parts: 0xbeef,
             payload_len: len,
         }
     }
 
-    fn votes(code: &[u32], layout: &Layout, n: u64, damage: u64) -> Vec<(u64, u32)> {
+    fn votes(
+        code: &[u32],
+        layout: &Layout,
+        id: u64,
+        b: &KeyedBook,
+        n: u64,
+        damage: u64,
+    ) -> Vec<(u64, u32)> {
         (0..n)
             .map(|i| {
                 let s = i.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (i >> 7);
-                let v = code[layout.chunk_of(s)];
+                let v = layout.value(code, id, s, b);
                 (
                     s,
                     if i % 100 < damage {
@@ -492,7 +608,8 @@ mod tests {
             let h = header(len);
             let code = encode(&h, &payload, &b);
             let layout = Layout::new(len, b.bits);
-            let got = decode(&votes(&code, &layout, 20_000, damage), &b).expect("decodes");
+            let got =
+                decode(&votes(&code, &layout, h.id, &b, 20_000, damage), &b).expect("decodes");
             assert_eq!(got.header, h);
             assert_eq!(got.chunks, code);
             if len > 0 {
@@ -507,13 +624,14 @@ mod tests {
         let code = encode(&header(0), &[], &b);
         let layout = Layout::new(0, b.bits);
         let other = KeyedBook::new(&KeySet::from_secret([8; 32]), &Params::default());
-        assert!(decode(&votes(&code, &layout, 5000, 0), &other).is_none());
+        let id = header(0).id;
+        assert!(decode(&votes(&code, &layout, id, &b, 5000, 0), &other).is_none());
         // Few votes per payload chunk and heavy damage: exact or absent.
         let payload = vec![0xa5u8; 256];
         let code = encode(&header(256), &payload, &b);
         let layout = Layout::new(256, b.bits);
         for damage in [40u64, 60] {
-            if let Some(r) = decode(&votes(&code, &layout, 1500, damage), &b) {
+            if let Some(r) = decode(&votes(&code, &layout, id, &b, 1500, damage), &b) {
                 if let Some(p) = r.payload {
                     assert_eq!(p, payload);
                 }

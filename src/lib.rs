@@ -53,7 +53,7 @@ pub use keys::KeySet;
 pub use mesh::Mesh;
 pub use params::{Normalization, Params, Precision, Primitives, Scheme};
 pub use report::{
-    EdgeState, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
+    EdgeState, Provenance, Region, Report, SealStats, SealedMode, Steps, StructureChange, Verdict,
 };
 pub use seal::{seal, seal_with, seal_with_payload, SealOptions};
 pub use subdivision::{

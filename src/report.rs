@@ -25,15 +25,31 @@ pub enum EdgeState {
     Undecidable,
 }
 
-/// What the seal recorded about the mesh that the verifier compared.
+/// What the seal recorded about the mesh that the verifier compared. A
+/// component "carries the seal" when most of its coarse edges are valid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum StructureChange {
     /// Fewer connected components than sealed (a part deleted).
     ComponentsRemoved,
-    /// More connected components than sealed (a part added or duplicated).
+    /// More components than sealed, some of which do not carry the seal (a
+    /// part added: unsealed, or sealed under another identity).
     ComponentsAdded,
-    /// As many components, but another number of coarse edges (faces deleted or added).
+    /// More components carry the seal than it recorded (a part duplicated).
+    ComponentsDuplicated,
+    /// As many components, but another number of coarse edges (faces deleted
+    /// or added, or a part deleted and another of another size duplicated).
     EdgesChanged,
+    /// As many components and coarse edges, but other component sizes than
+    /// sealed (coarse edges moved from one part to another).
+    ComponentsReplaced,
+}
+
+/// One seal identity seen in a verified mesh (keyed scheme), and how many
+/// coarse edges are valid under it: provenance of the parts of a collage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Provenance {
+    pub identity: u64,
+    pub edges: usize,
 }
 
 /// The settings a seal recorded (recovered blindly by the verifier).
@@ -89,6 +105,11 @@ pub struct Report {
     pub payload_damaged: bool,
     /// Structure changes against what the seal recorded.
     pub structure_changes: Vec<StructureChange>,
+    /// The identities seen (keyed scheme): first the recovered one with its
+    /// valid edges, then other seals of the same key found among the invalid
+    /// edges (read at the same cell level), each with the edges valid under
+    /// it. Empty when no identity was recovered.
+    pub provenance: Vec<Provenance>,
     /// Most edges fail with no spatial structure: not sealed with this key, or
     /// sealed with other settings.
     pub likely_wrong_key: bool,
@@ -186,6 +207,13 @@ pub struct SealStats {
     pub sensitivity: f64,
     /// Payload bytes embedded.
     pub payload_len: usize,
+    /// Coarse edges that carry the header (identity, mode, structure), and
+    /// those that carry the payload (keyed scheme, not anonymous). The others
+    /// carry a value bound to the identity. Every edge carries one value, and
+    /// all values have the same density of valid cells: the identity and the
+    /// payload add no distortion by construction (EVALUATION.md measures it).
+    pub header_edges: usize,
+    pub payload_edges: usize,
     /// Edges with two candidate frames (see [`Report::symmetric_edges`]).
     pub symmetric_edges: usize,
     /// Coarse edges that carry the seal (one per odd vertex).

@@ -1199,6 +1199,15 @@ fn main() {
     } else {
         root.join("EVALUATION.md")
     };
+    // Sections measured elsewhere (by tests) follow a marker and are kept.
+    const KEPT: &str = "<!-- measured by tests, kept by evaluate -->";
+    let kept = std::fs::read_to_string(&target)
+        .ok()
+        .and_then(|old| old.find(KEPT).map(|i| old[i..].to_string()));
+    let md = match kept {
+        Some(tail) => format!("{md}{tail}"),
+        None => md,
+    };
     std::fs::write(&target, md).expect("cannot write the report");
     println!("wrote {} in {secs:.1} s", target.display());
     if !t.content_failures.is_empty() {

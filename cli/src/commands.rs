@@ -245,10 +245,16 @@ pub fn print_seal_stats(s: &SealStats) {
             if s.anonymous {
                 println!("  identity             none (anonymous seal: the mesh is too small or too symmetric to carry one)");
             } else {
-                println!("  identity             {:016x}", s.identity);
+                println!(
+                    "  identity             {:016x} (header on {} of {} coarse edges)",
+                    s.identity, s.header_edges, s.edges_sealed
+                );
             }
             if s.payload_len > 0 {
-                println!("  payload              {} bytes", s.payload_len);
+                println!(
+                    "  payload              {} bytes (on {} coarse edges)",
+                    s.payload_len, s.payload_edges
+                );
             }
             if s.symmetric_edges > 0 {
                 println!(
@@ -293,6 +299,8 @@ pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
         ("level", Json::uint(s.step_level as usize)),
         ("sensitivity", Json::Num(s.sensitivity)),
         ("payload_len", Json::uint(s.payload_len)),
+        ("header_edges", Json::uint(s.header_edges)),
+        ("payload_edges", Json::uint(s.payload_edges)),
         ("symmetric_edges", Json::uint(s.symmetric_edges)),
         (
             "steps",
@@ -342,7 +350,9 @@ pub fn report_json(r: &Report, file: &str) -> Json {
             Json::str(match c {
                 meshseal::StructureChange::ComponentsRemoved => "components_removed",
                 meshseal::StructureChange::ComponentsAdded => "components_added",
+                meshseal::StructureChange::ComponentsDuplicated => "components_duplicated",
                 meshseal::StructureChange::EdgesChanged => "edges_changed",
+                meshseal::StructureChange::ComponentsReplaced => "components_replaced",
             })
         })
         .collect();
@@ -370,6 +380,20 @@ pub fn report_json(r: &Report, file: &str) -> Json {
         ),
         ("payload_damaged", Json::Bool(r.payload_damaged)),
         ("structure_changes", Json::Arr(structure)),
+        (
+            "provenance",
+            Json::Arr(
+                r.provenance
+                    .iter()
+                    .map(|p| {
+                        Json::obj(vec![
+                            ("identity", Json::str(format!("{:016x}", p.identity))),
+                            ("edges", Json::uint(p.edges)),
+                        ])
+                    })
+                    .collect(),
+            ),
+        ),
         ("undecidable_edge_count", Json::uint(r.undecidable_edges)),
         ("symmetric_edge_count", Json::uint(r.symmetric_edges)),
         ("undecidable_vertices", Json::Arr(undecidable_vertices)),
@@ -470,6 +494,12 @@ fn print_report(r: &Report, name: &str) {
     }
     if let Some(id) = r.identity {
         println!("  seal identity {id:016x}");
+    }
+    for p in r.provenance.iter().skip(1) {
+        println!(
+            "  another seal  {:016x} (same key) holds {} coarse edges",
+            p.identity, p.edges
+        );
     }
     if let Some(p) = &r.payload {
         println!("  payload       {} bytes: {}", p.len(), hex(p));

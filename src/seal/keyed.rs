@@ -14,7 +14,8 @@ use super::{displacement, grid_neighbours, round3, stored_input};
 use crate::codebook::{cell_size, scale_steps, EdgeBook, KeyedBook, LEVELS};
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
-use crate::identity::{encode, Layout, SealHeader};
+use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
+use crate::identity::{Layout, SealHeader};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
@@ -53,7 +54,7 @@ fn carriers_per_chunk(
     layout: &Layout,
 ) -> Vec<usize> {
     let mut pairs: Vec<(usize, u64)> = descs
-        .map(|d| (layout.chunk_of(book.slot_hash(d)), d))
+        .filter_map(|d| layout.chunk_of(book.slot_hash(d)).map(|c| (c, d)))
         .collect();
     pairs.sort_unstable();
     pairs.dedup();
@@ -188,6 +189,11 @@ pub(super) fn seal(
         level,
         components: dec.components.min(0xffff) as u32,
         coarse_edges: dec.edges.len() as u32,
+        parts: {
+            let (comp, _) = vertex_components(pos.len(), tris);
+            let odd: Vec<u32> = dec.edges.iter().map(|e| e.odd).collect();
+            parts_digest(&component_edge_counts(&comp, &odd), &book)
+        },
         payload_len: payload.len() as u32,
     };
     let layout = Layout::new(header.payload_len, book.bits);
@@ -209,7 +215,7 @@ pub(super) fn seal(
         if anonymous {
             book.anonymous_value(desc)
         } else {
-            code[layout.chunk_of(book.slot_hash(desc))]
+            layout.value(&code, header.id, book.slot_hash(desc), &book)
         }
     };
 
@@ -251,6 +257,9 @@ pub(super) fn seal(
     } else {
         *cell_abs.select_nth_unstable_by(mid, f64::total_cmp).1 / diagonal
     };
+    let count_if = |f: &dyn Fn(u64) -> bool| {
+        (!anonymous) as usize * edges.iter().filter(|r| f(book.slot_hash(r.desc))).count()
+    };
     let stats = SealStats {
         scheme: Scheme::Keyed,
         identity: if anonymous { 0 } else { header.id },
@@ -259,6 +268,8 @@ pub(super) fn seal(
         cell_size: cell_size(level),
         sensitivity,
         payload_len: payload.len(),
+        header_edges: count_if(&|s| layout.is_header(s)),
+        payload_edges: count_if(&|s| layout.is_payload(s)),
         symmetric_edges: symmetric,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,

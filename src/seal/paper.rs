@@ -79,6 +79,8 @@ pub(super) fn seal(mesh: &mut Mesh, keys: &KeySet, params: &Params) -> Result<Se
         cell_size: params.step_r / params.symbols as f64,
         sensitivity: 0.0,
         payload_len: 0,
+        header_edges: 0,
+        payload_edges: 0,
         symmetric_edges: 0,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,

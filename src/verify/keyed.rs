@@ -236,13 +236,7 @@ impl Expect<'_> {
     fn of(&self, book: &KeyedBook, k: &Candidate) -> Option<Option<u32>> {
         match self {
             Expect::Anonymous => Some(Some(book.anonymous_value(k.desc_key))),
-            Expect::Header(rec) => {
-                let chunk = rec.layout.chunk_of(k.slot);
-                if rec.weak.get(chunk).copied().unwrap_or(false) {
-                    return None;
-                }
-                Some(rec.chunks.get(chunk).copied().filter(|&v| v != u32::MAX))
-            }
+            Expect::Header(rec) => rec.expected(k.slot, book),
         }
     }
 }
@@ -274,33 +268,90 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
 fn judge(cands: &Candidates, book: &KeyedBook, level: u32, expect: &Expect) -> Judged {
     let n = cands.start.len() - 1;
     let state = (0..n)
-        .map(|i| {
-            if cands.overflow[i] {
-                return EdgeState::Undecidable;
-            }
-            let mut seen_undecidable = false;
-            for k in cands.of(i) {
-                let Some(expected) = expect.of(book, k) else {
-                    seen_undecidable = true;
-                    continue;
-                };
-                match book
-                    .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
-                    .judge(book, k.u, k.err, expected)
-                {
-                    Judgement::Valid => return EdgeState::Valid,
-                    Judgement::Undecidable => seen_undecidable = true,
-                    Judgement::Invalid => {}
-                }
-            }
-            if seen_undecidable || cands.of(i).is_empty() {
-                EdgeState::Undecidable
-            } else {
-                EdgeState::Invalid
-            }
-        })
+        .map(|i| judge_edge(cands, book, level, expect, i))
         .collect();
     Judged { state }
+}
+
+fn judge_edge(
+    cands: &Candidates,
+    book: &KeyedBook,
+    level: u32,
+    expect: &Expect,
+    i: usize,
+) -> EdgeState {
+    if cands.overflow[i] {
+        return EdgeState::Undecidable;
+    }
+    let mut seen_undecidable = false;
+    for k in cands.of(i) {
+        let Some(expected) = expect.of(book, k) else {
+            seen_undecidable = true;
+            continue;
+        };
+        match book
+            .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
+            .judge(book, k.u, k.err, expected)
+        {
+            Judgement::Valid => return EdgeState::Valid,
+            Judgement::Undecidable => seen_undecidable = true,
+            Judgement::Invalid => {}
+        }
+    }
+    if seen_undecidable || cands.of(i).is_empty() {
+        EdgeState::Undecidable
+    } else {
+        EdgeState::Invalid
+    }
+}
+
+/// Another seal of this key among some edges (provenance): the cell level
+/// whose votes decode to a header naming that level and an identity not yet
+/// `seen`, and which of the edges are valid under it (one orientation).
+fn other_seal(
+    frames: &EdgeFrames,
+    book: &KeyedBook,
+    params: &Params,
+    edges: &[usize],
+    seen: &dyn Fn(u64) -> bool,
+) -> Option<(u64, Vec<bool>)> {
+    let mut sub = EdgeFrames {
+        start: vec![0],
+        list: Vec::new(),
+        symmetric: 0,
+    };
+    for &i in edges {
+        let (a, b) = (frames.start[i] as usize, frames.start[i + 1] as usize);
+        sub.list.extend_from_slice(&frames.list[a..b]);
+        sub.start.push(sub.list.len() as u32);
+    }
+    // A smaller sample and fewer tries than the main search: this runs on
+    // every tampered mesh, and a real seal's level stands out clearly.
+    let stride = (edges.len() / (LEVEL_SAMPLE / 4)).max(1);
+    let mut scored: Vec<(u32, u32)> = (0..LEVELS)
+        .map(|k| {
+            let c = candidates(&sub, book, params, k, stride);
+            (
+                level_score(&votes(&[&c], book, k, usize::MAX), book.bits),
+                k,
+            )
+        })
+        .filter(|s| s.0 > 0)
+        .collect();
+    scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    for &(_, k) in scored.iter().take(3) {
+        let c = candidates(&sub, book, params, k, 1);
+        let found = decode(&votes(&[&c], book, k, usize::MAX), book)
+            .filter(|r| r.header.level == k && !seen(r.header.id));
+        if let Some(rec) = found {
+            let e = Expect::Header(&rec);
+            let ok = (0..edges.len())
+                .map(|j| judge_edge(&c, book, k, &e, j) == EdgeState::Valid)
+                .collect();
+            return Some((rec.header.id, ok));
+        }
+    }
+    None
 }
 
 pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Report> {
@@ -315,7 +366,10 @@ pub(super) fn verify(mesh: &Mesh, keys: &KeySet, params: &Params) -> Result<Repo
 
     let judge = |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta);
     let (dec, best) = super::tie_rule(dec, mesh, &topo, judge, Outcome::valid)?;
-    Ok(report(mesh, dec, best, precision, params))
+    let structure = best.recovered.as_ref().map_or_else(Vec::new, |rec| {
+        super::structure::changes(mesh, &dec, &best.state, &rec.header, &book)
+    });
+    Ok(report(mesh, dec, best, structure, precision, params))
 }
 
 struct Outcome {
@@ -329,6 +383,8 @@ struct Outcome {
     wrong_key: bool,
     /// Share of edges whose box fits one cell at the best level.
     decidable_share: f64,
+    /// The identities seen (see [`crate::Report::provenance`]).
+    provenance: Vec<crate::report::Provenance>,
 }
 
 impl Outcome {
@@ -444,6 +500,7 @@ fn judge_decomposition(
                 symmetric: plus.symmetric,
                 wrong_key,
                 decidable_share,
+                provenance: Vec::new(),
             };
         }
         level = k;
@@ -471,6 +528,12 @@ fn judge_decomposition(
             }
         }
     }
+    let provenance = found.as_ref().map_or_else(Vec::new, |rec| {
+        let other = |edges: &[usize], seen: &dyn Fn(u64) -> bool| {
+            other_seal(&plus, book, params, edges, seen)
+        };
+        super::provenance::trace(&state, rec, &other)
+    });
     Outcome {
         state,
         level,
@@ -479,6 +542,7 @@ fn judge_decomposition(
         symmetric: plus.symmetric,
         wrong_key: false,
         decidable_share,
+        provenance,
     }
 }
 
@@ -486,10 +550,10 @@ fn report(
     mesh: &Mesh,
     dec: Decomposition,
     out: Outcome,
+    structure_changes: Vec<StructureChange>,
     precision: Precision,
     params: &Params,
 ) -> Report {
-    let mut structure_changes = Vec::new();
     let mut sealed = None;
     let mut identity = None;
     let mut payload = None;
@@ -505,14 +569,6 @@ fn report(
             components: h.components,
             coarse_edges: h.coarse_edges,
         });
-        let comps = dec.components.min(0xffff) as u32;
-        if comps < h.components {
-            structure_changes.push(StructureChange::ComponentsRemoved);
-        } else if comps > h.components {
-            structure_changes.push(StructureChange::ComponentsAdded);
-        } else if dec.edges.len() as u32 != h.coarse_edges {
-            structure_changes.push(StructureChange::EdgesChanged);
-        }
         if h.level != out.level {
             reasons.push(format!(
                 "the seal records cell level {} but its cells read at level {}",
@@ -525,7 +581,8 @@ fn report(
         }
         if !structure_changes.is_empty() {
             reasons.push(format!(
-                "the seal recorded {} component(s) and {} coarse edges, the mesh has {} and {}",
+                "{}: the seal recorded {} component(s) and {} coarse edges, the mesh has {} and {}",
+                super::structure::describe(&structure_changes),
                 h.components,
                 h.coarse_edges,
                 dec.components,
@@ -617,6 +674,7 @@ fn report(
         payload,
         payload_damaged,
         structure_changes,
+        provenance: out.provenance,
         likely_wrong_key: out.wrong_key,
     }
 }

@@ -7,6 +7,8 @@
 
 mod keyed;
 mod paper;
+mod provenance;
+mod structure;
 
 use crate::error::Result;
 use crate::keys::KeySet;

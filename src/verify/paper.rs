@@ -257,6 +257,7 @@ fn build_report(
         payload: None,
         payload_damaged: false,
         structure_changes: Vec::new(),
+        provenance: Vec::new(),
         likely_wrong_key,
         edges_needing_tolerance,
         edges_without_phi,
