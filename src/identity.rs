@@ -491,7 +491,15 @@ impl Recovered {
 }
 
 /// Recover the header (and payload) from `(slot_hash, value)` votes.
+///
+/// Congruent edges share a descriptor, so a slot and a value: each distinct
+/// vote counts once, so that a block of congruent edges from another seal (a
+/// flat region of a collage) cannot outvote the distinct carriers of a chunk.
 pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
+    let mut distinct = votes.to_vec();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let votes = &distinct[..];
     let bits = book.bits;
     let h = header_chunk_count(bits) as usize;
     let header_of = |chunks: &[u32]| -> Option<SealHeader> {
