@@ -54,8 +54,8 @@ pub use keys::KeySet;
 pub use mesh::Mesh;
 pub use params::{Normalization, Params, Precision, Primitives, Scheme};
 pub use report::{
-    EdgeState, Region, Report, SealStats, SealedMode, SettingsMismatch, Steps, StructureChange,
-    Verdict,
+    EdgeState, Provenance, Region, Report, SealStats, SealedMode, SettingsMismatch, Steps,
+    StructureChange, Verdict,
 };
 pub use seal::{seal, seal_with, seal_with_payload, seal_with_progress, SealOptions};
 pub use subdivision::{

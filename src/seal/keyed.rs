@@ -17,7 +17,8 @@ use crate::codebook::{
 };
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
-use crate::identity::{encode, Layout, SealHeader};
+use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
+use crate::identity::{Layout, SealHeader};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
@@ -62,6 +63,9 @@ struct Placed {
     cell_abs: Vec<f64>,
     anonymous: bool,
     header: SealHeader,
+    /// Edges carrying the header, and the payload.
+    header_edges: usize,
+    payload_edges: usize,
 }
 
 /// Levels above the finest fitting one tried before the seal gives up.
@@ -77,7 +81,7 @@ fn carriers_per_chunk(
     layout: &Layout,
 ) -> Vec<usize> {
     let mut pairs: Vec<(usize, u64)> = descs
-        .map(|d| (layout.chunk_of(book.slot_hash(d)), d))
+        .filter_map(|d| layout.chunk_of(book.slot_hash(d)).map(|c| (c, d)))
         .collect();
     pairs.sort_unstable();
     pairs.dedup();
@@ -236,6 +240,11 @@ pub(super) fn seal(
             level,
             components: dec.components.min(0xffff) as u32,
             coarse_edges: dec.edges.len() as u32,
+            parts: {
+                let (comp, _) = vertex_components(pos.len(), tris);
+                let odd: Vec<u32> = dec.edges.iter().map(|e| e.odd).collect();
+                parts_digest(&component_edge_counts(&comp, &odd), &book)
+            },
             payload_len: payload.len() as u32,
         };
         let layout = Layout::new(header.payload_len, book.bits);
@@ -257,7 +266,7 @@ pub(super) fn seal(
             if anonymous {
                 book.anonymous_value(desc)
             } else {
-                code[layout.chunk_of(book.slot_hash(desc))]
+                layout.value(&code, header.id, book.slot_hash(desc), &book)
             }
         };
 
@@ -331,6 +340,9 @@ pub(super) fn seal(
             *last_failure.borrow_mut() = Some(e);
             return Ok(None);
         }
+        let count_if = |f: &dyn Fn(u64) -> bool| {
+            (!anonymous) as usize * edges.iter().filter(|r| f(book.slot_hash(r.desc))).count()
+        };
         Ok(Some(Placed {
             level,
             out,
@@ -339,6 +351,8 @@ pub(super) fn seal(
             cell_abs,
             anonymous,
             header,
+            header_edges: count_if(&|s| layout.is_header(s)),
+            payload_edges: count_if(&|s| layout.is_payload(s)),
         }))
     };
     // The finest level that fits every edge; should one edge still find no
@@ -359,6 +373,8 @@ pub(super) fn seal(
         mut cell_abs,
         anonymous,
         header,
+        header_edges,
+        payload_edges,
     }) = attempt
     else {
         return Err(last_failure
@@ -381,6 +397,8 @@ pub(super) fn seal(
         cell_size: cell_size(level),
         sensitivity,
         payload_len: payload.len(),
+        header_edges,
+        payload_edges,
         symmetric_edges: symmetric,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,

@@ -284,6 +284,7 @@ fn build_report(
         payload: None,
         payload_damaged: false,
         structure_changes: Vec::new(),
+        provenance: Vec::new(),
         likely_wrong_key,
         settings_mismatch: None,
         edges_needing_tolerance,
