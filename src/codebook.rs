@@ -37,7 +37,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 pub const R_MAX: f64 = 8.0;
 
 /// Side of a cell at level 0, in units of the edge's normalisation length.
-pub const CELL_BASE: f64 = 1.0 / 65536.0;
+pub const CELL_BASE: f64 = 1.0 / 1_048_576.0;
 /// Levels are half octaves: cell_size(k) = CELL_BASE * 2^(k/2).
 pub const LEVELS: u32 = 40;
 
