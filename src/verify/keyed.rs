@@ -440,9 +440,9 @@ pub(super) fn verify(
     Ok(report(mesh, dec, best, structure, precision, params))
 }
 
-/// Ambiguous components whose labelings are judged with the whole mesh when
-/// the first labelings read no code word.
-const WHOLE_MESH_TRIES: usize = 4;
+/// Passes over the whole mesh that judge a large ambiguous component's other
+/// labelings when no code word reads under the first ones.
+const WHOLE_MESH_TRIES: usize = 8;
 
 /// The tie rule of ambiguous components (several valid labelings, e.g. a
 /// regular torus), each judged on its own edges at the level and against the
@@ -464,19 +464,53 @@ fn tie_by_component(
         return Ok((dec, base));
     }
     let (pos, tris) = (mesh.positions(), mesh.triangles());
+    let local = |dec: &Decomposition, state: &[EdgeState], choice: &mut [usize], level, expect| {
+        local_choice(
+            dec, pos, tris, state, choice, book, params, factor, level, expect,
+        )
+    };
     let mut choice = vec![0usize; dec.alternatives.len()];
     let (mut base, mut dec) = (base, dec);
     if base.recovered.is_none() && !base.anonymous {
+        // No code word under the first labelings: sealing (or noise, or a
+        // shuffle) can reorder a component's near-equal labelings, so the first
+        // may not be the sealed one. An anonymous seal's values need no
+        // header: each component is judged against them at the level where
+        // most edges carry them, then the whole mesh again.
+        let mut tried = choice.clone();
+        local(
+            &dec,
+            &base.state,
+            &mut tried,
+            base.level,
+            &Expect::Anonymous,
+        );
+        if tried.iter().any(|&c| c != 0) {
+            let d = dec.with_choice(pos, tris, topo, &tried)?;
+            let r = judge(&d)?;
+            if r.recovered.is_some() || r.anonymous {
+                (base, dec, choice) = (r, d, tried);
+            }
+        }
+    }
+    if base.recovered.is_none() && !base.anonymous {
+        // Still none: the largest components' labelings are judged with the
+        // whole mesh (a few passes, whatever the number of components).
         let mut best_dec = None;
-        // No code word under the first labelings: noise can reorder a
-        // component's labelings, so the first may not be the sealed one. The
-        // largest components' labelings are judged with the whole mesh (a
-        // few passes, whatever the number of components).
-        let mut order: Vec<usize> = (0..choice.len()).collect();
+        // Only components large enough to hide the code word (a tenth of the
+        // faces), and at most WHOLE_MESH_TRIES passes in all.
+        let mut order: Vec<usize> = (0..choice.len())
+            .filter(|&i| dec.alternatives[i].faces.len() * 10 >= tris.len())
+            .collect();
         order.sort_by_key(|&i| std::cmp::Reverse(dec.alternatives[i].faces.len()));
-        for &i in order.iter().take(WHOLE_MESH_TRIES) {
+        let mut passes = 0;
+        for &i in &order {
             let mut pick = choice[i];
             for o in 1..dec.alternatives[i].options.len() {
+                if passes == WHOLE_MESH_TRIES {
+                    break;
+                }
+                passes += 1;
                 choice[i] = o;
                 let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
                     continue;
@@ -498,11 +532,38 @@ fn tie_by_component(
     let expect = match (&base.recovered, base.anonymous) {
         (Some(rec), _) => Expect::Header(rec),
         (None, true) => Expect::Anonymous,
-        // Nothing to judge against: every labeling reads alike.
         (None, false) => return Ok((dec, base)),
     };
-    // A component whose edges are all valid under the first labeling keeps it
-    // (no other can do better): only the others are judged again.
+    let before = choice.clone();
+    local(&dec, &base.state, &mut choice, base.level, &expect);
+    if choice == before {
+        return Ok((dec, base));
+    }
+    let chosen = dec.with_choice(pos, tris, topo, &choice)?;
+    let out = judge(&chosen)?;
+    if super::valid_count(&out.state) < super::valid_count(&base.state) {
+        return Ok((dec, base));
+    }
+    Ok((chosen, out))
+}
+
+/// Per ambiguous component that has an edge not valid in `state` (edges of
+/// `dec`), the labeling with the most valid edges of its own at `level`
+/// against `expect`; ties keep `choice`. A component already all valid keeps
+/// its labeling (no other can do better).
+#[allow(clippy::too_many_arguments)]
+fn local_choice(
+    dec: &Decomposition,
+    pos: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    state: &[EdgeState],
+    choice: &mut [usize],
+    book: &KeyedBook,
+    params: &Params,
+    factor: f64,
+    level: u32,
+    expect: &Expect,
+) {
     let mut comp_of_vertex = vec![u32::MAX; pos.len()];
     for (i, a) in dec.alternatives.iter().enumerate() {
         for &f in &a.faces {
@@ -512,7 +573,7 @@ fn tie_by_component(
         }
     }
     let mut settled = vec![true; dec.alternatives.len()];
-    for (e, st) in dec.edges.iter().zip(&base.state) {
+    for (e, st) in dec.edges.iter().zip(state) {
         let c = comp_of_vertex[e.odd as usize];
         if *st != EdgeState::Valid && c != u32::MAX {
             settled[c as usize] = false;
@@ -529,20 +590,13 @@ fn tie_by_component(
         let mut best: Option<(usize, usize)> = None;
         for (o, d) in options.iter().enumerate() {
             let Some(d) = d else { continue };
-            let valid = valid_edges_at(&sub_pos, d, book, params, &delta, base.level, &expect);
-            // Ties keep the labeling chosen so far.
+            let valid = valid_edges_at(&sub_pos, d, book, params, &delta, level, expect);
             if best.map_or(true, |b| valid > b.0 || (valid == b.0 && o == *c)) {
                 best = Some((valid, o));
             }
         }
         *c = best.map_or(*c, |b| b.1);
     }
-    if choice.iter().all(|&c| c == 0) {
-        return Ok((dec, base));
-    }
-    let dec = dec.with_choice(pos, tris, topo, &choice)?;
-    let out = judge(&dec)?;
-    Ok((dec, out))
 }
 
 /// Valid edges of `dec` judged at `level` against `expect` (each component in
@@ -767,7 +821,9 @@ fn judge_decomposition(
             };
             return Ok(Outcome {
                 state: vec![s; n],
-                level,
+                // Where an anonymous seal's values are most often found (the
+                // tie rule judges components there).
+                level: k,
                 recovered: None,
                 anonymous: false,
                 symmetric: plus.symmetric,

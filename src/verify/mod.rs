@@ -167,12 +167,19 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
     }
 }
 
+/// Whole-mesh passes of the paper scheme's tie rule.
+pub(crate) const PAPER_TIE_PASSES: usize = 16;
+
 /// The tie rule with the key: for each component with several valid
 /// labelings (a regular torus), the labeling under which the most coarse edges
 /// are valid, one component at a time (they are independent). `judge` judges
 /// a whole decomposition (an error, e.g. a cancellation, stops the rule);
 /// `valid` counts its valid edges. Returns the chosen decomposition and its
-/// judgement.
+/// judgement. The paper scheme's rule (the keyed scheme judges components on
+/// their own edges): each try is a pass over the whole mesh, so at most
+/// [`PAPER_TIE_PASSES`] are made, the largest components first; the others
+/// keep their first labeling (a mesh of many small ambiguous components
+/// would otherwise cost one pass per labeling of each).
 pub(crate) fn tie_rule<R>(
     dec: crate::subdivision::Decomposition,
     mesh: &Mesh,
@@ -186,9 +193,16 @@ pub(crate) fn tie_rule<R>(
     }
     let (pos, tris) = (mesh.positions(), mesh.triangles());
     let mut choice = vec![0usize; dec.alternatives.len()];
-    for i in 0..choice.len() {
+    let mut order: Vec<usize> = (0..choice.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(dec.alternatives[i].faces.len()));
+    let mut passes = 0;
+    for i in order {
         let mut pick = 0;
         for o in 1..dec.alternatives[i].options.len() {
+            if passes == PAPER_TIE_PASSES {
+                break;
+            }
+            passes += 1;
             choice[i] = o;
             let Ok(d) = dec.with_choice(pos, tris, topo, &choice) else {
                 continue;
