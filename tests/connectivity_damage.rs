@@ -4,9 +4,11 @@
 //! a region around the change that says why; a wrong key and a wrong preset
 //! are named in the report, a correct key never is.
 //!
-//! Every shared mesh and two generated ones are sealed once (default
-//! parameters, a fixed identity) and attacked with one seed per case (the
-//! decomposition-level sweep over more seeds is tests/partial.rs). Figures per
+//! Two generated meshes and every shared mesh but the three largest are
+//! sealed once (default parameters, a fixed identity) and attacked with one
+//! seed per case; the ignored sweep (see its doc) runs every case on every
+//! mesh, the three largest too, over six seeds (the decomposition-level
+//! sweep is tests/partial.rs). About 20 s in --release. Figures per
 //! mesh and case are printed: the share of the changed vertices flagged, and
 //! the flagged vertices beyond 2 fine rings of the change, split into those the
 //! subdivision structure cannot explain (damage regions) and those judged.
@@ -27,33 +29,71 @@ fn keys() -> KeySet {
     KeySet::from_hex(KEY).unwrap()
 }
 
-/// Every mesh, sealed once with the default parameters (shared by the tests).
-fn sealed() -> &'static [(String, Mesh)] {
-    static SEALED: OnceLock<Vec<(String, Mesh)>> = OnceLock::new();
+/// How many of the largest shared meshes only the ignored sweep attacks (they
+/// are three quarters of the vertices, and of the time).
+const LARGEST_IN_SWEEP_ONLY: usize = 3;
+
+type Named = (String, Mesh);
+
+/// Seal each mesh with the default parameters and a fixed identity.
+fn seal_each(mut all: Vec<Named>, what: &str) -> Vec<Named> {
+    let t = std::time::Instant::now();
+    let options = SealOptions {
+        identity: Some(0x1313_1313_1313_1313),
+        ..SealOptions::default()
+    };
+    for (name, m) in all.iter_mut() {
+        let s = seal_with(m, &keys(), &Params::default(), &options).unwrap();
+        if s.anonymous {
+            eprintln!("{name}: anonymous seal (too small or too symmetric for an identity)");
+        }
+    }
+    eprintln!(
+        "sealed {} {what} meshes in {:.1} s",
+        all.len(),
+        t.elapsed().as_secs_f64()
+    );
+    all
+}
+
+/// The two generated meshes and every shared mesh but the largest
+/// [`LARGEST_IN_SWEEP_ONLY`], each sealed once (shared by the tests).
+fn sealed() -> &'static [Named] {
+    static SEALED: OnceLock<Vec<Named>> = OnceLock::new();
     SEALED.get_or_init(|| {
-        let t = std::time::Instant::now();
-        let mut all: Vec<(String, Mesh)> = vec![
+        let files = shared_mesh_files();
+        let cut = files.len().saturating_sub(LARGEST_IN_SWEEP_ONLY);
+        let mut all: Vec<Named> = vec![
             ("icosphere 4".into(), shapes::icosphere(4, 0.05, 13)),
             ("torus".into(), shapes::torus(10, 6, 3, 0.05, 15, true)),
         ];
-        all.extend(shared_meshes());
-        let options = SealOptions {
-            identity: Some(0x1313_1313_1313_1313),
-            ..SealOptions::default()
-        };
-        for (name, m) in all.iter_mut() {
-            let s = seal_with(m, &keys(), &Params::default(), &options).unwrap();
-            if s.anonymous {
-                eprintln!("{name}: anonymous seal (too small or too symmetric for an identity)");
-            }
-        }
-        eprintln!(
-            "sealed {} meshes in {:.1} s",
-            all.len(),
-            t.elapsed().as_secs_f64()
-        );
-        all
+        all.extend(files[..cut].iter().map(|p| named_off(p)));
+        seal_each(all, "generated and smaller shared")
     })
+}
+
+/// The largest [`LARGEST_IN_SWEEP_ONLY`] shared meshes, sealed once (the
+/// ignored sweep only).
+fn sealed_largest() -> &'static [Named] {
+    static SEALED: OnceLock<Vec<Named>> = OnceLock::new();
+    SEALED.get_or_init(|| {
+        let files = shared_mesh_files();
+        let cut = files.len().saturating_sub(LARGEST_IN_SWEEP_ONLY);
+        seal_each(
+            files[cut..].iter().map(|p| named_off(p)).collect(),
+            "largest shared",
+        )
+    })
+}
+
+/// The meshes of the default tests.
+fn default_meshes() -> Vec<&'static Named> {
+    sealed().iter().collect()
+}
+
+/// Every mesh: the default ones and the largest shared ones.
+fn every_mesh() -> Vec<&'static Named> {
+    sealed().iter().chain(sealed_largest()).collect()
 }
 
 fn flagged(r: &Report) -> Vec<bool> {
@@ -112,11 +152,17 @@ fn figures(at: &Attack, r: &Report) -> Figures {
 /// `min_cover`, all together 95%), a region with a reason at the change, no
 /// wrong key or settings named, and nothing flagged beyond 2 rings outside
 /// the damage regions (those are printed).
-fn run_case(case: &str, seeds: &[u64], attack: impl Fn(&Mesh, u64) -> Attack, min_cover: f64) {
+fn run_case(
+    case: &str,
+    meshes: &[&Named],
+    seeds: &[u64],
+    attack: impl Fn(&Mesh, u64) -> Attack,
+    min_cover: f64,
+) {
     let t = std::time::Instant::now();
     let mut failures = Vec::new();
     let (mut covered, mut changed, mut beyond_u, mut beyond_j, mut flagged_all) = (0, 0, 0, 0, 0);
-    for (name, mesh) in sealed() {
+    for (name, mesh) in meshes.iter().copied() {
         for &seed in seeds {
             let at = attack(mesh, seed);
             let r = match verify(&at.mesh, &keys(), &Params::default()) {
@@ -205,44 +251,73 @@ fn run_case(case: &str, seeds: &[u64], attack: impl Fn(&Mesh, u64) -> Attack, mi
 
 #[test]
 fn a_flipped_edge_is_tampered_and_located() {
-    run_case("flip", &[1], flip, 1.0);
+    run_case("flip", &default_meshes(), &[1], flip, 1.0);
 }
 
 #[test]
 fn a_deleted_face_is_tampered_and_located() {
-    run_case("delete face", &[1], delete_face, 1.0);
+    run_case("delete face", &default_meshes(), &[1], delete_face, 1.0);
 }
 
 #[test]
 fn a_hole_is_tampered_and_located() {
-    run_case("hole", &[1], |m, s| hole(m, 3, s), 0.8);
+    run_case("hole", &default_meshes(), &[1], |m, s| hole(m, 3, s), 0.8);
 }
 
 #[test]
 fn a_remeshed_patch_is_tampered_and_located() {
-    run_case("remesh", &[1], |m, s| remesh(m, 3, s), 0.8);
+    run_case(
+        "remesh",
+        &default_meshes(),
+        &[1],
+        |m, s| remesh(m, 3, s),
+        0.8,
+    );
 }
 
 #[test]
 fn a_patch_from_another_mesh_is_tampered_and_located() {
     let other = shapes::icosphere(4, 0.05, 99);
-    run_case("stitch", &[1], |m, s| stitch(m, &other, 3, s), 0.8);
+    run_case(
+        "stitch",
+        &default_meshes(),
+        &[1],
+        |m, s| stitch(m, &other, 3, s),
+        0.8,
+    );
 }
 
-/// The sweep behind the figures in the docs: every case on seeds 0..6, holes,
-/// remeshed and stitched patches of 2 to 5 rings. About 10 minutes:
+/// The sweep behind the figures in the docs: every case on every mesh (the
+/// largest shared ones too) on seeds 0..6, holes, remeshed and stitched
+/// patches of 2 to 5 rings; the flip with a noise patch and the wrong key and
+/// preset on every mesh. About 15 minutes:
 /// `cargo test --release --test connectivity_damage -- --ignored --nocapture`.
 #[test]
 #[ignore]
-fn sweep_every_case_on_more_seeds() {
+fn sweep_every_case_on_every_mesh_and_more_seeds() {
+    let meshes = every_mesh();
     let seeds: Vec<u64> = (0..6).collect();
     let other = shapes::icosphere(4, 0.05, 99);
     let rings = |s: u64| 2 + (s % 4) as usize;
-    run_case("flip", &seeds, flip, 1.0);
-    run_case("delete face", &seeds, delete_face, 1.0);
-    run_case("hole", &seeds, |m, s| hole(m, rings(s), s), 0.8);
-    run_case("remesh", &seeds, |m, s| remesh(m, rings(s), s), 0.8);
-    run_case("stitch", &seeds, |m, s| stitch(m, &other, rings(s), s), 0.8);
+    run_case("flip", &meshes, &seeds, flip, 1.0);
+    run_case("delete face", &meshes, &seeds, delete_face, 1.0);
+    run_case("hole", &meshes, &seeds, |m, s| hole(m, rings(s), s), 0.8);
+    run_case(
+        "remesh",
+        &meshes,
+        &seeds,
+        |m, s| remesh(m, rings(s), s),
+        0.8,
+    );
+    run_case(
+        "stitch",
+        &meshes,
+        &seeds,
+        |m, s| stitch(m, &other, rings(s), s),
+        0.8,
+    );
+    flip_and_noise_are_two_regions(&meshes);
+    wrong_key_and_preset_are_named(&meshes);
 }
 
 /// Noise on the vertices within 2 rings of `centre` (2e-3 of the diagonal):
@@ -278,8 +353,12 @@ fn noise_patch(mesh: &Mesh, centre: u32, seed: u64) -> (Mesh, Vec<u32>) {
 
 #[test]
 fn a_flipped_edge_and_a_noise_patch_elsewhere_are_two_regions() {
+    flip_and_noise_are_two_regions(&default_meshes());
+}
+
+fn flip_and_noise_are_two_regions(meshes: &[&Named]) {
     let mut failures = Vec::new();
-    for (name, mesh) in sealed() {
+    for (name, mesh) in meshes.iter().copied() {
         let at = flip(mesh, 2);
         // The noise patch: the vertex farthest (in rings) from the flip.
         let dist = ring_distance(&at.mesh, &at.changed);
@@ -326,10 +405,14 @@ fn a_flipped_edge_and_a_noise_patch_elsewhere_are_two_regions() {
 
 #[test]
 fn a_wrong_key_and_a_wrong_preset_are_named_a_correct_key_never() {
+    wrong_key_and_preset_are_named(&default_meshes());
+}
+
+fn wrong_key_and_preset_are_named(meshes: &[&Named]) {
     let t = std::time::Instant::now();
     let other = KeySet::from_hex(OTHER_KEY).unwrap();
     let mut failures = Vec::new();
-    for (name, mesh) in sealed() {
+    for (name, mesh) in meshes.iter().copied() {
         let right = verify(mesh, &keys(), &Params::default()).unwrap();
         let wrong = verify(mesh, &other, &Params::default()).unwrap();
         let preset = verify(mesh, &keys(), &Params::paper()).unwrap();
@@ -387,7 +470,7 @@ fn paper_seals_name_the_settings_they_were_sealed_with() {
         ("icosphere 4".into(), shapes::icosphere(4, 0.05, 21)),
         ("patch".into(), shapes::patch(6, 3, 0.08, 22)),
     ];
-    meshes.extend(shared_meshes().into_iter().take(2));
+    meshes.extend(shared_mesh_files().iter().take(2).map(|p| named_off(p)));
     let paper = |p| Params {
         primitives: p,
         ..Params::paper()

@@ -508,31 +508,9 @@ fn concat(parts: &[Mesh]) -> Mesh {
     Mesh::new(pos, tris, Precision::F64).unwrap()
 }
 
-#[test]
-fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
-    let time = |m: &Mesh, partial_path: bool| {
-        let topo = Topology::build(m.vertex_count(), m.triangles()).unwrap();
-        best_ms(3, || {
-            if partial_path {
-                std::hint::black_box(decompose_partial(m.positions(), m.triangles(), &topo));
-            } else {
-                std::hint::black_box(decompose_parts(m.positions(), m.triangles(), &topo).unwrap());
-            }
-        })
-    };
-    let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
-    let (strict_ms, intact_ms) = (time(&big, false), time(&big, true));
-    let flipped = flip(&big, 1).mesh;
-    let damaged_ms = time(&flipped, true);
-    let hole_ms = time(&hole(&big, 4, 2).mesh, true);
-    // 1000 small tori, each with a flipped edge: 1000 damaged components.
-    let torus = shapes::torus(10, 6, 2, 0.05, 15, true);
-    let tori: Vec<Mesh> = (0..1000).map(|i| flip(&torus, i).mesh).collect();
-    let many = concat(&tori);
-    let many_ms = time(&many, true);
-    // A fan of 20000 coarse triangles around one vertex, subdivided (80000
-    // faces, a vertex of valence 20000), with a flipped edge.
-    let n = 20000;
+/// A fan of `n` coarse triangles around one vertex, subdivided once (4n
+/// faces, a vertex of valence n).
+fn fan(n: usize) -> Mesh {
     let mut pos = vec![[0.0, 0.0, 0.0]];
     let mut tris = Vec::new();
     for i in 0..n {
@@ -547,29 +525,91 @@ fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
             (a[2] + b[2]) / 2.0,
         ]
     });
-    let fan = Mesh::new(p, t, Precision::F64).unwrap();
-    let fan_flipped = flip(&fan, 3).mesh;
-    let (fan_strict_ms, fan_ms) = (time(&fan, false), time(&fan_flipped, true));
+    Mesh::new(p, t, Precision::F64).unwrap()
+}
+
+/// Linear time, measured by doubling the input twice (a quadratic term would
+/// multiply the time by 16 from the smallest to the largest input, a linear
+/// one by 4), and by the cost per face against one big damaged mesh. About
+/// 10 s in --release.
+#[test]
+fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
+    let time = |m: &Mesh, partial_path: bool| {
+        let topo = Topology::build(m.vertex_count(), m.triangles()).unwrap();
+        best_ms(3, || {
+            if partial_path {
+                std::hint::black_box(decompose_partial(m.positions(), m.triangles(), &topo));
+            } else {
+                std::hint::black_box(decompose_parts(m.positions(), m.triangles(), &topo).unwrap());
+            }
+        })
+    };
     let per = |ms: f64, m: &Mesh| 1e6 * ms / m.face_count() as f64;
+    // One mesh: intact (strict and partial path), with a flipped edge, with a hole.
+    let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
+    let (strict_ms, intact_ms) = (time(&big, false), time(&big, true));
+    let flipped = flip(&big, 1).mesh;
+    let damaged_ms = time(&flipped, true);
+    let hole_ms = time(&hole(&big, 4, 2).mesh, true);
     eprintln!(
         "icosphere 7 ({} faces): strict {strict_ms:.1} ms, partial intact {intact_ms:.1} ms, one flip {damaged_ms:.1} ms, a hole {hole_ms:.1} ms",
         big.face_count()
     );
+    // Many damaged components: 64, 128 and 256 small tori, each with a flipped edge.
+    let torus = shapes::torus(10, 6, 2, 0.05, 15, true);
+    let tori: Vec<Mesh> = (0..256).map(|i| flip(&torus, i).mesh).collect();
+    let many: Vec<(Mesh, f64)> = [64, 128, 256]
+        .iter()
+        .map(|&k| {
+            let m = concat(&tori[..k]);
+            let ms = time(&m, true);
+            (m, ms)
+        })
+        .collect();
+    // One vertex of high valence: fans of 20000, 40000 and 80000 coarse
+    // triangles, each with a flipped edge (at the hub: no other edge of a fan
+    // can be flipped). Smaller fans fit in the caches, which skews the growth.
+    let fans: Vec<(Mesh, f64, f64)> = [20000, 40000, 80000]
+        .iter()
+        .map(|&n| {
+            let f = fan(n);
+            let strict = time(&f, false);
+            let flipped = flip(&f, 3).mesh;
+            let ms = time(&flipped, true);
+            (flipped, strict, ms)
+        })
+        .collect();
+    for (m, ms) in &many {
+        eprintln!(
+            "{} damaged tori ({} faces): {ms:.1} ms ({:.0} ns/face against {:.0} for one big damaged mesh)",
+            m.face_count() / torus.face_count(),
+            m.face_count(),
+            per(*ms, m),
+            per(damaged_ms, &flipped)
+        );
+    }
+    for (m, strict, ms) in &fans {
+        eprintln!(
+            "fan ({} faces, valence {}): strict intact {strict:.1} ms, partial with a flip {ms:.1} ms ({:.0} ns/face)",
+            m.face_count(),
+            m.face_count() / 4,
+            per(*ms, m)
+        );
+    }
+    let growth = |small: f64, large: f64| large / small.max(0.05);
+    let tori_growth = growth(many[0].1, many[2].1);
+    let fan_growth = growth(fans[0].2, fans[2].2);
     eprintln!(
-        "1000 damaged tori ({} faces): {many_ms:.1} ms ({:.0} ns/face against {:.0} for one big damaged mesh)",
-        many.face_count(),
-        per(many_ms, &many),
-        per(damaged_ms, &flipped)
-    );
-    eprintln!(
-        "fan ({} faces, valence {n}): strict intact {fan_strict_ms:.1} ms, partial with a flip {fan_ms:.1} ms",
-        fan.face_count()
+        "time x4 input: tori x{tori_growth:.1}, fans x{fan_growth:.1} (linear 4, quadratic 16)"
     );
     // Loose bounds (a shared machine): the partial path on an intact mesh is
     // the strict one; a damaged component costs about ten strict passes
-    // (masks, fan holonomies, block clusters, peeling), never a quadratic term.
+    // (masks, fan holonomies, block clusters, peeling), never a quadratic
+    // term: four times the input costs at most about four times the time.
     assert!(intact_ms <= 1.5 * strict_ms + 5.0);
     assert!(damaged_ms <= 15.0 * strict_ms + 20.0);
-    assert!(per(many_ms, &many) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
-    assert!(per(fan_ms, &fan_flipped) <= 8.0 * per(fan_strict_ms, &fan) + 200.0);
+    assert!(per(many[2].1, &many[2].0) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
+    assert!(per(fans[2].2, &fans[2].0) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
+    assert!(tori_growth <= 9.0, "tori: x{tori_growth:.1} for x4 input");
+    assert!(fan_growth <= 9.0, "fans: x{fan_growth:.1} for x4 input");
 }

@@ -27,6 +27,12 @@ pub fn meshes_dir() -> Option<PathBuf> {
 
 /// Every .off file in the shared folder, smallest first.
 pub fn shared_meshes() -> Vec<(String, Mesh)> {
+    shared_mesh_files().iter().map(|p| named_off(p)).collect()
+}
+
+/// The paths of the .off files in the shared folder, smallest file first
+/// (empty, with a printed reason, when the folder is absent).
+pub fn shared_mesh_files() -> Vec<PathBuf> {
     let Some(dir) = meshes_dir() else {
         return Vec::new();
     };
@@ -37,14 +43,14 @@ pub fn shared_meshes() -> Vec<(String, Mesh)> {
         .collect();
     files.sort_by_key(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0));
     files
-        .into_iter()
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                read_off(&p),
-            )
-        })
-        .collect()
+}
+
+/// An .off file and its file name.
+pub fn named_off(path: &std::path::Path) -> (String, Mesh) {
+    (
+        path.file_name().unwrap().to_string_lossy().into_owned(),
+        read_off(path),
+    )
 }
 
 pub fn shared_mesh(name: &str) -> Option<Mesh> {
