@@ -1,5 +1,8 @@
 //! Partial decomposition (issue 13): connectivity damage is located, the rest
 //! is decomposed exactly as before. Fixed seeds; every case prints its figures.
+//! The attacks run on the generated meshes and every shared mesh but the
+//! three largest by default (intact meshes and holes: every mesh); the
+//! ignored sweep runs every attack on every mesh.
 
 #![allow(clippy::needless_range_loop)]
 mod common;
@@ -46,6 +49,21 @@ fn generated() -> Vec<(String, Mesh)> {
 
 fn all_meshes() -> Vec<(String, Mesh)> {
     generated().into_iter().chain(shared_meshes()).collect()
+}
+
+/// How many of the largest shared meshes only the ignored sweep attacks (they
+/// are three quarters of the vertices, and of the time).
+const LARGEST_IN_SWEEP_ONLY: usize = 3;
+
+/// The meshes the attack tests run on by default: the generated ones and
+/// every shared mesh but the largest [`LARGEST_IN_SWEEP_ONLY`].
+fn default_meshes() -> Vec<(String, Mesh)> {
+    let files = shared_mesh_files();
+    let cut = files.len().saturating_sub(LARGEST_IN_SWEEP_ONLY);
+    generated()
+        .into_iter()
+        .chain(files[..cut].iter().map(|p| named_off(p)))
+        .collect()
 }
 
 /// Over all combinations of alternatives, the one sharing the most edges with
@@ -268,6 +286,7 @@ fn intact_meshes_give_no_damage_and_the_strict_decomposition() {
 /// that part has no labeling tied to the rest and is damaged too).
 fn run_case(
     case: &str,
+    meshes: &[(String, Mesh)],
     trials: u64,
     min_cover: f64,
     max_beyond: f64,
@@ -281,11 +300,11 @@ fn run_case(
     let mut undetectable = 0;
     let mut runs = 0;
     let (mut all_covered, mut all_changed) = (0, 0);
-    for (name, mesh) in all_meshes() {
+    for (name, mesh) in meshes {
         runs += trials;
-        let intact = strict(&mesh);
+        let intact = strict(mesh);
         for seed in 0..trials {
-            let at = attack(&mesh, seed);
+            let at = attack(mesh, seed);
             let topo = Topology::build(at.mesh.vertex_count(), at.mesh.triangles()).unwrap();
             if decompose_parts(at.mesh.positions(), at.mesh.triangles(), &topo).is_ok() {
                 // The change left a valid semi-regular mesh (e.g. a hole that
@@ -296,7 +315,7 @@ fn run_case(
                 continue;
             }
             let (f, d) = measure(&format!("{name} {case} {seed}"), &intact, &at);
-            report(&name, case, &f, &d);
+            report(name, case, &f, &d);
             let cover = f.covered as f64 / f.changed.max(1) as f64;
             all_covered += f.covered;
             all_changed += f.changed;
@@ -347,32 +366,70 @@ fn run_case(
 
 #[test]
 fn one_flipped_edge_is_located_within_two_rings() {
-    run_case("flip", 4, 1.0, 0.01, 0, flip);
+    run_case("flip", &default_meshes(), 4, 1.0, 0.01, 0, flip);
 }
 
 #[test]
 fn one_deleted_face_is_located_within_two_rings() {
-    run_case("delete face", 4, 1.0, 0.01, 0, delete_face);
+    run_case(
+        "delete face",
+        &default_meshes(),
+        4,
+        1.0,
+        0.01,
+        0,
+        delete_face,
+    );
 }
 
-#[test]
-fn a_hole_is_located() {
-    run_case("hole", 3, 0.8, 0.05, 0, |m, s| hole(m, 2 + s as usize, s));
+fn holes(meshes: &[(String, Mesh)]) {
+    run_case("hole", meshes, 3, 0.8, 0.05, 0, |m, s| {
+        hole(m, 2 + s as usize, s)
+    });
 }
 
-#[test]
-fn a_remeshed_patch_is_located() {
-    run_case("remesh", 3, 0.8, 0.05, 0, |m, s| {
+fn remeshed_patches(meshes: &[(String, Mesh)]) {
+    run_case("remesh", meshes, 3, 0.8, 0.05, 0, |m, s| {
         remesh(m, 2 + s as usize, s)
     });
 }
 
-#[test]
-fn a_patch_from_another_mesh_is_located() {
+fn stitched_patches(meshes: &[(String, Mesh)]) {
     let other = shapes::icosphere(4, 0.05, 99);
-    run_case("stitch", 3, 0.8, 0.05, 8, |m, s| {
+    run_case("stitch", meshes, 3, 0.8, 0.05, 8, |m, s| {
         stitch(m, &other, 2 + s as usize, s)
     });
+}
+
+/// On every mesh: the share of holes that leave a semi-regular mesh (on the
+/// regular tori, where a hole can be exactly a coarse vertex's star) is
+/// bounded over the whole set, which the smaller default set would change.
+#[test]
+fn a_hole_is_located() {
+    holes(&all_meshes());
+}
+
+#[test]
+fn a_remeshed_patch_is_located() {
+    remeshed_patches(&default_meshes());
+}
+
+#[test]
+fn a_patch_from_another_mesh_is_located() {
+    stitched_patches(&default_meshes());
+}
+
+/// Every attack on every mesh, the largest shared ones too (about 2 minutes):
+/// `cargo test --release --test partial -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn sweep_every_case_on_every_mesh() {
+    let meshes = all_meshes();
+    run_case("flip", &meshes, 4, 1.0, 0.01, 0, flip);
+    run_case("delete face", &meshes, 4, 1.0, 0.01, 0, delete_face);
+    holes(&meshes);
+    remeshed_patches(&meshes);
+    stitched_patches(&meshes);
 }
 
 /// The partial result as a set, in the original vertex numbering.
@@ -547,7 +604,22 @@ fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
     let per = |ms: f64, m: &Mesh| 1e6 * ms / m.face_count() as f64;
     // One mesh: intact (strict and partial path), with a flipped edge, with a hole.
     let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
-    let (strict_ms, intact_ms) = (time(&big, false), time(&big, true));
+                                             // The two paths on the intact mesh in turns, best of 7 each (a burst of
+                                             // load on the shared machine then hits both).
+    let (strict_ms, intact_ms) = {
+        let topo = Topology::build(big.vertex_count(), big.triangles()).unwrap();
+        (0..7).fold((f64::INFINITY, f64::INFINITY), |(s, p), _| {
+            let strict = best_ms(1, || {
+                std::hint::black_box(
+                    decompose_parts(big.positions(), big.triangles(), &topo).unwrap(),
+                );
+            });
+            let partial = best_ms(1, || {
+                std::hint::black_box(decompose_partial(big.positions(), big.triangles(), &topo));
+            });
+            (s.min(strict), p.min(partial))
+        })
+    };
     let flipped = flip(&big, 1).mesh;
     let damaged_ms = time(&flipped, true);
     let hole_ms = time(&hole(&big, 4, 2).mesh, true);
