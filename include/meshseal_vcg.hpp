@@ -175,11 +175,14 @@ inline Style style(VertexState s) {
     return {vcg::Color4b(vcg::Color4b::Red), 0.0f, true};
 }
 
-/** A tampered region: its vertices (meshseal indices, ascending) and bounding box. */
+/** A tampered region: its vertices (meshseal indices, ascending), bounding box, and
+ *  MESHSEAL_DAMAGE_NONE (positions changed) or the MESHSEAL_DAMAGE_* code of its broken
+ *  subdivision connectivity. */
 struct Region {
     std::vector<uint32_t> vertices;
     double bbox_min[3];
     double bbox_max[3];
+    int32_t damage = MESHSEAL_DAMAGE_NONE;
 };
 
 /** What verify() returns. Vertex indices are meshseal indices (see IndexMap). */
@@ -323,6 +326,7 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
             r.bbox_min[k] = info.bbox_min[k];
             r.bbox_max[k] = info.bbox_max[k];
         }
+        r.damage = info.damage;
         v.regions.push_back(std::move(r));
     }
     return v;
