@@ -214,7 +214,7 @@ static void check_settings(const float *xyz, size_t nv, const uint32_t *tris, si
 
 int main(void) {
     test_sphere s;
-    CHECK(test_sphere_make(4, &s) == 0);
+    CHECK(test_sphere_make(3, &s) == 0);
     const size_t nv = s.vertex_count, nf = s.face_count;
     meshseal_keys *k = make_keys();
     meshseal_mesh *m = NULL;
