@@ -419,7 +419,7 @@ fn a_patch_from_another_mesh_is_located() {
     stitched_patches(&default_meshes());
 }
 
-/// Every attack on every mesh, the largest shared ones too (about 2 minutes):
+/// Every attack on every mesh, the largest shared ones too (about 30 s):
 /// `cargo test --release --test partial -- --ignored --nocapture`.
 #[test]
 #[ignore]
