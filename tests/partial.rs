@@ -1,5 +1,8 @@
 //! Partial decomposition (issue 13): connectivity damage is located, the rest
 //! is decomposed exactly as before. Fixed seeds; every case prints its figures.
+//! The attacks run on the generated meshes and every shared mesh but the
+//! three largest by default (intact meshes and holes: every mesh); the
+//! ignored sweep runs every attack on every mesh.
 
 #![allow(clippy::needless_range_loop)]
 mod common;
@@ -46,6 +49,21 @@ fn generated() -> Vec<(String, Mesh)> {
 
 fn all_meshes() -> Vec<(String, Mesh)> {
     generated().into_iter().chain(shared_meshes()).collect()
+}
+
+/// How many of the largest shared meshes only the ignored sweep attacks (they
+/// are three quarters of the vertices, and of the time).
+const LARGEST_IN_SWEEP_ONLY: usize = 3;
+
+/// The meshes the attack tests run on by default: the generated ones and
+/// every shared mesh but the largest [`LARGEST_IN_SWEEP_ONLY`].
+fn default_meshes() -> Vec<(String, Mesh)> {
+    let files = shared_mesh_files();
+    let cut = files.len().saturating_sub(LARGEST_IN_SWEEP_ONLY);
+    generated()
+        .into_iter()
+        .chain(files[..cut].iter().map(|p| named_off(p)))
+        .collect()
 }
 
 /// Over all combinations of alternatives, the one sharing the most edges with
@@ -268,6 +286,7 @@ fn intact_meshes_give_no_damage_and_the_strict_decomposition() {
 /// that part has no labeling tied to the rest and is damaged too).
 fn run_case(
     case: &str,
+    meshes: &[(String, Mesh)],
     trials: u64,
     min_cover: f64,
     max_beyond: f64,
@@ -281,11 +300,11 @@ fn run_case(
     let mut undetectable = 0;
     let mut runs = 0;
     let (mut all_covered, mut all_changed) = (0, 0);
-    for (name, mesh) in all_meshes() {
+    for (name, mesh) in meshes {
         runs += trials;
-        let intact = strict(&mesh);
+        let intact = strict(mesh);
         for seed in 0..trials {
-            let at = attack(&mesh, seed);
+            let at = attack(mesh, seed);
             let topo = Topology::build(at.mesh.vertex_count(), at.mesh.triangles()).unwrap();
             if decompose_parts(at.mesh.positions(), at.mesh.triangles(), &topo).is_ok() {
                 // The change left a valid semi-regular mesh (e.g. a hole that
@@ -296,7 +315,7 @@ fn run_case(
                 continue;
             }
             let (f, d) = measure(&format!("{name} {case} {seed}"), &intact, &at);
-            report(&name, case, &f, &d);
+            report(name, case, &f, &d);
             let cover = f.covered as f64 / f.changed.max(1) as f64;
             all_covered += f.covered;
             all_changed += f.changed;
@@ -347,32 +366,70 @@ fn run_case(
 
 #[test]
 fn one_flipped_edge_is_located_within_two_rings() {
-    run_case("flip", 4, 1.0, 0.01, 0, flip);
+    run_case("flip", &default_meshes(), 4, 1.0, 0.01, 0, flip);
 }
 
 #[test]
 fn one_deleted_face_is_located_within_two_rings() {
-    run_case("delete face", 4, 1.0, 0.01, 0, delete_face);
+    run_case(
+        "delete face",
+        &default_meshes(),
+        4,
+        1.0,
+        0.01,
+        0,
+        delete_face,
+    );
 }
 
-#[test]
-fn a_hole_is_located() {
-    run_case("hole", 3, 0.8, 0.05, 0, |m, s| hole(m, 2 + s as usize, s));
+fn holes(meshes: &[(String, Mesh)]) {
+    run_case("hole", meshes, 3, 0.8, 0.05, 0, |m, s| {
+        hole(m, 2 + s as usize, s)
+    });
 }
 
-#[test]
-fn a_remeshed_patch_is_located() {
-    run_case("remesh", 3, 0.8, 0.05, 0, |m, s| {
+fn remeshed_patches(meshes: &[(String, Mesh)]) {
+    run_case("remesh", meshes, 3, 0.8, 0.05, 0, |m, s| {
         remesh(m, 2 + s as usize, s)
     });
 }
 
-#[test]
-fn a_patch_from_another_mesh_is_located() {
+fn stitched_patches(meshes: &[(String, Mesh)]) {
     let other = shapes::icosphere(4, 0.05, 99);
-    run_case("stitch", 3, 0.8, 0.05, 8, |m, s| {
+    run_case("stitch", meshes, 3, 0.8, 0.05, 8, |m, s| {
         stitch(m, &other, 2 + s as usize, s)
     });
+}
+
+/// On every mesh: the share of holes that leave a semi-regular mesh (on the
+/// regular tori, where a hole can be exactly a coarse vertex's star) is
+/// bounded over the whole set, which the smaller default set would change.
+#[test]
+fn a_hole_is_located() {
+    holes(&all_meshes());
+}
+
+#[test]
+fn a_remeshed_patch_is_located() {
+    remeshed_patches(&default_meshes());
+}
+
+#[test]
+fn a_patch_from_another_mesh_is_located() {
+    stitched_patches(&default_meshes());
+}
+
+/// Every attack on every mesh, the largest shared ones too (about 30 s):
+/// `cargo test --release --test partial -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn sweep_every_case_on_every_mesh() {
+    let meshes = all_meshes();
+    run_case("flip", &meshes, 4, 1.0, 0.01, 0, flip);
+    run_case("delete face", &meshes, 4, 1.0, 0.01, 0, delete_face);
+    holes(&meshes);
+    remeshed_patches(&meshes);
+    stitched_patches(&meshes);
 }
 
 /// The partial result as a set, in the original vertex numbering.
@@ -508,31 +565,9 @@ fn concat(parts: &[Mesh]) -> Mesh {
     Mesh::new(pos, tris, Precision::F64).unwrap()
 }
 
-#[test]
-fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
-    let time = |m: &Mesh, partial_path: bool| {
-        let topo = Topology::build(m.vertex_count(), m.triangles()).unwrap();
-        best_ms(3, || {
-            if partial_path {
-                std::hint::black_box(decompose_partial(m.positions(), m.triangles(), &topo));
-            } else {
-                std::hint::black_box(decompose_parts(m.positions(), m.triangles(), &topo).unwrap());
-            }
-        })
-    };
-    let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
-    let (strict_ms, intact_ms) = (time(&big, false), time(&big, true));
-    let flipped = flip(&big, 1).mesh;
-    let damaged_ms = time(&flipped, true);
-    let hole_ms = time(&hole(&big, 4, 2).mesh, true);
-    // 1000 small tori, each with a flipped edge: 1000 damaged components.
-    let torus = shapes::torus(10, 6, 2, 0.05, 15, true);
-    let tori: Vec<Mesh> = (0..1000).map(|i| flip(&torus, i).mesh).collect();
-    let many = concat(&tori);
-    let many_ms = time(&many, true);
-    // A fan of 20000 coarse triangles around one vertex, subdivided (80000
-    // faces, a vertex of valence 20000), with a flipped edge.
-    let n = 20000;
+/// A fan of `n` coarse triangles around one vertex, subdivided once (4n
+/// faces, a vertex of valence n).
+fn fan(n: usize) -> Mesh {
     let mut pos = vec![[0.0, 0.0, 0.0]];
     let mut tris = Vec::new();
     for i in 0..n {
@@ -547,29 +582,106 @@ fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
             (a[2] + b[2]) / 2.0,
         ]
     });
-    let fan = Mesh::new(p, t, Precision::F64).unwrap();
-    let fan_flipped = flip(&fan, 3).mesh;
-    let (fan_strict_ms, fan_ms) = (time(&fan, false), time(&fan_flipped, true));
+    Mesh::new(p, t, Precision::F64).unwrap()
+}
+
+/// Linear time, measured by doubling the input twice (a quadratic term would
+/// multiply the time by 16 from the smallest to the largest input, a linear
+/// one by 4), and by the cost per face against one big damaged mesh. About
+/// 10 s in --release.
+#[test]
+fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
+    let time = |m: &Mesh, partial_path: bool| {
+        let topo = Topology::build(m.vertex_count(), m.triangles()).unwrap();
+        best_ms(3, || {
+            if partial_path {
+                std::hint::black_box(decompose_partial(m.positions(), m.triangles(), &topo));
+            } else {
+                std::hint::black_box(decompose_parts(m.positions(), m.triangles(), &topo).unwrap());
+            }
+        })
+    };
     let per = |ms: f64, m: &Mesh| 1e6 * ms / m.face_count() as f64;
+    // One mesh: intact (strict and partial path), with a flipped edge, with a hole.
+    let big = shapes::icosphere(7, 0.05, 5); // 163842 vertices, 327680 faces
+                                             // The two paths on the intact mesh in turns, best of 7 each (a burst of
+                                             // load on the shared machine then hits both).
+    let (strict_ms, intact_ms) = {
+        let topo = Topology::build(big.vertex_count(), big.triangles()).unwrap();
+        (0..7).fold((f64::INFINITY, f64::INFINITY), |(s, p), _| {
+            let strict = best_ms(1, || {
+                std::hint::black_box(
+                    decompose_parts(big.positions(), big.triangles(), &topo).unwrap(),
+                );
+            });
+            let partial = best_ms(1, || {
+                std::hint::black_box(decompose_partial(big.positions(), big.triangles(), &topo));
+            });
+            (s.min(strict), p.min(partial))
+        })
+    };
+    let flipped = flip(&big, 1).mesh;
+    let damaged_ms = time(&flipped, true);
+    let hole_ms = time(&hole(&big, 4, 2).mesh, true);
     eprintln!(
         "icosphere 7 ({} faces): strict {strict_ms:.1} ms, partial intact {intact_ms:.1} ms, one flip {damaged_ms:.1} ms, a hole {hole_ms:.1} ms",
         big.face_count()
     );
+    // Many damaged components: 64, 128 and 256 small tori, each with a flipped edge.
+    let torus = shapes::torus(10, 6, 2, 0.05, 15, true);
+    let tori: Vec<Mesh> = (0..256).map(|i| flip(&torus, i).mesh).collect();
+    let many: Vec<(Mesh, f64)> = [64, 128, 256]
+        .iter()
+        .map(|&k| {
+            let m = concat(&tori[..k]);
+            let ms = time(&m, true);
+            (m, ms)
+        })
+        .collect();
+    // One vertex of high valence: fans of 20000, 40000 and 80000 coarse
+    // triangles, each with a flipped edge (at the hub: no other edge of a fan
+    // can be flipped). Smaller fans fit in the caches, which skews the growth.
+    let fans: Vec<(Mesh, f64, f64)> = [20000, 40000, 80000]
+        .iter()
+        .map(|&n| {
+            let f = fan(n);
+            let strict = time(&f, false);
+            let flipped = flip(&f, 3).mesh;
+            let ms = time(&flipped, true);
+            (flipped, strict, ms)
+        })
+        .collect();
+    for (m, ms) in &many {
+        eprintln!(
+            "{} damaged tori ({} faces): {ms:.1} ms ({:.0} ns/face against {:.0} for one big damaged mesh)",
+            m.face_count() / torus.face_count(),
+            m.face_count(),
+            per(*ms, m),
+            per(damaged_ms, &flipped)
+        );
+    }
+    for (m, strict, ms) in &fans {
+        eprintln!(
+            "fan ({} faces, valence {}): strict intact {strict:.1} ms, partial with a flip {ms:.1} ms ({:.0} ns/face)",
+            m.face_count(),
+            m.face_count() / 4,
+            per(*ms, m)
+        );
+    }
+    let growth = |small: f64, large: f64| large / small.max(0.05);
+    let tori_growth = growth(many[0].1, many[2].1);
+    let fan_growth = growth(fans[0].2, fans[2].2);
     eprintln!(
-        "1000 damaged tori ({} faces): {many_ms:.1} ms ({:.0} ns/face against {:.0} for one big damaged mesh)",
-        many.face_count(),
-        per(many_ms, &many),
-        per(damaged_ms, &flipped)
-    );
-    eprintln!(
-        "fan ({} faces, valence {n}): strict intact {fan_strict_ms:.1} ms, partial with a flip {fan_ms:.1} ms",
-        fan.face_count()
+        "time x4 input: tori x{tori_growth:.1}, fans x{fan_growth:.1} (linear 4, quadratic 16)"
     );
     // Loose bounds (a shared machine): the partial path on an intact mesh is
     // the strict one; a damaged component costs about ten strict passes
-    // (masks, fan holonomies, block clusters, peeling), never a quadratic term.
+    // (masks, fan holonomies, block clusters, peeling), never a quadratic
+    // term: four times the input costs at most about four times the time.
     assert!(intact_ms <= 1.5 * strict_ms + 5.0);
     assert!(damaged_ms <= 15.0 * strict_ms + 20.0);
-    assert!(per(many_ms, &many) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
-    assert!(per(fan_ms, &fan_flipped) <= 8.0 * per(fan_strict_ms, &fan) + 200.0);
+    assert!(per(many[2].1, &many[2].0) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
+    assert!(per(fans[2].2, &fans[2].0) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
+    assert!(tori_growth <= 9.0, "tori: x{tori_growth:.1} for x4 input");
+    assert!(fan_growth <= 9.0, "fans: x{fan_growth:.1} for x4 input");
 }
