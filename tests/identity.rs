@@ -262,7 +262,7 @@ fn collages_are_tampered_and_the_pasted_part_is_flagged() {
 }
 
 #[test]
-#[ignore = "full sweep: every shared mesh (~3 min); see the module docs"]
+#[ignore = "full sweep: every shared mesh that carries a payload (~8 min)"]
 fn collages_on_every_shared_mesh() {
     let t = Instant::now();
     let mut meshes = payload_meshes();
@@ -538,7 +538,7 @@ fn identity_and_payload_survive_content_preserving_operations_and_damage() {
 }
 
 #[test]
-#[ignore = "full sweep: 100 trials on every shared mesh that carries a payload (~10 min)"]
+#[ignore = "full sweep: 100 trials on every shared mesh that carries a payload (~16 min)"]
 fn identity_and_payload_on_every_shared_mesh() {
     let t = Instant::now();
     payload_sweep(&payload_meshes(), 100, 10);
@@ -628,7 +628,7 @@ fn the_payload_costs_no_distortion_and_no_detection() {
 }
 
 #[test]
-#[ignore = "full sweep: every shared mesh that carries a payload (~3 min)"]
+#[ignore = "full sweep: every shared mesh that carries a payload (~7 min)"]
 fn the_payload_costs_on_every_shared_mesh() {
     let t = Instant::now();
     cost(&payload_meshes(), 10);
