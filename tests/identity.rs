@@ -354,8 +354,11 @@ fn deleted_duplicated_and_added_parts_are_named() {
         b.vertex_count() as u32,
         c.vertex_count() as u32,
     );
-    // A part sealed elsewhere under the same key (its own identity).
-    let d0 = translated(&shapes::icosphere(3, 0.05, 4), [0.0, 0.0, -3.0]);
+    // A part sealed elsewhere under the same key (its own identity). A
+    // 642-vertex part may get an anonymous seal (fewer than three distinct
+    // carriers for a header chunk), which carries no identity to name: the
+    // part is a 2562-vertex sphere.
+    let d0 = translated(&shapes::icosphere(4, 0.05, 4), [0.0, 0.0, -3.0]);
     let (d, _) = seal_as(&d0, 0xd000_0000_0000_0006, &[]);
     eprintln!(
         "cell level of the three parts {}, of the part sealed elsewhere {}",
