@@ -178,10 +178,12 @@ static void check_settings(const float *xyz, size_t nv, const uint32_t *tris, si
     CHECK(sum.settings_mismatch == MESHSEAL_SETTINGS_MATCH && !sum.likely_wrong_key);
     size_t needed = 99;
     EXPECT(meshseal_report_reason(r, NULL, 0, &needed), MESHSEAL_E_BUFFER_TOO_SMALL);
-    CHECK(needed == 1); /* "" */
     char reason[512];
     OK(meshseal_report_reason(r, reason, sizeof reason, NULL));
-    CHECK(reason[0] == '\0');
+    CHECK(needed == strlen(reason) + 1);
+    /* Authentic: no reason, or only the note that a mesh this small carries an
+     * anonymous seal (too few distinct carriers for an identity). */
+    CHECK(reason[0] == '\0' || strncmp(reason, "anonymous seal", 14) == 0);
     /* A caller of the struct without settings_mismatch: written up to its end only. */
     meshseal_report_summary older;
     memset(&older, 0x5a, sizeof older);
