@@ -203,6 +203,17 @@ pub fn local_length(
     )
 }
 
+/// Direction errors of a frame's axes built on `t` (e, n, b; a flat frame's
+/// second axis is as good as e and it has no third).
+fn axis_errors(t: &Tri, flat: bool) -> [f64; 3] {
+    let e_err = dir_err((t.s1.0 - t.s0.0).length(), t.s0.1 + t.s1.1);
+    if flat {
+        [e_err, e_err, 0.0]
+    } else {
+        [e_err, t.n_err, e_err + t.n_err]
+    }
+}
+
 struct Tri {
     /// Canonical traversal of the edge (s0 -> s1) and the opposite vertex.
     s0: (DVec3, f64),
@@ -281,13 +292,7 @@ pub fn edge_frames(
     let dc = delta(edge.odd) + 0.5 * (delta(edge.a) + delta(edge.b));
     let box_err =
         |main: &Tri, dc: f64, l: f64, dl: f64, axes: &[DVec3; 3], flat: bool| -> [f64; 3] {
-            let elen = (main.s1.0 - main.s0.0).length();
-            let e_err = dir_err(elen, main.s0.1 + main.s1.1);
-            let axis_err = if flat {
-                [e_err, e_err, 0.0]
-            } else {
-                [e_err, main.n_err, e_err + main.n_err]
-            };
+            let axis_err = axis_errors(main, flat);
             let l_lo = l - dl;
             let mut err = [0.0; 3];
             for k in 0..3 {
@@ -323,13 +328,7 @@ pub fn edge_frames(
         };
         let err = box_err(main, dc, l, dl, &axes, flat);
         let (err_base, err_axis, err_length) = {
-            let elen = (main.s1.0 - main.s0.0).length();
-            let e_err = dir_err(elen, main.s0.1 + main.s1.1);
-            let ae = if flat {
-                [e_err, e_err, 0.0]
-            } else {
-                [e_err, main.n_err, e_err + main.n_err]
-            };
+            let ae = axis_errors(main, flat);
             let l_lo = l - dl;
             if l_lo > 0.0 {
                 (dc / l_lo, ae.map(|a| a.min(2.0) * l / l_lo), dl / l_lo)
@@ -340,13 +339,7 @@ pub fn edge_frames(
         // kappa's terms: `box_err` of the unit-probe triangle (every vertex
         // off by KAPPA_PROBE L), over the probe.
         let (kappa_axis, kappa_length) = {
-            let elen = (main_u.s1.0 - main_u.s0.0).length();
-            let e_err = dir_err(elen, main_u.s0.1 + main_u.s1.1);
-            let ae = if flat {
-                [e_err, e_err, 0.0]
-            } else {
-                [e_err, main_u.n_err, e_err + main_u.n_err]
-            };
+            let ae = axis_errors(main_u, flat);
             (
                 ae.map(|a| {
                     if a.is_finite() {
