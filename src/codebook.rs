@@ -24,6 +24,7 @@
 //! The scalar Costa scheme lattices of Wang et al. 2008, indexed by a bin of gr
 //! ([`lattices`]), kept so that the published scheme stays reproducible.
 
+use crate::frame::FEATURE_LIMIT;
 use crate::keys::{DerivedKeys, KeySet};
 use crate::params::Params;
 use crate::quantizer::Lattice;
@@ -76,22 +77,19 @@ pub const DECIDE_SHARE: f64 = 0.85 * 0.35;
 /// scale no longer grows (such an edge raises the level instead).
 const MIN_ROOM: f64 = 1.0 / 16.0;
 
-/// An edge's cells are at least this share of its descriptor features' error
-/// bound (so its descriptor grid, a few cells, stays clear of that bound).
-const FEATURE_SHARE: f64 = 0.5;
-
 /// The scale `q` of an edge at `level` for [`scale_steps`]: its conditioning
-/// `kappa` at its coefficient ([`crate::frame::EdgeFrame::kappa_at`]) times `scale` (its component's median coarse
-/// edge over L), over the room its box leaves once the seal has moved the
-/// coefficient by up to [`SEAL_REACH`] cells. `growth` is how fast kappa grows
-/// with |u| ([`crate::frame::EdgeFrame::kappa_growth`]). A level stands for a
-/// relative vertex error of `DECIDE_SHARE * cell_size(level) / SCALE_BASE`
-/// (over the median coarse edge); at that error the box of a coefficient moved
-/// by the reach grows by `error * scale * growth * reach * sqrt 3`, a share of
-/// a cell that does not depend on the cell. So an edge whose normal is poorly
+/// `kappa` at its coefficient ([`crate::frame::EdgeFrame::kappa_at`]) times
+/// `scale` (its component's median coarse edge over L), over the room its box
+/// leaves once the seal has moved the coefficient by up to [`SEAL_REACH`]
+/// cells. `growth` is how fast kappa grows with |u|
+/// ([`crate::frame::EdgeFrame::kappa_growth`]). A level stands for a relative
+/// vertex error of `DECIDE_SHARE * cell_size(level) / SCALE_BASE` (over the
+/// median coarse edge); at that error the box of a coefficient moved by the
+/// reach grows by `error * scale * growth * reach * sqrt 3`, a share of a cell
+/// that does not depend on the cell. So an edge whose normal is poorly
 /// conditioned gets coarser cells of its own instead of coarsening every edge
 /// through the level, and one vertex changes only the scales of its edges.
-pub fn edge_scale(kappa: f64, growth: f64, feature_cond: f64, scale: f64, level: u32) -> f64 {
+pub fn edge_scale(kappa: f64, growth: f64, scale: f64, level: u32) -> f64 {
     let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
     let room = 1.0 - error * growth * SEAL_REACH * 3f64.sqrt() / DECIDE_SHARE;
     let room = room.max(MIN_ROOM);
@@ -101,7 +99,7 @@ pub fn edge_scale(kappa: f64, growth: f64, feature_cond: f64, scale: f64, level:
     // seal no valid cell that reads its own step. Such edges' needs then raise
     // the level a little instead.
     let kappa = 2.0 + (kappa - 2.0) * room * room;
-    (kappa / room).max(FEATURE_SHARE * feature_cond) * scale
+    kappa / room * scale
 }
 
 /// The relative window of [`scale_steps`] for a component of `edges` coarse edges.
@@ -256,7 +254,7 @@ pub const U_CAP: f64 = 0.9 * U_MAX;
 /// A tolerance box may meet at most this many cells; a larger one is undecidable.
 pub const MAX_BOX_CELLS: usize = 8;
 /// At most this many descriptor/frame combinations per edge; more is undecidable.
-pub const MAX_COMBOS: usize = 32;
+pub const MAX_COMBOS: usize = 128;
 
 /// How one box of possible coefficients relates to an edge's valid cells.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -500,55 +498,169 @@ impl KeyedBook {
     }
 
     /// The descriptor keys the features may quantise to, given their error
-    /// bounds: one when every feature is clear of its grid lines, more near
-    /// them. Appends to `out`; false when there would be more than `max`.
+    /// bounds `err`: one when every feature is clear of its grid lines, more
+    /// near them. Appends to `out`; false when there would be more than `max`.
+    ///
+    /// Each feature's grid follows its own error bound: the best conditioned
+    /// feature's scale `min(cond) * scale` reads a step above `level`
+    /// ([`scale_steps`], within `window`), and feature j's grid is `cells`
+    /// cells at that step plus [`sub_steps`] of `cond[j] / min(cond)` (its
+    /// box at the budget is then about `DECIDE_SHARE` of such a cell). So a
+    /// poorly conditioned angle (a sliver) coarsens its own grid, not the
+    /// others', and a move of an even vertex leaves some feature's cell; a
+    /// feature [`SUB_STEPS`] or more above the best (a needle's normal) is
+    /// left out, and so is one whose step would exceed [`MAX_FEATURE_STEP`].
+    // One enumeration over the features' own inputs.
+    #[allow(clippy::too_many_arguments)]
     pub fn desc_keys(
         &self,
         features: &[f64],
         err: &[f64],
-        step: f64,
+        cond: &[f64],
+        scale: f64,
+        level: u32,
+        cells: f64,
+        window: f64,
         max: usize,
         out: &mut Vec<u64>,
     ) -> bool {
         let n = features.len();
-        let mut lo = [0i64; 8];
-        let mut hi = [0i64; 8];
-        let mut combos = 1usize;
-        for j in 0..n {
-            let off = self.feature_offset(j);
-            let q = |x: f64| (x / step + off).floor() as i64;
-            if !err[j].is_finite() {
-                return false;
-            }
-            lo[j] = q(features[j] - err[j]);
-            hi[j] = q(features[j] + err[j]);
-            combos = combos.saturating_mul((hi[j] - lo[j] + 1) as usize);
-            if combos > max {
-                return false;
-            }
+        let best = cond
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        if !best.is_finite() {
+            return false;
         }
-        let mut cur = [0i64; 8];
-        cur[..n].copy_from_slice(&lo[..n]);
-        // Tag the feature count so boundary and inner edges never share keys.
-        loop {
-            let mut words = [0i64; 9];
-            words[0] = n as i64;
-            words[1..=n].copy_from_slice(&cur[..n]);
-            out.push(self.desc_key(&words[..=n]));
-            let mut j = 0;
-            loop {
-                if j == n {
-                    return true;
+        // The exact reading (window 0, the seal's) reads no sub-step window either.
+        let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+        let sub_window = |c: f64| {
+            if window > 0.0 {
+                sub_window(error, c)
+            } else {
+                0.0
+            }
+        };
+        let mut total = 0usize;
+        let base_window = if window > 0.0 {
+            window.max(sub_window(best))
+        } else {
+            0.0
+        };
+        for base in scale_steps(best * scale, base_window) {
+            // Per feature, the (step, grid index) words it may read.
+            let mut words = [[0i64; 8]; 8];
+            let mut count = [0usize; 8];
+            let mut combos = 1usize;
+            for j in 0..n {
+                let off = self.feature_offset(j);
+                for sub in sub_steps(cond[j] / best, sub_window(cond[j])) {
+                    if count[j] == 8 {
+                        return false;
+                    }
+                    let step = cells * cell_size(level + base + sub);
+                    if sub >= SUB_STEPS || step > MAX_FEATURE_STEP {
+                        words[j][count[j]] = i64::MIN;
+                        count[j] += 1;
+                        continue;
+                    }
+                    if !err[j].is_finite() {
+                        return false;
+                    }
+                    // Beyond its limit a feature is left out (a box reaching
+                    // past it reads both); the grid covers only what is inside.
+                    let limit = FEATURE_LIMIT[j];
+                    let (lo, hi) = (features[j] - err[j], features[j] + err[j]);
+                    if lo < -limit || hi > limit {
+                        if count[j] == 8 {
+                            return false;
+                        }
+                        words[j][count[j]] = i64::MIN;
+                        count[j] += 1;
+                    }
+                    let (lo, hi) = (lo.max(-limit), hi.min(limit));
+                    if lo > hi {
+                        continue;
+                    }
+                    let q = |x: f64| (x / step + off).floor() as i64;
+                    for i in q(lo)..=q(hi) {
+                        if count[j] == 8 {
+                            return false;
+                        }
+                        // The step is part of the word: two readings never share keys.
+                        words[j][count[j]] = i.wrapping_mul(64).wrapping_add(sub as i64);
+                        count[j] += 1;
+                    }
                 }
-                if cur[j] < hi[j] {
-                    cur[j] += 1;
+                combos = combos.saturating_mul(count[j]);
+                if total.saturating_add(combos) > max {
+                    return false;
+                }
+            }
+            total += combos;
+            let mut cur = [0usize; 8];
+            // Tag the feature count (boundary and inner edges never share
+            // keys) and the base step.
+            loop {
+                let mut w = [0i64; 9];
+                w[0] = n as i64 | (base as i64) << 8;
+                for j in 0..n {
+                    w[1 + j] = words[j][cur[j]];
+                }
+                out.push(self.desc_key(&w[..=n]));
+                let mut j = 0;
+                loop {
+                    if j == n {
+                        break;
+                    }
+                    if cur[j] + 1 < count[j] {
+                        cur[j] += 1;
+                        break;
+                    }
+                    cur[j] = 0;
+                    j += 1;
+                }
+                if j == n {
                     break;
                 }
-                cur[j] = lo[j];
-                j += 1;
             }
         }
+        true
     }
+}
+
+/// A feature this many half octaves (or more) worse conditioned than its
+/// edge's best is left out of the descriptor (a needle's normal).
+pub const SUB_STEPS: u32 = 16;
+/// A feature whose grid step would exceed this (radians) is left out too: it
+/// tells little about the shape, and its error bound at the budget may be
+/// unbounded (a triangle that degenerates within the storage error).
+pub const MAX_FEATURE_STEP: f64 = 0.5;
+
+/// Half octaves of a feature's grid above its edge's best feature's, from
+/// their conditioning ratio `ratio` >= 1, every reading within a relative
+/// `window`. The ratio is a function of the four even vertices alone (no
+/// component statistic), so only rounding moves it ([`sub_window`]).
+pub fn sub_steps(ratio: f64, window: f64) -> std::ops::RangeInclusive<u32> {
+    let j = |x: f64| {
+        let s = (2.0 * x.log2()).floor();
+        if s.is_nan() {
+            SUB_STEPS
+        } else {
+            s.clamp(0.0, SUB_STEPS as f64) as u32
+        }
+    };
+    j(ratio * (1.0 - window))..=j(ratio * (1.0 + window))
+}
+
+/// The relative window of a conditioning reading: rounding moves a
+/// feature's conditioning `cond` (its error bound over the relative vertex
+/// error) by about its own relative error, `cond * error`, where `error` is the
+/// relative vertex error a level stands for (see [`edge_scale`]); four times
+/// that, for the ratio of two of them and a margin.
+pub fn sub_window(error: f64, cond: f64) -> f64 {
+    (4.0 * cond * error).clamp(1e-4, 0.5)
 }
 
 /// A 64-bit hash as a fraction in [0, 1).

@@ -24,11 +24,13 @@
 //!
 //! # The descriptor
 //! The angles of T* at its two ends, those of the other triangle, and the
-//! ratio |e| / (|e| + |o* - o'|) of the edge to the distance of its two
-//! opposite vertices (the fold of the edge, better conditioned than a dihedral
-//! angle on slivers and short edges): similarity- and mirror-invariant, from
-//! even vertices only (sealing never changes them). The code book hashes their
-//! keyed quantisation, so edges of different shape get unrelated code books.
+//! signed dihedral angle between the two canonical normals: five numbers for
+//! the five degrees of freedom of the shape of two triangles on an edge, so
+//! every move of one of the four vertices changes some feature to first order
+//! (a move out of a flat patch changes the angles only to second order, the
+//! dihedral angle to first). Similarity-invariant, from even vertices only
+//! (sealing never changes them). The code book hashes their keyed quantisation, so edges of
+//! different shape get unrelated code books.
 
 use crate::subdivision::{CoarseEdge, Decomposition};
 use crate::topology::NONE;
@@ -40,6 +42,18 @@ const KAPPA_PROBE: f64 = 1e-6;
 
 /// Descriptor features: 5 inside, 2 on a boundary.
 pub const FEATURES: usize = 5;
+
+/// A descriptor feature beyond +-this is left out of the descriptor (see
+/// [`crate::codebook::KeyedBook::desc_keys`]): the signed dihedral angle wraps
+/// at +-pi (two triangles folded onto each other), where a reading could land
+/// on either side; the angles never come near it.
+pub const FEATURE_LIMIT: [f64; FEATURES] = [
+    f64::INFINITY,
+    f64::INFINITY,
+    f64::INFINITY,
+    f64::INFINITY,
+    std::f64::consts::PI - 0.5,
+];
 
 /// One candidate frame of an edge and the coefficient in it.
 #[derive(Clone, Copy, Debug)]
@@ -65,9 +79,10 @@ pub struct EdgeFrame {
     /// The terms of `kappa` at another coefficient (see [`EdgeFrame::kappa_at`]).
     pub kappa_axis: [f64; 3],
     pub kappa_length: f64,
-    /// The largest error bound of the descriptor features when every vertex
-    /// is off by a small relative error, over that error (see [`crate::codebook::edge_scale`]).
-    pub feature_cond: f64,
+    /// Each descriptor feature's error bound when every vertex is off by a
+    /// small relative error, over that error: its own conditioning, which
+    /// sizes its own grid (see [`crate::codebook::KeyedBook::desc_keys`]).
+    pub feature_cond: [f64; FEATURES],
     /// Descriptor features (angles in radians, a length ratio) and their error bounds.
     pub features: [f64; FEATURES],
     pub feature_err: [f64; FEATURES],
@@ -372,50 +387,28 @@ pub fn edge_frames(
         let mut count = 2;
         // The features' conditioning: their error bounds when every vertex
         // is off by the probe, over the probe (similarity-invariant).
-        let mut cond = angle_at(
-            main_u.s0.0,
-            main_u.s1.0,
-            main_u.o.0,
-            main_u.s0.1,
-            main_u.s1.1,
-            main_u.o.1,
-        )
-        .1
-        .max(
-            angle_at(
-                main_u.s1.0,
-                main_u.s0.0,
-                main_u.o.0,
-                main_u.s1.1,
-                main_u.s0.1,
-                main_u.o.1,
-            )
-            .1,
-        );
+        let mut feature_cond = [0.0; FEATURES];
+        let (s0, s1, o) = (main_u.s0, main_u.s1, main_u.o);
+        feature_cond[0] = angle_at(s0.0, s1.0, o.0, s0.1, s1.1, o.1).1 / KAPPA_PROBE;
+        feature_cond[1] = angle_at(s1.0, s0.0, o.0, s1.1, s0.1, o.1).1 / KAPPA_PROBE;
         if let Some((_, tu)) = other {
-            for (p, q, r) in [(tu.s1, tu.s0, tu.o), (tu.s0, tu.s1, tu.o)] {
-                cond = cond.max(angle_at(p.0, q.0, r.0, p.1, q.1, r.1).1);
-            }
-            let span = (main_u.o.0 - tu.o.0).length();
-            let (d_span, d_e) = (main_u.o.1 + tu.o.1, main_u.s0.1 + main_u.s1.1);
-            cond = cond.max((d_e + d_span) / (elen + span - d_e - d_span).max(f64::MIN_POSITIVE));
+            let (s0, s1, o) = (tu.s0, tu.s1, tu.o);
+            feature_cond[2] = angle_at(s1.0, s0.0, o.0, s1.1, s0.1, o.1).1 / KAPPA_PROBE;
+            feature_cond[3] = angle_at(s0.0, s1.0, o.0, s0.1, s1.1, o.1).1 / KAPPA_PROBE;
+            feature_cond[4] = (main_u.n_err + tu.n_err) / KAPPA_PROBE;
         }
-        let feature_cond = cond / KAPPA_PROBE;
         if let Some((t, _)) = other {
             // The other triangle traverses the edge the other way: its s1 is main's s0.
             let (f2, e2) = angle_at(t.s1.0, t.s0.0, t.o.0, t.s1.1, t.s0.1, t.o.1);
             let (f3, e3) = angle_at(t.s0.0, t.s1.0, t.o.0, t.s0.1, t.s1.1, t.o.1);
-            // |e| / (|e| + |o* - o'|): the fold of the edge, bounded and well
-            // conditioned for short edges too.
-            let span = (main.o.0 - t.o.0).length();
-            let d_span = main.o.1 + t.o.1;
-            let d_e = main.s0.1 + main.s1.1;
             features[2] = f2;
             features[3] = f3;
-            features[4] = elen / (elen + span);
             feature_err[2] = e2;
             feature_err[3] = e3;
-            feature_err[4] = (d_e + d_span) / (elen + span - d_e - d_span).max(f64::MIN_POSITIVE);
+            // Signed dihedral: the turn from main's normal to the other's about e.
+            let turn = main.n.cross(t.n).dot(e).atan2(main.n.dot(t.n));
+            features[4] = turn;
+            feature_err[4] = main.n_err + t.n_err;
             count = 5;
         }
         out.push(EdgeFrame {

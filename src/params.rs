@@ -113,10 +113,13 @@ pub struct Params {
     /// copies stay decidable (authentic when unchanged) for every similarity
     /// that keeps every vertex within |p_sealed| + T diagonals of the origin.
     pub translation_budget: f64,
-    /// Keyed scheme: quantisation step of an edge's descriptor (its coarse
-    /// triangles' angles, radians, and fold ratio) in cells of that edge: as
-    /// fine as the tolerance allows, so that moving an even vertex (and fixing
-    /// up the odd ones) changes the code books around it.
+    /// Keyed scheme: quantisation step of each descriptor feature (the angles
+    /// of an edge's coarse triangles and their dihedral angle, radians), in
+    /// cells of that feature's own scale (its error bound at the translation
+    /// budget is about a third of such a cell; see
+    /// [`crate::codebook::KeyedBook::desc_keys`]): as fine as the tolerance
+    /// allows, so that moving an even vertex (and fixing up the odd ones)
+    /// changes the code books around it.
     pub descriptor_cells: f64,
     /// D_theta in degrees: distance between two code words of one symbol (0, 90].
     pub step_theta_deg: f64,
@@ -177,7 +180,7 @@ impl Params {
         Params {
             scheme: Scheme::Keyed,
             translation_budget: 2.0,
-            descriptor_cells: 6.0,
+            descriptor_cells: 2.0,
             symbols: 32,
             step_theta_deg: 15.0,
             step_r: 0.006,
@@ -256,7 +259,7 @@ impl Params {
             63.0,
             false,
         )?;
-        in_range("descriptor_cells", self.descriptor_cells, 1.0, 1e6, false)?;
+        in_range("descriptor_cells", self.descriptor_cells, 0.25, 1e6, false)?;
         if let Precision::Digits(n) = self.target_precision {
             if !(6..=17).contains(&n) {
                 return bad(

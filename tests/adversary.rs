@@ -64,6 +64,8 @@ fn frames(mesh: &Mesh) -> (Decomposition, Vec<EdgeFrame>) {
             let mut w = Vec::new();
             edge_frames(pos, e, s, &delta, &mut w);
             let mut f = v[0];
+            // The features' error bounds at this placement, as the verifier reads them.
+            f.feature_err = w[0].feature_err;
             // Marked through `flat` = false and a second frame: see `symmetric`.
             if w.len() > 1 {
                 f.feature_count += 100;
@@ -331,6 +333,7 @@ fn symmetric_moves_shifts_and_random_moves_escape_at_most_2_over_m2() {
 fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
     let meshes = sealed_meshes();
     let (mut n_in, mut esc_in, mut n_x, mut esc_x) = (0, 0, 0, 0);
+    let (mut n_twin, mut esc_twin) = (0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
         if verify(mesh, &keys(), &Params::default())
             .unwrap()
@@ -360,18 +363,50 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
             .enumerate()
             .map(|(i, e)| (e.odd, i))
             .collect();
+        // A donor whose descriptor the verifier cannot tell from the edge's
+        // (within its error bounds: congruent edges, as on a regular remesh of
+        // a flat face) shares its code book by construction: counted apart.
+        let congruent = |i: usize, d: usize| {
+            let (f, g) = (&fr[i], &fr[d]);
+            let n = f.feature_count % 100;
+            n == g.feature_count % 100
+                && (0..n).all(|j| {
+                    (f.features[j] - g.features[j]).abs() <= f.feature_err[j] + g.feature_err[j]
+                })
+        };
+        let twins = std::cell::RefCell::new(Vec::new());
         let (a, e) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
             let i = index[&edge.odd];
             let d = donor[i];
-            (d != usize::MAX).then(|| {
+            if d == usize::MAX {
+                return None;
+            }
+            if congruent(i, d) {
+                twins.borrow_mut().push(edge.odd);
+                return None;
+            }
+            let u = fr[d].coords(DVec3::from_array(
+                mesh.positions()[dec.edges[d].odd as usize],
+            ));
+            Some(f.position(u))
+        });
+        let twins = twins.into_inner();
+        // The congruent ones, attacked on their own.
+        let (ta, te) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
+            let i = index[&edge.odd];
+            let d = donor[i];
+            (d != usize::MAX && twins.contains(&edge.odd)).then(|| {
                 let u = fr[d].coords(DVec3::from_array(
                     mesh.positions()[dec.edges[d].odd as usize],
                 ));
                 f.position(u)
             })
         });
+        n_twin += ta;
+        esc_twin += te;
         n_in += a;
         esc_in += e;
+        let (a_in, e_in) = (a, e);
         // A second seal (another identity) of the same original geometry.
         let mut other = mesh.clone();
         let opts = SealOptions {
@@ -384,7 +419,9 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         });
         n_x += a;
         esc_x += e;
-        println!("{name}: nearest-descriptor donors {a} edges");
+        println!(
+            "{name}: copy from the nearest-descriptor edge {e_in} of {a_in}, from another seal {e} of {a}"
+        );
     }
     let (r_in, r_x) = (esc_in as f64 / n_in as f64, esc_x as f64 / n_x as f64);
     let (fa, fe) = take_flat();
@@ -396,6 +433,9 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
     println!(
         "copy from another seal (same key): {esc_x} of {n_x} ({:.2} / M^2)",
         r_x * M2
+    );
+    println!(
+        "copy from a congruent edge (descriptors equal within the verifier's error): {esc_twin} of {n_twin}"
     );
     assert!(n_in >= 5000 && n_x >= 5000);
     // Between seals (identities): asserted. From the nearest-descriptor edge of

@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 mod common;
 use common::*;
-use meshseal::{decompose, seal, shapes, verify, KeySet, Mesh, Params, Precision};
+use meshseal::{decompose, seal, shapes, verify, EdgeState, KeySet, Mesh, Params, Precision};
 
 fn key() -> KeySet {
     KeySet::from_secret(*b"precision test key -- 32 bytes!!")
@@ -20,6 +20,9 @@ fn meshes() -> Vec<(String, Mesh)> {
         ),
     ];
     v.extend(shared_meshes());
+    if let Ok(only) = std::env::var("MESHSEAL_ONLY") {
+        v.retain(|(n, _)| n.contains(&only));
+    }
     v
 }
 
@@ -56,8 +59,13 @@ fn zero_false_alarms_under_random_similarities_stored_in_f32() {
             let r = verify(&moved, &key(), &p).unwrap();
             assert!(
                 r.authentic,
-                "{name}, transform {t}: {} vertices flagged",
-                r.invalid_vertex_count()
+                "{name}, transform {t}: {} vertices flagged, {} edges undecidable ({:?})",
+                r.invalid_vertex_count(),
+                r.edge_state
+                    .iter()
+                    .filter(|&&s| s == EdgeState::Undecidable)
+                    .count(),
+                r.reason
             );
             needing += r.edges_needing_tolerance;
         }

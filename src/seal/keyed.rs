@@ -134,17 +134,7 @@ pub(super) fn seal(
     // `u` (exact: one value). They follow u, so the seal checks them again
     // where it places the coefficient.
     let steps_at = |r: &EdgeRead, k: u32, u: [f64; 3]| {
-        *scale_steps(
-            edge_scale(
-                r.frame.kappa_at(u),
-                r.growth,
-                r.frame.feature_cond,
-                r.scale,
-                k,
-            ),
-            0.0,
-        )
-        .start()
+        *scale_steps(edge_scale(r.frame.kappa_at(u), r.growth, r.scale, k), 0.0).start()
     };
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
@@ -220,7 +210,8 @@ pub(super) fn seal(
     let first_level = level;
     tracker.phase(0.13, 1.0)?;
     let mut seal_at = |level: u32| -> Result<Option<Placed>> {
-        // Descriptor keys on a grid of `descriptor_cells` cells of each edge.
+        // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
+        // descriptor scale (which the coefficient does not change).
         let mut edges = edges.clone();
         for r in edges.iter_mut() {
             r.steps = steps_at(r, level, r.frame.u);
@@ -228,8 +219,17 @@ pub(super) fn seal(
             let mut keys = Vec::with_capacity(1);
             let n = f.feature_count;
             let zero = [0.0; crate::frame::FEATURES];
-            let step = params.descriptor_cells * cell_size(level + r.steps);
-            book.desc_keys(&f.features[..n], &zero[..n], step, 1, &mut keys);
+            book.desc_keys(
+                &f.features[..n],
+                &zero[..n],
+                &f.feature_cond[..n],
+                r.scale,
+                level,
+                params.descriptor_cells,
+                0.0,
+                1,
+                &mut keys,
+            );
             r.desc = keys[0];
         }
 
@@ -275,8 +275,6 @@ pub(super) fn seal(
         // scale sits just at a step), the neighbouring steps' code books are tried.
         let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
             let (e, r) = (&dec.edges[*i], &edges[*i]);
-            let zero = [0.0; crate::frame::FEATURES];
-            let n = r.frame.feature_count;
             let tries = [
                 Some(r.steps),
                 Some(r.steps + 1),
@@ -284,14 +282,7 @@ pub(super) fn seal(
                 r.steps.checked_sub(1),
             ];
             for j in tries.into_iter().flatten() {
-                let desc = if j == r.steps {
-                    r.desc
-                } else {
-                    let mut k = Vec::with_capacity(1);
-                    let step = params.descriptor_cells * cell_size(level + j);
-                    book.desc_keys(&r.frame.features[..n], &zero[..n], step, 1, &mut k);
-                    k[0]
-                };
+                let desc = r.desc;
                 let eb = book.edge_book(desc, level + j, r.frame.flat);
                 // The box fits, and the verifier reads the same scale step there.
                 let fits = |u: [f64; 3]| {

@@ -12,7 +12,7 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
+    edge_scale, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
 };
 use crate::error::Result;
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
@@ -155,6 +155,7 @@ fn candidates_in(
     let mut list = Vec::with_capacity(n / stride.max(1) + 1);
     let mut overflow = vec![false; n];
     let mut keys = Vec::with_capacity(4);
+    let mut descs: Vec<(u64, bool)> = Vec::with_capacity(4);
     start.push(0u32);
     for (o, i) in range.enumerate() {
         if stride <= 1 || i % stride == 0 {
@@ -162,32 +163,49 @@ fn candidates_in(
             for (f, scale, window) in
                 &frames.list[frames.start[i] as usize..frames.start[i + 1] as usize]
             {
-                let q = edge_scale(f.kappa, f.kappa_growth(), f.feature_cond, *scale, level);
+                let q = edge_scale(f.kappa, f.kappa_growth(), *scale, level);
                 let j0 = *scale_steps(q, 0.0).start();
+                let nf = f.feature_count;
+                // The descriptor keys do not depend on the coefficient's step.
+                descs.clear();
+                keys.clear();
+                if !book.desc_keys(
+                    &f.features[..nf],
+                    &f.feature_err[..nf],
+                    &f.feature_cond[..nf],
+                    *scale,
+                    level,
+                    params.descriptor_cells,
+                    *window,
+                    MAX_COMBOS,
+                    &mut keys,
+                ) {
+                    overflow[o] = true;
+                    continue;
+                }
+                // The exact reading's key, when this is the exact frame.
+                let exact = f
+                    .primary
+                    .then(|| {
+                        let mut k0 = Vec::with_capacity(1);
+                        let zero = [0.0; crate::frame::FEATURES];
+                        book.desc_keys(
+                            &f.features[..nf],
+                            &zero[..nf],
+                            &f.feature_cond[..nf],
+                            *scale,
+                            level,
+                            params.descriptor_cells,
+                            0.0,
+                            1,
+                            &mut k0,
+                        );
+                        k0.first().copied()
+                    })
+                    .flatten();
+                descs.extend(keys.iter().map(|&k| (k, exact == Some(k))));
                 for j in scale_steps(q, *window) {
-                    keys.clear();
-                    let nf = f.feature_count;
-                    let step = params.descriptor_cells * cell_size(level + j);
-                    if !book.desc_keys(
-                        &f.features[..nf],
-                        &f.feature_err[..nf],
-                        step,
-                        MAX_COMBOS,
-                        &mut keys,
-                    ) {
-                        overflow[o] = true;
-                        continue;
-                    }
-                    // The exact reading's key, when this is the exact frame and step.
-                    let exact = (f.primary && j == j0)
-                        .then(|| {
-                            let mut k0 = Vec::with_capacity(1);
-                            let zero = [0.0; crate::frame::FEATURES];
-                            book.desc_keys(&f.features[..nf], &zero[..nf], step, 1, &mut k0);
-                            k0.first().copied()
-                        })
-                        .flatten();
-                    for &k in &keys {
+                    for &(k, exact) in &descs {
                         list.push(Candidate {
                             u: f.u,
                             err: f.err,
@@ -195,7 +213,7 @@ fn candidates_in(
                             slot: book.slot_hash(k),
                             kappa_steps: j,
                             flat: f.flat,
-                            central: exact == Some(k),
+                            central: exact && j == j0,
                         });
                     }
                 }
