@@ -2,9 +2,11 @@
 //! benchmark (`bunny_remesh_70k.off` refined twice by 1-to-4 subdivision, here
 //! with plain midpoints), encoded in memory as the CLI writes it (float32),
 //! then parsed from memory by each reader: median thread CPU time of N runs
-//! and MB/s of file bytes. Also the building of the library's `Mesh` from the
-//! parsed buffers (`mesh_from_raw`: no copy, the cheap checks) and a whole
-//! `read_mesh` of a binary PLY file in the page cache.
+//! and MB/s of file bytes; the binary PLY also in big-endian byte order. Also
+//! the building of the library's `Mesh` from the parsed buffers
+//! (`mesh_from_raw`: no copy, the cheap checks) and a whole `read_mesh` of a
+//! binary PLY file in the page cache (streamed through the reader's 1 MiB
+//! buffer, as the tool reads it).
 //!
 //! ```sh
 //! cargo run --release -p meshseal-cli --example read_bench -- [--levels L] [--runs N] [--binary-only]
@@ -38,6 +40,28 @@ fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, f64) {
         .collect();
     v.sort_by(f64::total_cmp);
     (v[v.len() / 2], v[0])
+}
+
+/// A little-endian PLY as the tool writes it (float x y z, list uchar int)
+/// rewritten in big-endian byte order.
+fn big_endian(le: &[u8], vertices: usize, faces: usize) -> Vec<u8> {
+    let end = b"end_header\n";
+    let body = le.windows(end.len()).position(|w| w == end).unwrap() + end.len();
+    let header =
+        String::from_utf8_lossy(&le[..body]).replace("binary_little_endian", "binary_big_endian");
+    let mut out = header.into_bytes();
+    let (v, f) = le[body..].split_at(vertices * 12);
+    assert_eq!(f.len(), faces * 13);
+    out.extend(v.chunks_exact(4).flat_map(|w| [w[3], w[2], w[1], w[0]]));
+    for r in f.chunks_exact(13) {
+        out.push(r[0]);
+        out.extend(
+            r[1..]
+                .chunks_exact(4)
+                .flat_map(|w| [w[3], w[2], w[1], w[0]]),
+        );
+    }
+    out
 }
 
 fn main() {
@@ -113,6 +137,19 @@ fn main() {
             ply_bytes = bytes;
         }
     }
+    // The same file in big-endian byte order (the same fast reader).
+    let be = big_endian(&ply_bytes, pos.len(), tris.len());
+    assert_eq!(
+        io::parse_mesh(&be, Format::Ply, "x").unwrap().positions,
+        pos
+    );
+    let (med, min) = time(runs, || io::parse_mesh(&be, Format::Ply, "x").unwrap());
+    let mb = be.len() as f64 / 1e6;
+    println!(
+        "| PLY binary_big_endian | {mb:.1} | {med:.1} ({min:.1}) | {:.0} ({:.0}) |",
+        mb / med * 1e3,
+        mb / min * 1e3
+    );
     let raw = io::parse_mesh(&ply_bytes, Format::Ply, "x").unwrap();
     let (med, min) = time(runs, || mesh_from_raw(raw.clone(), "x").unwrap());
     let (cmed, cmin) = time(runs, || raw.clone());
@@ -126,7 +163,7 @@ fn main() {
     let (med, min) = time(runs, || io::read_mesh(&file).unwrap());
     let _ = std::fs::remove_file(&file);
     println!(
-        "read_mesh of the binary PLY file (page cache, one read + parse): {med:.1} ({min:.1}) ms, {:.0} MB/s",
+        "read_mesh of the binary PLY file (page cache, streamed through a 1 MiB buffer): {med:.1} ({min:.1}) ms, {:.0} MB/s",
         ply_bytes.len() as f64 / 1e3 / med
     );
 }

@@ -98,24 +98,46 @@ pub(crate) fn big_vec<T>(n: usize) -> Vec<T> {
     v
 }
 
-/// The whole file in one read, into a buffer of its size.
-fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    use std::io::Read as _;
-    let mut file = std::fs::File::open(path)?;
-    let len = file.metadata().map(|m| m.len() as usize).unwrap_or(0);
-    // One byte more than the size, so that reaching the end needs no regrowth.
-    let mut data = big_vec(len.saturating_add(1));
-    file.read_to_end(&mut data)?;
-    Ok(data)
-}
-
 /// Read a mesh; errors are one line naming the file and the position.
+///
+/// The first megabyte is read first: a smaller file is then parsed from it;
+/// a binary PLY of a usual layout is parsed while the rest is read through
+/// one buffer of that size (no copy of the whole file, whose fresh memory
+/// cost about as much as the parsing: 46 -> 25 ms for 43 MB); anything else
+/// is read whole and parsed from memory, which is also how every error is
+/// reported.
 pub fn read_mesh(path: &Path) -> Result<RawMesh, String> {
+    use std::io::{Read as _, Seek as _};
     let name = path.display().to_string();
-    let data = read_file(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    let cannot = |e: std::io::Error| format!("{name}: cannot read: {e}");
+    let mut file = std::fs::File::open(path).map_err(cannot)?;
+    let meta = file.metadata().map_err(cannot)?;
+    let mut head = Vec::with_capacity(ply::fast::BUFFER);
+    (&mut file)
+        .take(ply::fast::BUFFER as u64)
+        .read_to_end(&mut head)
+        .map_err(cannot)?;
     let format = Format::from_path(path)
-        .or_else(|| Format::sniff(&data))
+        .or_else(|| Format::sniff(&head))
         .ok_or_else(|| format!("{name}: unknown mesh format (use a .off, .obj or .ply file)"))?;
+    if head.len() < ply::fast::BUFFER {
+        return parse_mesh(&head, format, &name);
+    }
+    let streamed = format == Format::Ply && meta.is_file();
+    if streamed {
+        if let Some(mesh) = ply::read_binary(&mut file, &head, meta.len()) {
+            return Ok(mesh);
+        }
+        // The reader has moved on: read everything again.
+        file.rewind().map_err(cannot)?;
+    }
+    // One byte more than the size, so that reaching the end needs no regrowth.
+    let mut data = big_vec((meta.len() as usize).saturating_add(1));
+    if !streamed {
+        data.extend_from_slice(&head);
+    }
+    drop(head);
+    file.read_to_end(&mut data).map_err(cannot)?;
     parse_mesh(&data, format, &name)
 }
 

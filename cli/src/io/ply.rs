@@ -67,7 +67,7 @@ enum Encoding {
     Be,
 }
 
-struct Header {
+pub(super) struct Header {
     encoding: Encoding,
     elements: Vec<Element>,
     /// Offset of the first body byte.
@@ -296,12 +296,33 @@ fn stored_of(vertex: &Element) -> Stored {
 
 pub fn parse(data: &[u8], name: &str) -> Result<RawMesh, String> {
     let header = parse_header(data, name)?;
-    if header.encoding == Encoding::Le {
-        if let Some(mesh) = fast::parse_le(data, &header) {
-            return Ok(mesh);
-        }
+    let body = &data[header.body..];
+    if let Some(mesh) = fast::parse(&mut fast::Slice(body), &header, body.len() as u64) {
+        return Ok(mesh);
     }
     parse_general(data, name, &header)
+}
+
+/// A binary file of a usual layout (see [`fast`]) read through one small
+/// buffer, without a copy of the whole file: `head` holds the first bytes of
+/// the file, `file` is positioned just after them, and `len` is the file's
+/// length. `None` when the header is not wholly in `head`, for ascii and
+/// other layouts, and for any error: the caller then reads the whole file
+/// and hands it to [`parse`], which names the problem.
+pub fn read_binary(file: impl std::io::Read, head: &[u8], len: u64) -> Option<RawMesh> {
+    let header = parse_header(head, "").ok()?;
+    // The line 'end_header' must have ended inside `head` (else the whole
+    // file might say something else there).
+    if header.encoding == Encoding::Ascii || head.get(header.body.checked_sub(1)?) != Some(&b'\n') {
+        return None;
+    }
+    let first = &head[header.body..];
+    let available = len.checked_sub(header.body as u64)?;
+    fast::parse(
+        &mut fast::Reader::new(file, first, fast::BUFFER),
+        &header,
+        available,
+    )
 }
 
 /// The value-by-value reader: every encoding and layout, and every error
@@ -450,30 +471,233 @@ fn parse_general(data: &[u8], name: &str, header: &Header) -> Result<RawMesh, St
     })
 }
 
-/// Binary little-endian files of the usual layout, straight into the output
-/// buffers: the vertex element of fixed-size scalars (x, y, z float or
+/// Binary files (either byte order) of the usual layout, straight into the
+/// output buffers: the vertex element of fixed-size scalars (x, y, z float or
 /// double, optional uchar red, green, blue, anything else skipped), the face
 /// element with one list of 3 int or uint indices (any integer count type),
-/// other elements of fixed-size scalars. Sizes are checked against the file
-/// before anything is reserved, so the declared counts are trusted only up to
-/// what the file holds. `None` for any other layout and for any error (a
+/// other elements of fixed-size scalars. The body comes from a [`fast::Source`]:
+/// the bytes in memory, or a file read through one small buffer (no copy of
+/// the whole file). Sizes are checked against the length of the data before
+/// anything is reserved, so the declared counts are trusted only up to what
+/// the file holds. `None` for any other layout and for any error (a
 /// non-finite coordinate, a face that is not a triangle, a negative index, a
 /// short file): the general reader then reads the file again and names the
 /// problem exactly as before.
-mod fast {
-    use super::{stored_of, Header, Prop, RawMesh, Ty};
+pub(super) mod fast {
+    use super::{stored_of, Encoding, Header, Prop, RawMesh, Ty};
+    use std::io::Read;
 
-    #[inline(always)]
-    fn u32_at(b: &[u8], at: usize) -> u32 {
-        u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+    /// Bytes of the body in order, handed out in blocks of whole records.
+    pub trait Source {
+        /// Passes `count` records of `size` bytes to `f`, in blocks that each
+        /// hold a whole number of records; false when the data ends first
+        /// (or cannot be read).
+        fn records(&mut self, count: usize, size: usize, f: impl FnMut(&[u8])) -> bool;
+    }
+
+    /// A body in memory: one block per element.
+    pub struct Slice<'a>(pub &'a [u8]);
+
+    impl Source for Slice<'_> {
+        fn records(&mut self, count: usize, size: usize, mut f: impl FnMut(&[u8])) -> bool {
+            match count.checked_mul(size) {
+                Some(n) if n <= self.0.len() => {
+                    let (block, rest) = self.0.split_at(n);
+                    f(block);
+                    self.0 = rest;
+                    true
+                }
+                _ => false,
+            }
+        }
+    }
+
+    /// Size of a [`Reader`]'s buffer: large enough that a read costs little
+    /// against its parsing, small enough to stay in the L2 cache.
+    pub const BUFFER: usize = 1 << 20;
+
+    /// A body read from a file (or any reader) through one buffer.
+    pub struct Reader<R> {
+        inner: R,
+        buf: Vec<u8>,
+        start: usize,
+        end: usize,
+    }
+
+    impl<R: Read> Reader<R> {
+        /// `first`: body bytes already read (after the header); `capacity`:
+        /// the buffer's size ([`BUFFER`]; tests use tiny ones).
+        pub fn new(inner: R, first: &[u8], capacity: usize) -> Reader<R> {
+            let mut buf = vec![0u8; capacity.max(first.len())];
+            buf[..first.len()].copy_from_slice(first);
+            Reader {
+                inner,
+                buf,
+                start: 0,
+                end: first.len(),
+            }
+        }
+    }
+
+    impl<R: Read> Source for Reader<R> {
+        fn records(&mut self, count: usize, size: usize, mut f: impl FnMut(&[u8])) -> bool {
+            let Some(mut left) = count.checked_mul(size) else {
+                return false;
+            };
+            if left == 0 {
+                return true;
+            }
+            if self.buf.len() < size {
+                self.buf.resize(size, 0);
+            }
+            loop {
+                let whole = ((self.end - self.start) / size * size).min(left);
+                if whole > 0 {
+                    f(&self.buf[self.start..self.start + whole]);
+                    self.start += whole;
+                    left -= whole;
+                }
+                if left == 0 {
+                    return true;
+                }
+                // Less than a record is left in the buffer: move it to the
+                // front and fill the rest.
+                self.buf.copy_within(self.start..self.end, 0);
+                self.end -= self.start;
+                self.start = 0;
+                match self.inner.read(&mut self.buf[self.end..]) {
+                    Ok(0) => return false,
+                    Ok(n) => self.end += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(_) => return false,
+                }
+            }
+        }
     }
 
     #[inline(always)]
-    fn coord(b: &[u8], at: usize, ty: Ty) -> f64 {
-        match ty {
-            Ty::F32 => f32::from_bits(u32_at(b, at)) as f64,
-            _ => f64::from_bits(u64::from_le_bytes(b[at..at + 8].try_into().unwrap())),
+    fn u16_of<const BE: bool>(b: [u8; 2]) -> u16 {
+        if BE {
+            u16::from_be_bytes(b)
+        } else {
+            u16::from_le_bytes(b)
         }
+    }
+
+    #[inline(always)]
+    fn u32_at<const BE: bool>(b: &[u8], at: usize) -> u32 {
+        let w = [b[at], b[at + 1], b[at + 2], b[at + 3]];
+        if BE {
+            u32::from_be_bytes(w)
+        } else {
+            u32::from_le_bytes(w)
+        }
+    }
+
+    #[inline(always)]
+    fn u64_at<const BE: bool>(b: &[u8], at: usize) -> u64 {
+        let w: [u8; 8] = b[at..at + 8].try_into().unwrap();
+        if BE {
+            u64::from_be_bytes(w)
+        } else {
+            u64::from_le_bytes(w)
+        }
+    }
+
+    #[inline(always)]
+    fn coord<const BE: bool>(b: &[u8], at: usize, ty: Ty) -> f64 {
+        match ty {
+            Ty::F32 => f32::from_bits(u32_at::<BE>(b, at)) as f64,
+            _ => f64::from_bits(u64_at::<BE>(b, at)),
+        }
+    }
+
+    /// Faces of `S`-byte records: a `C`-byte count then three 4-byte
+    /// indices. False when a count is not 3 or an index exceeds `limit`.
+    fn face_block<const C: usize, const S: usize, const BE: bool>(
+        block: &[u8],
+        limit: u32,
+        out: &mut Vec<[u32; 3]>,
+    ) -> bool {
+        let mut bad = false;
+        out.extend(block.chunks_exact(S).map(|r| {
+            let r: &[u8; S] = r.try_into().unwrap();
+            let n = match C {
+                1 => r[0] as u32,
+                2 => u16_of::<BE>([r[0], r[1]]) as u32,
+                _ => u32_at::<BE>(r, 0),
+            };
+            let t = [
+                u32_at::<BE>(r, C),
+                u32_at::<BE>(r, C + 4),
+                u32_at::<BE>(r, C + 8),
+            ];
+            bad |= (n != 3) | (t[0] > limit) | (t[1] > limit) | (t[2] > limit);
+            t
+        }));
+        !bad
+    }
+
+    type FaceBlock = fn(&[u8], u32, &mut Vec<[u32; 3]>) -> bool;
+
+    fn face_block_for(count_size: usize, be: bool) -> FaceBlock {
+        match (count_size, be) {
+            (1, false) => face_block::<1, 13, false>,
+            (2, false) => face_block::<2, 14, false>,
+            (1, true) => face_block::<1, 13, true>,
+            (2, true) => face_block::<2, 14, true>,
+            (_, false) => face_block::<4, 16, false>,
+            (_, true) => face_block::<4, 16, true>,
+        }
+    }
+
+    /// Positions of `S`-byte records whose first 12 bytes are float x, y, z:
+    /// the usual layout, with fixed offsets. False at a non-finite value.
+    fn xyz_f32_block<const S: usize, const BE: bool>(
+        block: &[u8],
+        out: &mut Vec<[f64; 3]>,
+    ) -> bool {
+        let mut finite = true;
+        out.extend(block.chunks_exact(S).map(|r| {
+            let r: &[u8; S] = r.try_into().unwrap();
+            let q = [
+                f32::from_bits(u32_at::<BE>(r, 0)),
+                f32::from_bits(u32_at::<BE>(r, 4)),
+                f32::from_bits(u32_at::<BE>(r, 8)),
+            ];
+            finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
+            [q[0] as f64, q[1] as f64, q[2] as f64]
+        }));
+        finite
+    }
+
+    /// Positions of any fixed-size layout: (offset, type) of x, y and z.
+    fn xyz_block<const BE: bool>(
+        block: &[u8],
+        size: usize,
+        xyz: [(usize, Ty); 3],
+        out: &mut Vec<[f64; 3]>,
+    ) -> bool {
+        let mut finite = true;
+        out.extend(block.chunks_exact(size).map(|r| {
+            let q = xyz.map(|(o, ty)| coord::<BE>(r, o, ty));
+            finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
+            q
+        }));
+        finite
+    }
+
+    /// What the reader does with an element.
+    enum Role {
+        Skip,
+        Vertex {
+            xyz: [(usize, Ty); 3],
+            rgb: Option<[usize; 3]>,
+        },
+        Face {
+            count_size: usize,
+            limit: u32,
+        },
     }
 
     /// The byte offset of each scalar property and the record size, or None
@@ -493,26 +717,14 @@ mod fast {
         Some((offsets, size))
     }
 
-    /// `count` records of `size` bytes from `pos`, if the file holds them.
-    fn records(data: &[u8], pos: usize, count: u64, size: usize) -> Option<&[u8]> {
-        let bytes = usize::try_from(count).ok()?.checked_mul(size)?;
-        data.get(pos..pos.checked_add(bytes)?)
-    }
-
-    pub(super) fn parse_le(data: &[u8], header: &Header) -> Option<RawMesh> {
-        let mut pos = header.body;
-        let mut positions = None;
-        let mut colors = None;
-        let mut triangles = None;
-        let mut stored = None;
+    /// Record size and role of each element, if the layout is a usual one
+    /// with exactly one vertex and one face element.
+    fn plan(header: &Header) -> Option<Vec<(usize, Role)>> {
+        let mut plan = Vec::with_capacity(header.elements.len());
+        let (mut vertices, mut faces) = (0, 0);
         for el in &header.elements {
-            if el.props.is_empty() {
-                continue;
-            }
             if el.name == b"face" {
-                if triangles.is_some() {
-                    return None;
-                }
+                faces += 1;
                 let [Prop::List { name, count, item }] = &el.props[..] else {
                     return None;
                 };
@@ -522,100 +734,119 @@ mod fast {
                 {
                     return None;
                 }
-                let c = count.size();
-                let size = c + 12;
-                let body = records(data, pos, el.count, size)?;
-                pos += body.len();
-                // Every count must be 3 and every index a u32 below u32::MAX
-                // (for int: non-negative).
+                // Every index a u32 below u32::MAX (for int: non-negative).
                 let limit = if *item == Ty::I32 {
                     i32::MAX as u32
                 } else {
                     u32::MAX - 1
                 };
-                let mut bad = false;
-                let mut tris: Vec<[u32; 3]> = super::super::big_vec(body.len() / size);
-                tris.extend(body.chunks_exact(size).map(|r| {
-                    let n = match c {
-                        1 => r[0] as u32,
-                        2 => u16::from_le_bytes([r[0], r[1]]) as u32,
-                        _ => u32_at(r, 0),
-                    };
-                    let t = [u32_at(r, c), u32_at(r, c + 4), u32_at(r, c + 8)];
-                    bad |= (n != 3) | (t[0] > limit) | (t[1] > limit) | (t[2] > limit);
-                    t
-                }));
-                if bad {
-                    return None;
-                }
-                triangles = Some(tris);
+                let count_size = count.size();
+                plan.push((count_size + 12, Role::Face { count_size, limit }));
                 continue;
             }
             let (offsets, size) = layout(&el.props)?;
-            let body = records(data, pos, el.count, size)?;
-            pos += body.len();
             if el.name != b"vertex" {
+                plan.push((size, Role::Skip));
                 continue;
             }
-            if positions.is_some() {
-                return None;
-            }
+            vertices += 1;
             let scalar = |want: &[u8], u8_only: bool| {
                 el.props.iter().position(|p| {
                     matches!(p, Prop::Scalar { name, ty } if name == want && (!u8_only || *ty == Ty::U8))
                 })
             };
-            let ty_of = |i: usize| match &el.props[i] {
-                Prop::Scalar { ty, .. } => *ty,
-                Prop::List { .. } => unreachable!(),
-            };
             let mut xyz = [(0usize, Ty::F32); 3];
             for (slot, axis) in xyz.iter_mut().zip([&b"x"[..], b"y", b"z"]) {
                 let i = scalar(axis, false)?;
-                let ty = ty_of(i);
+                let Prop::Scalar { ty, .. } = el.props[i] else {
+                    return None;
+                };
                 if !ty.is_float() {
                     return None;
                 }
                 *slot = (offsets[i], ty);
             }
-            let mut finite = true;
-            let mut p: Vec<[f64; 3]> = super::super::big_vec(body.len() / size);
-            if xyz.iter().all(|&(_, ty)| ty == Ty::F32) {
-                let [(ox, _), (oy, _), (oz, _)] = xyz;
-                p.extend(body.chunks_exact(size).map(|r| {
-                    let q = [
-                        f32::from_bits(u32_at(r, ox)),
-                        f32::from_bits(u32_at(r, oy)),
-                        f32::from_bits(u32_at(r, oz)),
-                    ];
-                    finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
-                    [q[0] as f64, q[1] as f64, q[2] as f64]
-                }));
-            } else {
-                p.extend(body.chunks_exact(size).map(|r| {
-                    let q = xyz.map(|(o, ty)| coord(r, o, ty));
-                    finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
-                    q
-                }));
-            }
-            if !finite {
-                return None;
-            }
-            let rgb = [
+            let rgb = match [
                 scalar(b"red", true),
                 scalar(b"green", true),
                 scalar(b"blue", true),
-            ];
-            if let [Some(r), Some(g), Some(b)] = rgb {
-                let (r, g, b) = (offsets[r], offsets[g], offsets[b]);
-                colors = Some(
-                    body.chunks_exact(size)
-                        .map(|x| [x[r], x[g], x[b]])
-                        .collect::<Vec<[u8; 3]>>(),
-                );
+            ] {
+                [Some(r), Some(g), Some(b)] => Some([offsets[r], offsets[g], offsets[b]]),
+                _ => None,
+            };
+            plan.push((size, Role::Vertex { xyz, rgb }));
+        }
+        (vertices == 1 && faces == 1).then_some(plan)
+    }
+
+    /// The mesh of a binary body, `available` bytes long, from `src`.
+    pub fn parse(src: &mut impl Source, header: &Header, available: u64) -> Option<RawMesh> {
+        if header.encoding == Encoding::Ascii {
+            return None;
+        }
+        let be = header.encoding == Encoding::Be;
+        let plan = plan(header)?;
+        // Every element must fit in the data before anything is reserved.
+        let mut total = 0u64;
+        for (el, (size, _)) in header.elements.iter().zip(&plan) {
+            total = total.checked_add(el.count.checked_mul(*size as u64)?)?;
+        }
+        if total > available {
+            return None;
+        }
+        // The elements after the last one read are not looked at.
+        let last = plan
+            .iter()
+            .rposition(|(_, role)| !matches!(role, Role::Skip))?;
+        let mut positions = None;
+        let mut colors = None;
+        let mut triangles = None;
+        let mut stored = None;
+        for (el, (size, role)) in header.elements.iter().zip(&plan).take(last + 1) {
+            let count = usize::try_from(el.count).ok()?;
+            let size = *size;
+            match role {
+                Role::Skip => {
+                    if !src.records(count, size, |_| {}) {
+                        return None;
+                    }
+                }
+                Role::Face { count_size, limit } => {
+                    let block = face_block_for(*count_size, be);
+                    let mut tris: Vec<[u32; 3]> = super::super::big_vec(count);
+                    let mut ok = true;
+                    if !src.records(count, size, |b| ok &= block(b, *limit, &mut tris)) || !ok {
+                        return None;
+                    }
+                    triangles = Some(tris);
+                }
+                Role::Vertex { xyz, rgb } => {
+                    let mut p: Vec<[f64; 3]> = super::super::big_vec(count);
+                    let mut rgb_out: Vec<[u8; 3]> =
+                        Vec::with_capacity(if rgb.is_some() { count } else { 0 });
+                    let usual_f32 = *xyz == [(0, Ty::F32), (4, Ty::F32), (8, Ty::F32)];
+                    let mut ok = true;
+                    let read = src.records(count, size, |b| {
+                        ok &= match (usual_f32, size, be) {
+                            (true, 12, false) => xyz_f32_block::<12, false>(b, &mut p),
+                            (true, 15, false) => xyz_f32_block::<15, false>(b, &mut p),
+                            (true, 12, true) => xyz_f32_block::<12, true>(b, &mut p),
+                            (true, 15, true) => xyz_f32_block::<15, true>(b, &mut p),
+                            (_, _, false) => xyz_block::<false>(b, size, *xyz, &mut p),
+                            (_, _, true) => xyz_block::<true>(b, size, *xyz, &mut p),
+                        };
+                        if let Some([r, g, bl]) = *rgb {
+                            rgb_out.extend(b.chunks_exact(size).map(|x| [x[r], x[g], x[bl]]));
+                        }
+                    });
+                    if !read || !ok {
+                        return None;
+                    }
+                    colors = rgb.map(|_| rgb_out);
+                    stored = Some(stored_of(el));
+                    positions = Some(p);
+                }
             }
-            stored = Some(stored_of(el));
-            positions = Some(p);
         }
         Some(RawMesh {
             positions: positions?,
@@ -731,9 +962,11 @@ mod tests {
         );
     }
 
-    /// A binary little-endian file: `vprops` per vertex (name, type), faces
-    /// with `list COUNT ITEM vertex_indices`, and an extra element of scalars.
+    /// A binary file (big endian when `be`): `vprops` per vertex (name,
+    /// type), faces with `list COUNT ITEM vertex_indices`, and an extra
+    /// element of scalars.
     fn binary(
+        be: bool,
         vprops: &[(&str, Ty)],
         count_ty: Ty,
         item_ty: Ty,
@@ -751,7 +984,8 @@ mod tests {
             Ty::F64 => "double",
         };
         let mut h = format!(
-            "ply\nformat binary_little_endian 1.0\nelement vertex {}\n",
+            "ply\nformat binary_{}_endian 1.0\nelement vertex {}\n",
+            if be { "big" } else { "little" },
             verts.len()
         );
         for (n, t) in vprops {
@@ -764,12 +998,18 @@ mod tests {
             tname(item_ty)
         ));
         let mut b = h.into_bytes();
-        let put = |b: &mut Vec<u8>, t: Ty, v: f64| match t {
-            Ty::I8 | Ty::U8 => b.push(v as i64 as u8),
-            Ty::I16 | Ty::U16 => b.extend_from_slice(&(v as i64 as u16).to_le_bytes()),
-            Ty::I32 | Ty::U32 => b.extend_from_slice(&(v as i64 as u32).to_le_bytes()),
-            Ty::F32 => b.extend_from_slice(&(v as f32).to_le_bytes()),
-            Ty::F64 => b.extend_from_slice(&v.to_le_bytes()),
+        let put = |b: &mut Vec<u8>, t: Ty, v: f64| {
+            let mut x = match t {
+                Ty::I8 | Ty::U8 => vec![v as i64 as u8],
+                Ty::I16 | Ty::U16 => (v as i64 as u16).to_le_bytes().to_vec(),
+                Ty::I32 | Ty::U32 => (v as i64 as u32).to_le_bytes().to_vec(),
+                Ty::F32 => (v as f32).to_le_bytes().to_vec(),
+                Ty::F64 => v.to_le_bytes().to_vec(),
+            };
+            if be {
+                x.reverse();
+            }
+            b.extend_from_slice(&x);
         };
         for (i, p) in verts.iter().enumerate() {
             for (n, t) in vprops {
@@ -788,13 +1028,34 @@ mod tests {
                 put(&mut b, item_ty, i as f64);
             }
         }
-        b.extend_from_slice(&[7, 0, 0, 0, 1, 8, 0, 0, 0, 2]);
+        put(&mut b, Ty::I32, 7.0);
+        put(&mut b, Ty::U8, 1.0);
+        put(&mut b, Ty::I32, 8.0);
+        put(&mut b, Ty::U8, 2.0);
         b
     }
 
+    /// The fast reader of a binary file, from memory and streamed through
+    /// buffers of several sizes (tiny ones split records across reads).
+    /// Every way gives the same answer, which is returned.
+    fn fast_all_ways(b: &[u8]) -> Option<RawMesh> {
+        let header = parse_header(b, "t.ply").unwrap();
+        let body = &b[header.body..];
+        let mem = fast::parse(&mut fast::Slice(body), &header, body.len() as u64);
+        for capacity in [1, 5, 13, 64, fast::BUFFER] {
+            // `first`: part of the body came with the header's read.
+            for split in [0, body.len().min(3), body.len() / 2] {
+                let mut src = fast::Reader::new(&body[split..], &body[..split], capacity);
+                let streamed = fast::parse(&mut src, &header, body.len() as u64);
+                assert_eq!(streamed, mem, "capacity {capacity}, split {split}");
+            }
+        }
+        mem
+    }
+
     /// The fast binary reader takes the usual layouts and reads exactly what
-    /// the general reader reads; anything wrong goes to the general reader,
-    /// whose message is the same as before.
+    /// the general reader reads, in both byte orders; anything wrong goes to
+    /// the general reader, whose message is the same as before.
     #[test]
     fn fast_binary_reader_matches_general_reader() {
         let verts = [
@@ -805,7 +1066,7 @@ mod tests {
         ];
         let faces = [[3, 0, 1, 2], [3, 0, 2, 3], [3, 3, 2, 1]];
         use Ty::*;
-        let layouts: [&[(&str, Ty)]; 5] = [
+        let layouts: [&[(&str, Ty)]; 6] = [
             &[("x", F32), ("y", F32), ("z", F32)],
             &[("x", F64), ("y", F64), ("z", F64)],
             &[
@@ -831,26 +1092,38 @@ mod tests {
                 ("green", U8),
                 ("blue", I16),
             ],
+            &[
+                ("x", F32),
+                ("y", F32),
+                ("z", F32),
+                ("blue", U8),
+                ("green", U8),
+                ("red", U8),
+            ],
         ];
-        for vprops in layouts {
-            for count_ty in [U8, I8, U16, I16, U32, I32] {
-                for item_ty in [I32, U32] {
-                    let b = binary(vprops, count_ty, item_ty, &verts, &faces);
-                    let header = parse_header(&b, "t.ply").unwrap();
-                    let fast = fast::parse_le(&b, &header).expect("a usual layout");
-                    let general = parse_general(&b, "t.ply", &header).unwrap();
-                    assert_eq!(fast, general, "{vprops:?} {count_ty:?} {item_ty:?}");
-                    assert_eq!(fast.triangles, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
-                    assert_eq!(
-                        fast.colors.is_some(),
-                        vprops.len() == 6 && vprops[5].1 == U8
-                    );
+        for be in [false, true] {
+            for vprops in layouts {
+                for count_ty in [U8, I8, U16, I16, U32, I32] {
+                    for item_ty in [I32, U32] {
+                        let b = binary(be, vprops, count_ty, item_ty, &verts, &faces);
+                        let header = parse_header(&b, "t.ply").unwrap();
+                        let fast = fast_all_ways(&b).expect("a usual layout");
+                        let general = parse_general(&b, "t.ply", &header).unwrap();
+                        let what = format!("be={be} {vprops:?} {count_ty:?} {item_ty:?}");
+                        assert_eq!(fast, general, "{what}");
+                        assert_eq!(fast.triangles, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
+                        assert_eq!(
+                            fast.colors.is_some(),
+                            vprops.len() == 6 && vprops[5].1 == U8,
+                            "{what}"
+                        );
+                    }
                 }
             }
         }
         // Other index types are left to the general reader.
-        let b = binary(layouts[0], U8, U16, &verts, &faces);
-        assert!(fast::parse_le(&b, &parse_header(&b, "t.ply").unwrap()).is_none());
+        let b = binary(false, layouts[0], U8, U16, &verts, &faces);
+        assert!(fast_all_ways(&b).is_none());
         assert_eq!(parse(&b, "t.ply").unwrap().triangles.len(), 3);
         // Errors: the fast reader declines, the message is the general one.
         let mut nan = verts;
@@ -858,31 +1131,47 @@ mod tests {
         let quad = [[3, 0, 1, 2], [4, 0, 2, 3], [3, 3, 2, 1]];
         let negative = [[3, 0, 1, 2], [3, 0, -2, 3], [3, 3, 2, 1]];
         let all_ones = [[3, 0, 1, 2], [3, 0, 2, 3], [3, 3, 2, u32::MAX as i64]];
-        let cases = [
-            (binary(layouts[0], U8, I32, &nan, &faces), "vertex 2 (byte"),
-            (binary(layouts[0], U8, I32, &verts, &quad), "face 1 (byte"),
-            (
-                binary(layouts[0], U8, I32, &verts, &negative),
-                "is not a vertex index",
-            ),
-            (
-                binary(layouts[0], U32, U32, &verts, &all_ones),
-                "is not a vertex index",
-            ),
-        ];
-        for (b, want) in cases {
-            let header = parse_header(&b, "t.ply").unwrap();
-            assert!(fast::parse_le(&b, &header).is_none(), "{want}");
-            let e = parse(&b, "t.ply").unwrap_err();
-            assert_eq!(Err(e.clone()), parse_general(&b, "t.ply", &header));
-            assert!(e.contains(want), "{e}");
+        for be in [false, true] {
+            let cases = [
+                (
+                    binary(be, layouts[0], U8, I32, &nan, &faces),
+                    "vertex 2 (byte",
+                ),
+                (
+                    binary(be, layouts[0], U8, I32, &verts, &quad),
+                    "face 1 (byte",
+                ),
+                (
+                    binary(be, layouts[0], U8, I32, &verts, &negative),
+                    "is not a vertex index",
+                ),
+                (
+                    binary(be, layouts[0], U32, U32, &verts, &all_ones),
+                    "is not a vertex index",
+                ),
+            ];
+            for (b, want) in cases {
+                let header = parse_header(&b, "t.ply").unwrap();
+                assert!(fast_all_ways(&b).is_none(), "{want}");
+                let e = parse(&b, "t.ply").unwrap_err();
+                assert_eq!(Err(e.clone()), parse_general(&b, "t.ply", &header));
+                assert!(e.contains(want), "{e}");
+            }
+            let b = binary(be, layouts[0], U8, I32, &verts, &faces);
+            // Cut inside the trailing element, inside the faces, inside the
+            // vertices: the fast reader declines every cut.
+            for cut in [1, 5, 12, 40, 60] {
+                let short = &b[..b.len() - cut];
+                assert!(fast_all_ways(short).is_none(), "cut {cut}");
+                let e = parse(short, "t.ply").unwrap_err();
+                assert!(e.contains("unexpected end of file"), "{e}");
+            }
+            let e = parse(&b[..b.len() - 12], "t.ply").unwrap_err();
+            assert!(e.contains("face 2 (byte"), "{e}");
         }
-        let b = binary(layouts[0], U8, I32, &verts, &faces);
-        let end = b.len() - 12;
-        let e = parse(&b[..end], "t.ply").unwrap_err();
-        assert!(
-            e.contains("face 2 (byte") && e.contains("unexpected end of file"),
-            "{e}"
-        );
+        // Two vertex or face elements: the general reader decides.
+        let two = String::from_utf8_lossy(&binary(false, layouts[0], U8, I32, &verts, &faces))
+            .replace("element edge 2\nproperty int a\nproperty uchar b", "element vertex 0\nproperty float x\nproperty float y\nproperty float z\nelement edge 2\nproperty int a\nproperty uchar b");
+        assert!(fast_all_ways(two.as_bytes()).is_none());
     }
 }
