@@ -530,7 +530,7 @@ pub fn verify(a: &VerifyArgs) -> Res<u8> {
     Ok(verdict_status(r.verdict))
 }
 
-fn print_report(r: &Report, name: &str) -> Res<()> {
+pub fn print_report(r: &Report, name: &str) -> Res<()> {
     let n = r.vertex_count().max(1) as f64;
     outln!("{name}: {}", verdict_name(r.verdict).to_uppercase());
     if let Some(why) = &r.reason {
