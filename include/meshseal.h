@@ -672,6 +672,14 @@ typedef struct meshseal_seal_stats {
      * The cell level chosen (keyed scheme) or step-ladder level (paper scheme).
      */
     uint32_t step_level;
+    /**
+     * Edges placed beyond the seal's reach rule (keyed scheme): their
+     * tolerance box grows with the coefficient faster than the rule allows (a
+     * thin coarse triangle, a vertex far out), so the seal searched only the
+     * cells whose box fits, at some cost in distortion. Verification judges
+     * them like every other edge: no weaker check.
+     */
+    size_t edges_reach_limited;
 } meshseal_seal_stats;
 
 /**

@@ -32,6 +32,23 @@ impl Precision {
         }
     }
 
+    /// The relative error bound of one vertex of a copy stored at this
+    /// precision, `tolerance_factor` given (the keyed scheme's vertex
+    /// tolerance, times |p|). Binary: `factor` roundings of its own (a
+    /// transform computed at that precision, then stored). Text coarser than
+    /// float32 (6 or 7 digits): one rounding to its digits, plus `factor`
+    /// float32 roundings for the arithmetic of the transform before it was
+    /// printed (a float32 pipeline such as OpenMesh's default mesh); rounding
+    /// the printed digits again at the same placement changes nothing. Never
+    /// more than `factor` roundings of its own digits. Finer text: as binary.
+    pub fn tolerance(self, factor: f64) -> f64 {
+        let (u, u32) = (self.unit_roundoff(), Precision::F32.unit_roundoff());
+        match self {
+            Precision::Digits(_) if u > u32 => (u + factor * u32).min(factor * u),
+            _ => factor * u,
+        }
+    }
+
     /// Round a coordinate to this precision.
     #[inline]
     pub fn round(self, x: f64) -> f64 {

@@ -279,6 +279,12 @@ pub struct SealStats {
     pub edges_sealed: usize,
     /// Edges that needed more than the first placement to verify after rounding.
     pub edges_resealed: usize,
+    /// Edges placed beyond the seal's reach rule (keyed scheme): their box at
+    /// the budget grows with the coefficient faster than the rule allows (a
+    /// thin coarse triangle, a vertex far out), so the seal searched only the
+    /// cells whose box fits, at some cost in distortion. They are judged like
+    /// every other edge (same cells, same valid density).
+    pub edges_reach_limited: usize,
     /// Edges that carry phi (three-primitive mode).
     pub edges_with_phi: usize,
     /// Displacement of vertices over the bounding-box diagonal of the input.

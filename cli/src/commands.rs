@@ -266,6 +266,12 @@ pub fn print_seal_stats(s: &SealStats) -> Res<()> {
                     s.payload_edges
                 );
             }
+            if s.edges_reach_limited > 0 {
+                outln!(
+                    "  reach-limited edges  {} (box grows fast with the coefficient: placed among the cells whose box fits)",
+                    s.edges_reach_limited
+                );
+            }
             if s.symmetric_edges > 0 {
                 outln!(
                     "  symmetric edges      {} (two candidate frames: a mirror of c is not told from c there)",
@@ -290,6 +296,7 @@ pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
         ("output", Json::str(output)),
         ("edges_sealed", Json::uint(s.edges_sealed)),
         ("edges_resealed", Json::uint(s.edges_resealed)),
+        ("edges_reach_limited", Json::uint(s.edges_reach_limited)),
         ("max_displacement", Json::Num(s.max_displacement)),
         ("rms_displacement", Json::Num(s.rms_displacement)),
         ("mean_displacement", Json::Num(s.mean_displacement)),

@@ -56,6 +56,12 @@ pub struct meshseal_seal_stats {
     pub sensitivity: f64,
     /// The cell level chosen (keyed scheme) or step-ladder level (paper scheme).
     pub step_level: u32,
+    /// Edges placed beyond the seal's reach rule (keyed scheme): their
+    /// tolerance box grows with the coefficient faster than the rule allows (a
+    /// thin coarse triangle, a vertex far out), so the seal searched only the
+    /// cells whose box fits, at some cost in distortion. Verification judges
+    /// them like every other edge: no weaker check.
+    pub edges_reach_limited: usize,
 }
 
 /// sizeof(meshseal_seal_stats) of version 0.1 (up to `primitives`): the
@@ -83,6 +89,7 @@ impl From<&SealStats> for meshseal_seal_stats {
             cell_size: s.cell_size,
             sensitivity: s.sensitivity,
             step_level: s.step_level,
+            edges_reach_limited: s.edges_reach_limited,
         }
     }
 }

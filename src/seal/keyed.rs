@@ -13,7 +13,8 @@
 
 use super::{displacement, grid_neighbours, round3, stored_input};
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS, SEAL_REACH,
+    cell_size, edge_scale, scale_steps, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS,
+    MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
@@ -96,6 +97,39 @@ fn carriers_per_chunk(
 /// guarantees its box at the budget.
 const REACH: f64 = SEAL_REACH;
 
+/// The largest summed chance, per level, that an edge placed beyond the
+/// reach rule finds no valid cell whose box fits (the seal then tries the
+/// next level).
+const MISS_BUDGET: f64 = 1e-3;
+
+/// The chance that an edge with cells of `cell` finds no valid cell (of
+/// `density`) whose box at the budget fits within the seal's search: the
+/// points whose box fits include the ball of radius rho = (LIMIT cell -
+/// base) / growth about the origin (growth: how fast the box's half-width
+/// grows with |u|); the search covers the ball of MAX_SEARCH_RADIUS cells
+/// about u. The largest ball inside both counts, less the cells on a frame
+/// plane (never used). Flat frames (two coordinates, a wider search) keep the
+/// reach rule: 1.
+fn miss_chance(r: &EdgeRead, cell: f64, density: f64) -> f64 {
+    if r.frame.flat {
+        return 1.0;
+    }
+    let b = &r.budget;
+    let growth = (0..3)
+        .map(|k| b.err_axis[k] + b.err_length)
+        .fold(0.0f64, f64::max);
+    let rho = ((LIMIT * cell - b.err_base) / growth).min(crate::codebook::U_CAP);
+    let u = r.frame.u;
+    let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    let search = MAX_SEARCH_RADIUS as f64 * cell;
+    let t = rho.min(search).min(0.5 * (rho + search - norm)) / cell;
+    if t.is_nan() || t <= 1.0 {
+        return 1.0;
+    }
+    let usable = 4.0 / 3.0 * std::f64::consts::PI * t.powi(3) - 3.0 * std::f64::consts::PI * t * t;
+    (-usable.max(0.0) * density).exp()
+}
+
 /// Cells tried per edge before giving up.
 const MAX_CELL_TRIES: usize = 6;
 
@@ -148,7 +182,7 @@ pub(super) fn seal(
     };
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
-    let factor = params.tolerance_factor * target.unit_roundoff();
+    let factor = target.tolerance(params.tolerance_factor);
     let budget_delta = |v: u32| factor * (v3(pos[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
     // Each edge's exact frame (the one it is placed in) and descriptor key.
@@ -193,18 +227,62 @@ pub(super) fn seal(
                 .iter()
                 .all(|&x| x <= limit)
     };
+    // Some edges fit no level, or only a much coarser one, under that rule:
+    // the frame of a thin triangle, whose box grows with |u| faster than the
+    // reach allows, or a vertex far out whose error eats the cell. The rule
+    // is a worst case (the coefficient moved the whole reach outward); the
+    // seal's search checks the box of every point it places, so such an
+    // edge can still be placed wherever a valid cell has a box that fits.
+    // The level is the finest at which every edge fits the rule except some
+    // whose chance of finding no such cell ([`miss_chance`]) adds up to at
+    // most MISS_BUDGET; they are counted (`SealStats::edges_reach_limited`).
+    // The verifier judges them like any other edge (same cells, same valid
+    // density): the relaxation is the seal's search only.
+    let density = f64::powi(2.0, -(book.bits as i32));
+    let miss_at = |r: &EdgeRead, k: u32| -> f64 {
+        if fits_at(r, k) {
+            0.0
+        } else {
+            miss_chance(r, cell_size(k + steps_at(r, k, r.frame.u)), density)
+        }
+    };
+    let level_misses = |k: u32| -> Option<usize> {
+        let mut sum = 0.0;
+        let mut count = 0;
+        for r in &edges {
+            let p = miss_at(r, k);
+            if p > 0.0 {
+                sum += p;
+                count += 1;
+                if sum > MISS_BUDGET {
+                    return None;
+                }
+            }
+        }
+        Some(count)
+    };
     let level = (0..LEVELS)
-        .find(|&k| edges.iter().all(|r| fits_at(r, k)))
+        .find(|&k| level_misses(k).is_some())
         .ok_or_else(|| {
+            // The edges that no level can place with confidence.
+            let hopeless = edges
+                .iter()
+                .filter(|r| (0..LEVELS).all(|k| miss_at(r, k) > MISS_BUDGET))
+                .count();
             let worst = edges
                 .iter()
                 .map(|r| r.budget.err.into_iter().fold(0.0f64, f64::max))
                 .fold(0.0f64, f64::max);
             Error::SealFailed(format!(
-                "the storage grid of {} at this placement is too coarse for any useful seal (a \
-                 coefficient's tolerance is {worst:.1e} of its edge length): seal at f64, lower \
-                 the translation budget, or move the mesh near the origin first",
-                target.name()
+                "the storage grid of {} at this placement is too coarse for any useful seal ({} of \
+                 {} coarse edges ({:.2}%) cannot carry a decidable code word at any cell size: \
+                 their triangles' normals are too uncertain at the budget; a coefficient's \
+                 tolerance is up to {worst:.1e} of its edge length): seal at f64 or with more \
+                 digits, lower the translation budget, or move the mesh near the origin first",
+                target.name(),
+                hopeless,
+                edges.len(),
+                100.0 * hopeless as f64 / edges.len().max(1) as f64,
             ))
         })?;
 
@@ -402,6 +480,7 @@ pub(super) fn seal(
         symmetric_edges: symmetric,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,
+        edges_reach_limited: edges.iter().filter(|r| !fits_at(r, level)).count(),
         edges_with_phi: 0,
         max_displacement: max,
         rms_displacement: rms,

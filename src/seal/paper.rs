@@ -95,6 +95,7 @@ pub(super) fn seal(
         symmetric_edges: 0,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,
+        edges_reach_limited: 0,
         edges_with_phi: with_phi,
         max_displacement: max,
         rms_displacement: rms,

@@ -3,7 +3,7 @@
 //! 1. Decompose; orient each component from geometry ([`crate::frame`]).
 //! 2. Per edge, the candidate frames and descriptor keys, each with the box
 //!    that holds the exact coefficient under the precision tolerance
-//!    (`tolerance_factor * u * |p|` per vertex, u from the stored precision).
+//!    ([`Precision::tolerance`] times |p| per vertex, from the stored precision).
 //! 3. The cell level: on a keyed sample of edges, the level under which the
 //!    cell values agree best per slot (an unsealed level looks random).
 //! 4. The header: plurality per slot, checked by its keyed MAC; then the payload.
@@ -426,7 +426,7 @@ pub(super) fn verify(
     tracker.phase(0.16, 0.17)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
-    let factor = params.tolerance_factor * precision.unit_roundoff();
+    let factor = precision.tolerance(params.tolerance_factor);
     let delta = |v: u32| factor * v3(pos[v as usize]).length();
     let book = KeyedBook::new(keys, params);
 
