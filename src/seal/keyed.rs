@@ -102,6 +102,10 @@ const REACH: f64 = SEAL_REACH;
 /// next level).
 const MISS_BUDGET: f64 = 1e-3;
 
+/// Half octaves by which edges beyond the reach rule may coarsen the level
+/// that the others need.
+const MAX_COARSENING: u32 = 2;
+
 /// The chance that an edge with cells of `cell` finds no valid cell (of
 /// `density`) whose box at the budget fits within the seal's search: the
 /// points whose box fits include the ball of radius rho = (LIMIT cell -
@@ -261,13 +265,29 @@ pub(super) fn seal(
         }
         Some(count)
     };
-    let level = (0..LEVELS)
+    // The level all but 1/1024 of the edges need under the rule (a robust
+    // statistic: one vertex moves a few edges); the others may not coarsen it
+    // by more than MAX_COARSENING half octaves (a seal coarsened for a few
+    // edges is no useful seal: refused instead).
+    let outliers = edges.len() / 1024;
+    let bulk = (0..LEVELS)
+        .find(|&k| {
+            edges
+                .iter()
+                .filter(|r| !fits_at(r, k))
+                .nth(outliers)
+                .is_none()
+        })
+        .unwrap_or(LEVELS - 1);
+    let levels = 0..(bulk + MAX_COARSENING + 1).min(LEVELS);
+    let level = levels
+        .clone()
         .find(|&k| level_misses(k).is_some())
         .ok_or_else(|| {
             // The edges that no level can place with confidence.
             let hopeless = edges
                 .iter()
-                .filter(|r| (0..LEVELS).all(|k| miss_at(r, k) > MISS_BUDGET))
+                .filter(|r| levels.clone().all(|k| miss_at(r, k) > MISS_BUDGET))
                 .count();
             let worst = edges
                 .iter()
