@@ -24,7 +24,7 @@
 //! The scalar Costa scheme lattices of Wang et al. 2008, indexed by a bin of gr
 //! ([`lattices`]), kept so that the published scheme stays reproducible.
 
-use crate::frame::FEATURE_LIMIT;
+use crate::frame::{FEATURES, FEATURE_LIMIT};
 use crate::keys::{DerivedKeys, KeySet};
 use crate::params::Params;
 use crate::quantizer::Lattice;
@@ -120,6 +120,8 @@ pub struct KeyedBook {
     cell: (u64, u64),
     slot: (u64, u64),
     mac: (u64, u64),
+    /// [`KeyedBook::feature_offset`] of each feature, computed once.
+    offsets: [f64; FEATURES],
     /// Bits of a cell value: log2(M^2).
     pub bits: u32,
 }
@@ -144,6 +146,7 @@ impl Drop for KeyedBook {
         self.cell = (0, 0);
         self.slot = (0, 0);
         self.mac = (0, 0);
+        self.offsets = [0.0; FEATURES];
     }
 }
 
@@ -151,14 +154,19 @@ impl KeyedBook {
     /// Stream 16 of the key derivation (see [`crate::keys`]).
     pub fn new(keys: &KeySet, params: &Params) -> KeyedBook {
         let w = keys.stream_words(16, 10);
-        KeyedBook {
+        let mut book = KeyedBook {
             desc: (w[0], w[1]),
             dither: (w[2], w[3]),
             cell: (w[4], w[5]),
             slot: (w[6], w[7]),
             mac: (w[8], w[9]),
+            offsets: [0.0; FEATURES],
             bits: value_bits(params.symbols),
+        };
+        for j in 0..FEATURES {
+            book.offsets[j] = book.feature_offset(j);
         }
+        book
     }
 
     /// The keyed identity of a quantised descriptor.
@@ -554,7 +562,7 @@ impl KeyedBook {
             let mut count = [0usize; 8];
             let mut combos = 1usize;
             for j in 0..n {
-                let off = self.feature_offset(j);
+                let off = self.offsets[j];
                 for sub in sub_steps(cond[j] / best, sub_window(cond[j])) {
                     if count[j] == 8 {
                         return false;
