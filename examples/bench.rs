@@ -35,6 +35,7 @@
 //! of live heap bytes during one call, minus what was live before it (the
 //! input `Mesh` and the f32/u32 buffers are not counted; the call's result is).
 
+use meshseal::subdivision::{decompose_partial_threads, decompose_parts_threads};
 use meshseal::topology::Topology;
 use meshseal::{
     decompose, seal, seal_with_progress, verify, verify_with_progress, KeySet, Mesh, Params,
@@ -510,8 +511,28 @@ fn main() {
                     Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap(),
                 )),
                 "decompose" => drop(black_box(decompose(&mesh).unwrap())),
+                // What seal (strict) and verify (partial) run first, on
+                // `--threads` threads.
+                "decompose-threads" | "partial" => {
+                    let t = (threads as usize).max(1);
+                    let topo =
+                        Topology::build_threads(mesh.vertex_count(), mesh.triangles(), t).unwrap();
+                    let (pos, tris) = (mesh.positions(), mesh.triangles());
+                    if op == "partial" {
+                        drop(black_box(decompose_partial_threads(pos, tris, &topo, t)));
+                    } else {
+                        drop(black_box(
+                            decompose_parts_threads(pos, tris, &topo, t).unwrap(),
+                        ));
+                    }
+                }
                 "topology" => drop(black_box(
-                    Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap(),
+                    Topology::build_threads(
+                        mesh.vertex_count(),
+                        mesh.triangles(),
+                        (threads as usize).max(1),
+                    )
+                    .unwrap(),
                 )),
                 "seal" if trace => {
                     let mut m = mesh.clone();

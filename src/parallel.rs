@@ -88,6 +88,16 @@ pub(crate) fn map_ranges<R: Send>(
     }
 }
 
+/// `f(i)` for i in `0..parts`, in order, one part per thread (the calling
+/// thread included): for passes that each stream the whole input and keep
+/// their own share of it, so the part count is the thread count.
+pub(crate) fn each<R: Send>(parts: usize, f: impl Fn(usize) -> R + Sync) -> Vec<R> {
+    match blocks(parts, parts, &mut Tracker::none(), f) {
+        Ok(v) => v,
+        Err(_) => unreachable!("an untracked pass is never cancelled"),
+    }
+}
+
 /// `block(b)` for b in `0..count`, in order, on `threads` threads (the calling
 /// thread included) claiming blocks one at a time; progress as in [`map_tracked`].
 fn blocks<R: Send>(

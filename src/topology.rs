@@ -9,6 +9,7 @@
 //! opposite vertex) with three counting sorts and names the problem.
 
 use crate::error::{Error, Result};
+use std::ops::Range;
 
 /// Marks "no face" (a boundary) in adjacency arrays.
 pub const NONE: u32 = u32::MAX;
@@ -17,6 +18,10 @@ pub const NONE: u32 = u32::MAX;
 /// `SMALL_VALENCE^2` comparisons, in registers); above it, through maps from
 /// a neighbour to its entry, so the work per vertex stays linear in its valence.
 const SMALL_VALENCE: usize = 16;
+
+/// Below this many corners per thread a second thread costs more than it
+/// saves (unit tests split small meshes too).
+const MIN_CORNERS_PER_THREAD: usize = if cfg!(test) { 16 } else { 1 << 16 };
 
 /// Face adjacency of a manifold, consistently oriented triangle mesh.
 pub struct Topology {
@@ -41,7 +46,19 @@ impl Topology {
     /// plus vertices, whatever the valences. Indices must be below
     /// `vertex_count` (as [`crate::Mesh`] guarantees); others panic.
     pub fn build(vertex_count: usize, tris: &[[u32; 3]]) -> Result<Topology> {
-        match Self::build_fast(vertex_count, tris) {
+        Self::build_threads(vertex_count, tris, 1)
+    }
+
+    /// [`Topology::build`] on up to `threads` threads (the calling thread
+    /// included; meshes under about 20K faces per thread use fewer): the
+    /// same result, bit for bit, for every thread count. Irregular meshes
+    /// are checked and reported on the calling thread alone.
+    pub fn build_threads(
+        vertex_count: usize,
+        tris: &[[u32; 3]],
+        threads: usize,
+    ) -> Result<Topology> {
+        match Self::build_fast(vertex_count, tris, threads) {
             Some(topo) => {
                 debug_assert!(topo.adj == Self::build_checked(vertex_count, tris).unwrap().adj);
                 Ok(topo)
@@ -63,79 +80,110 @@ impl Topology {
     /// path from the entry without predecessor to the one without successor).
     /// A closed fan of two faces means two faces on the same three vertices (a
     /// duplicate face).
-    fn build_fast(vertex_count: usize, tris: &[[u32; 3]]) -> Option<Topology> {
+    fn build_fast(vertex_count: usize, tris: &[[u32; 3]], threads: usize) -> Option<Topology> {
         // Face and corner share one u32 (f << 2 | k) below.
         if tris.len() >= (1usize << 30) || vertex_count >= NONE as usize {
             return None;
         }
         let total = tris.len() * 3;
+        let threads = threads.min(total / MIN_CORNERS_PER_THREAD).max(1);
+        // Each pass below works on ranges of vertices, one per thread (a
+        // thread streams all the faces and keeps the corners at its own
+        // vertices), and writes only what belongs to them: the result does
+        // not depend on the thread count.
+        //
         // Counts per vertex, then inclusive prefix sums (the end of each list);
         // the scatter walks the faces backwards decrementing them, so the lists
         // come out in increasing face order and `vf_start[v]` ends as v's start.
         let mut vf_start = vec![0u32; vertex_count + 1];
         hint_huge_pages(&vf_start);
-        for t in tris {
-            if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
-                return None;
+        let by_vertex: Vec<Range<usize>> = (0..threads)
+            .map(|i| vertex_count * i / threads..vertex_count * (i + 1) / threads)
+            .collect();
+        let counts = Shared::new(&mut vf_start);
+        let ok = crate::parallel::each(threads, |i| {
+            let r = &by_vertex[i];
+            let mut ok = true;
+            for t in tris {
+                // Out-of-range indices go to the checked path (which panics
+                // as before).
+                ok &= (t[0] != t[1]) & (t[1] != t[2]) & (t[2] != t[0]);
+                ok &= (t[0].max(t[1]).max(t[2]) as usize) < vertex_count;
+                for &v in t {
+                    let v = v as usize;
+                    if r.contains(&v) {
+                        // SAFETY: v is in this thread's range, which no
+                        // other thread touches.
+                        unsafe { *counts.at(v) += 1 };
+                    }
+                }
             }
-            for &v in t {
-                // Out-of-range indices go to the checked path (which panics as before).
-                *vf_start.get_mut(v as usize)? += 1;
-            }
+            ok
+        });
+        if ok.contains(&false) {
+            return None;
         }
-        vf_start[vertex_count] = 0;
         let mut acc = 0u32;
         for c in vf_start[..vertex_count].iter_mut() {
             acc += *c;
             *c = acc;
         }
         vf_start[vertex_count] = acc;
+        // Ranges of about equal corner counts for the scatter and the pairing.
+        let ranges = split_by_corners(&vf_start[..vertex_count], threads);
         // Zeroed by the system on first touch (calloc'd), with the hint asked
         // before that touch.
         let mut vf = vec![0u32; total];
         hint_huge_pages(&vf);
-        // (next, prev) vertex of v in the face of each entry.
-        // (Eight entries of padding, so every list can be read as a window of 8.)
+        // (next, prev) vertex of v in the face of each entry (eight entries
+        // of padding, so every list can be read as a window of 8).
         let mut np = vec![[0u32; 2]; total + 8];
         hint_huge_pages(&np);
-        for (f, t) in tris.iter().enumerate().rev() {
-            for k in (0..3).rev() {
-                let v = t[k] as usize;
-                let slot = vf_start[v] - 1;
-                vf_start[v] = slot;
-                vf[slot as usize] = (f as u32) << 2 | k as u32;
-                np[slot as usize] = [t[(k + 1) % 3], t[(k + 2) % 3]];
-            }
+        {
+            let ends = Shared::new(&mut vf_start);
+            let out = Shared::new(&mut vf);
+            let out_np = Shared::new(&mut np);
+            crate::parallel::each(threads, |i| {
+                let r = &ranges[i];
+                for (f, t) in tris.iter().enumerate().rev() {
+                    for k in (0..3).rev() {
+                        let v = t[k] as usize;
+                        if r.contains(&v) {
+                            // SAFETY: v is in this thread's range, and so are
+                            // the slots of v's list.
+                            unsafe {
+                                let end = ends.at(v);
+                                *end -= 1;
+                                *out.at(*end as usize) = (f as u32) << 2 | k as u32;
+                                *out_np.at(*end as usize) = [t[NEXT[k]], t[PREV[k]]];
+                            }
+                        }
+                    }
+                }
+            });
         }
         let mut adj = Vec::with_capacity(tris.len());
         hint_huge_pages(&adj);
         adj.resize(tris.len(), [NONE; 3]);
-        let mut big = BigValence::default();
-        for v in 0..vertex_count {
-            let (s, e) = (vf_start[v] as usize, vf_start[v + 1] as usize);
-            if s == e {
-                continue;
-            }
-            let fks = &mut vf[s..e];
-            let list = &np[s..e];
-            let ok = if list.len() <= 8 {
-                let window: &[[u32; 2]; 8] = np[s..s + 8].try_into().unwrap();
-                let prev = Prev8::new(window, list.len());
-                pair_small(fks, |i| prev.matching(list[i][0]), &mut adj)
-            } else if list.len() <= SMALL_VALENCE {
-                let mut prev = [NONE; SMALL_VALENCE];
-                for (p, r) in prev.iter_mut().zip(list) {
-                    *p = r[1];
+        {
+            let out = Shared::new(&mut adj);
+            let lists = Shared::new(&mut vf);
+            let (vf_start, np) = (&vf_start, &np);
+            let ok = crate::parallel::each(threads, |i| {
+                let mut big = BigValence::default();
+                for v in ranges[i].clone() {
+                    let (s, e) = (vf_start[v] as usize, vf_start[v + 1] as usize);
+                    // SAFETY: v's list belongs to this thread's range.
+                    let fks = unsafe { lists.slice(s..e) };
+                    let window: &[[u32; 2]; 8] = np[s..s + 8].try_into().unwrap();
+                    if !pair_vertex(vertex_count, fks, &np[s..e], window, &out, &mut big) {
+                        return false;
+                    }
                 }
-                pair_small(fks, |i| eq_mask(&prev, list[i][0]), &mut adj)
-            } else {
-                big.pair(vertex_count, fks, list, &mut adj)
-            };
-            if !ok {
+                true
+            });
+            if ok.contains(&false) {
                 return None;
-            }
-            for fk in fks.iter_mut() {
-                *fk >>= 2;
             }
         }
         Some(Topology { vf_start, vf, adj })
@@ -425,6 +473,134 @@ pub fn hint_huge_pages<T>(v: &Vec<T>) {
     let _ = v;
 }
 
+/// Asks the CPU to fetch the cache line of `slice[i]` (a hint; nothing when
+/// `i` is out of range or on other architectures): the passes over faces
+/// that read their neighbours' data issue it a few faces ahead, so the
+/// random reads overlap instead of stalling one after another.
+#[inline(always)]
+pub(crate) fn prefetch<T>(slice: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(x) = slice.get(i) {
+        // SAFETY: a prefetch of a valid address has no effect on memory.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                (x as *const T).cast(),
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (slice, i);
+}
+
+/// A buffer written by several threads at disjoint indices (each pass says
+/// which indices a thread owns); nothing reads an index another thread
+/// writes during the pass.
+struct Shared<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: only used for writes at disjoint indices (see the passes).
+unsafe impl<T: Send> Send for Shared<T> {}
+unsafe impl<T: Send> Sync for Shared<T> {}
+
+impl<T> Shared<T> {
+    fn new(v: &mut [T]) -> Shared<T> {
+        Shared {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+
+    /// # Safety
+    /// No other thread uses index i during the pass.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn at(&self, i: usize) -> &mut T {
+        assert!(i < self.len);
+        &mut *self.ptr.add(i)
+    }
+
+    /// # Safety
+    /// No other thread uses these indices during the pass.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice(&self, r: Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
+    }
+}
+
+impl Shared<[u32; 3]> {
+    /// Slot k of face f, given as `f << 2 | k`.
+    ///
+    /// # Safety
+    /// No other thread uses this slot during the pass.
+    #[inline(always)]
+    unsafe fn set(&self, fk: u32, value: u32) {
+        let f = (fk >> 2) as usize;
+        assert!(f < self.len);
+        self.ptr
+            .cast::<u32>()
+            .add(3 * f + (fk & 3) as usize)
+            .write(value);
+    }
+}
+
+/// `threads` contiguous vertex ranges with about equal numbers of corners,
+/// from the inclusive prefix sums of the valences.
+fn split_by_corners(ends: &[u32], threads: usize) -> Vec<Range<usize>> {
+    let total = ends.last().copied().unwrap_or(0) as usize;
+    let mut cuts = vec![0usize];
+    for i in 1..threads {
+        let want = (total * i / threads) as u32;
+        cuts.push(
+            ends.partition_point(|&e| e < want)
+                .max(*cuts.last().unwrap()),
+        );
+    }
+    cuts.push(ends.len());
+    cuts.windows(2).map(|w| w[0]..w[1]).collect()
+}
+
+const NEXT: [usize; 3] = [1, 2, 0];
+const PREV: [usize; 3] = [2, 0, 1];
+
+/// Pairs the edges leaving one vertex, whose `f << 2 | k` entries are `fks`
+/// and (next, prev) vertices `list` (the first 8 of them, or all and what
+/// follows, in `window`); shifts the entries to plain faces. False when
+/// anything is irregular.
+#[inline]
+fn pair_vertex(
+    vertex_count: usize,
+    fks: &mut [u32],
+    list: &[[u32; 2]],
+    window: &[[u32; 2]; 8],
+    adj: &Shared<[u32; 3]>,
+    big: &mut BigValence,
+) -> bool {
+    let n = fks.len();
+    if n == 0 {
+        return true;
+    }
+    let ok = if n <= 8 {
+        let prev = Prev8::new(window, n);
+        pair_small(fks, |i| prev.matching(list[i][0]), adj)
+    } else if n <= SMALL_VALENCE {
+        let mut prev = [NONE; SMALL_VALENCE];
+        for (p, r) in prev.iter_mut().zip(list) {
+            *p = r[1];
+        }
+        pair_small(fks, |i| eq_mask(&prev, list[i][0]), adj)
+    } else {
+        big.pair(vertex_count, fks, list, adj)
+    };
+    for fk in fks.iter_mut() {
+        *fk >>= 2;
+    }
+    ok
+}
+
 /// Whether `succ` (the next entry around a vertex, NONE where the edge leaving
 /// the vertex is a border) links all its entries into one fan: one cycle, or
 /// (with exactly one border end) one path from `start`, the entry without a
@@ -546,7 +722,7 @@ impl Prev8 {
 /// also rules that out; a repeated prev is a repeated directed edge at the
 /// other vertex, refused there.
 #[inline(always)]
-fn pair_small(fks: &[u32], matching: impl Fn(usize) -> u32, adj: &mut [[u32; 3]]) -> bool {
+fn pair_small(fks: &[u32], matching: impl Fn(usize) -> u32, adj: &Shared<[u32; 3]>) -> bool {
     let n = fks.len();
     debug_assert!((1..=SMALL_VALENCE).contains(&n));
     let mut succ = [NONE; SMALL_VALENCE];
@@ -555,15 +731,15 @@ fn pair_small(fks: &[u32], matching: impl Fn(usize) -> u32, adj: &mut [[u32; 3]]
     for i in 0..n {
         let m = matching(i);
         let fk = fks[i];
-        let slot = &mut adj[(fk >> 2) as usize][(fk & 3) as usize];
+        // SAFETY: slot (f, k) of an entry at this vertex belongs to it.
         if m == 0 {
             ends += 1;
-            *slot = NONE;
+            unsafe { adj.set(fk, NONE) };
         } else {
             let j = m.trailing_zeros();
             succ[i] = j;
             has_pred |= 1 << j;
-            *slot = fks[j as usize] >> 2;
+            unsafe { adj.set(fk, fks[j as usize] >> 2) };
         }
     }
     if has_pred.count_ones() as usize + ends != n {
@@ -592,7 +768,7 @@ impl BigValence {
         vertex_count: usize,
         fks: &[u32],
         list: &[[u32; 2]],
-        adj: &mut [[u32; 3]],
+        adj: &Shared<[u32; 3]>,
     ) -> bool {
         if self.by_next.is_empty() {
             self.by_next = vec![NONE; vertex_count];
@@ -606,7 +782,7 @@ impl BigValence {
         ok
     }
 
-    fn pair_mapped(&mut self, fks: &[u32], list: &[[u32; 2]], adj: &mut [[u32; 3]]) -> bool {
+    fn pair_mapped(&mut self, fks: &[u32], list: &[[u32; 2]], adj: &Shared<[u32; 3]>) -> bool {
         let n = list.len();
         for (i, &[x, p]) in list.iter().enumerate() {
             let slot = &mut self.by_next[x as usize];
@@ -627,14 +803,15 @@ impl BigValence {
         let mut ends = 0usize;
         for (i, &[x, _]) in list.iter().enumerate() {
             let j = self.by_prev[x as usize];
-            let fk = fks[i];
-            adj[(fk >> 2) as usize][(fk & 3) as usize] = if j == NONE {
+            let g = if j == NONE {
                 ends += 1;
                 NONE
             } else {
                 self.has_pred[j as usize] = true;
                 fks[j as usize] >> 2
             };
+            // SAFETY: slot (f, k) of an entry at this vertex belongs to it.
+            unsafe { adj.set(fks[i], g) };
             self.succ.push(j);
         }
         let start = self.has_pred.iter().position(|&p| !p);
@@ -805,7 +982,15 @@ mod tests {
                 .map(|t| [t[1], t[2], t[0]])
                 .collect();
             for tris in [m.triangles().to_vec(), rotated] {
-                let fast = Topology::build_fast(n, &tris).expect("valid mesh");
+                let fast = Topology::build_fast(n, &tris, 1).expect("valid mesh");
+                for threads in [2, 3, 5] {
+                    let par = Topology::build_fast(n, &tris, threads).expect("valid mesh");
+                    assert_eq!(
+                        (&par.vf_start, &par.vf, &par.adj),
+                        (&fast.vf_start, &fast.vf, &fast.adj),
+                        "{threads} threads"
+                    );
+                }
                 let reference = Topology::build_checked(n, &tris).unwrap();
                 assert_eq!(fast.vf_start, reference.vf_start);
                 assert_eq!(fast.vf, reference.vf);
@@ -832,7 +1017,9 @@ mod tests {
             &[[0, 1, 2], [2, 1, 0]][..],
             &[[0, 1, 2], [0, 3, 4]][..],
         ] {
-            assert!(Topology::build_fast(5, bad).is_none());
+            for threads in [1, 2, 3] {
+                assert!(Topology::build_fast(5, bad, threads).is_none());
+            }
         }
     }
 
@@ -877,7 +1064,7 @@ mod tests {
                 };
                 let got = Topology::build(n, &t).err();
                 assert_eq!(got, Some(want), "faces {t:?}");
-                assert!(Topology::build_fast(n, &t).is_none(), "faces {t:?}");
+                assert!(Topology::build_fast(n, &t, 1).is_none(), "faces {t:?}");
             }
         }
     }
@@ -934,7 +1121,9 @@ mod tests {
         for n in [9u32, 16, 17, 40, 1000] {
             for open in [false, true] {
                 let t = fan(n, open);
-                let fast = Topology::build_fast(n as usize + 1, &t).expect("a valid fan");
+                let fast = Topology::build_fast(n as usize + 1, &t, 1).expect("a valid fan");
+                let par = Topology::build_fast(n as usize + 1, &t, 3).expect("a valid fan");
+                assert_eq!((&par.vf, &par.adj), (&fast.vf, &fast.adj));
                 let reference = Topology::build_checked(n as usize + 1, &t).unwrap();
                 assert_eq!(fast.vf_start, reference.vf_start);
                 assert_eq!(fast.vf, reference.vf);
@@ -942,14 +1131,15 @@ mod tests {
                 let v = n as usize + 1;
                 let mut dup = t.clone();
                 dup.push(t[3]);
-                assert!(Topology::build_fast(v, &dup).is_none());
+                assert!(Topology::build_fast(v, &dup, 1).is_none());
+                assert!(Topology::build_fast(v, &dup, 3).is_none());
                 assert!(matches!(
                     Topology::build(v, &dup),
                     Err(Error::DuplicateFace { first: 3, .. })
                 ));
                 let mut flip = t.clone();
                 flip[5].swap(1, 2);
-                assert!(Topology::build_fast(v, &flip).is_none());
+                assert!(Topology::build_fast(v, &flip, 1).is_none());
                 assert!(matches!(
                     Topology::build(v, &flip),
                     Err(Error::InconsistentOrientation { .. })
@@ -961,7 +1151,7 @@ mod tests {
                         .iter()
                         .map(|f| f.map(|x| if x == 0 { 0 } else { x + n })),
                 );
-                assert!(Topology::build_fast(2 * v - 1, &two).is_none());
+                assert!(Topology::build_fast(2 * v - 1, &two, 1).is_none());
                 assert_eq!(
                     Topology::build(2 * v - 1, &two).err(),
                     Some(Error::NonManifoldVertex { vertex: 0 })

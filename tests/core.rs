@@ -528,4 +528,47 @@ fn parallel_path_gives_identical_results() {
             assert_eq!(one, verify(m, &key(), &p).unwrap(), "threads = {t}");
         }
     }
+    // The decomposition itself (topology and labelling run on the threads
+    // too): intact, with flipped edges (damage regions, partial labelling),
+    // and with a second, ambiguous component (a regular torus).
+    use meshseal::subdivision::{
+        decompose_partial, decompose_partial_threads, decompose_parts, decompose_parts_threads,
+    };
+    use meshseal::topology::Topology;
+    let flipped = common::attacks::flip(&common::attacks::flip(&mesh, 3).mesh, 4).mesh;
+    let two = shapes::union(
+        &mesh,
+        &shapes::torus(24, 6, 3, 0.05, 16, false),
+        [3.0, 0.0, 0.0],
+    );
+    for (m, damaged, ambiguous) in [
+        (&mesh, false, false),
+        (&flipped, true, false),
+        (&two, false, true),
+    ] {
+        let (n, pos, tris) = (m.vertex_count(), m.positions(), m.triangles());
+        let topo = Topology::build(n, tris).unwrap();
+        let strict = decompose_parts(pos, tris, &topo);
+        let partial = decompose_partial(pos, tris, &topo);
+        assert_eq!(!partial.damage.is_empty(), damaged);
+        assert_eq!(!partial.alternative_counts().is_empty(), ambiguous);
+        for t in [2, 4] {
+            let par = Topology::build_threads(n, tris, t).unwrap();
+            assert_eq!(
+                (&par.vf_start, &par.vf, &par.adj),
+                (&topo.vf_start, &topo.vf, &topo.adj),
+                "topology, threads = {t}"
+            );
+            assert_eq!(
+                strict,
+                decompose_parts_threads(pos, tris, &par, t),
+                "threads = {t}"
+            );
+            assert_eq!(
+                partial,
+                decompose_partial_threads(pos, tris, &par, t),
+                "threads = {t}"
+            );
+        }
+    }
 }

@@ -39,6 +39,7 @@ use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::topology::{Topology, NONE};
 
+mod labels;
 pub mod partial;
 pub use partial::{Damage, DamageReason};
 
@@ -245,17 +246,18 @@ pub fn decompose_parts(
     tris: &[[u32; 3]],
     topo: &Topology,
 ) -> Result<Decomposition> {
-    let (mut prep, comps) = Prep::new(positions.len(), tris, topo);
-    let mut alternatives = Vec::new();
-    for c in 0..prep.ncomp {
-        let faces = comps.of(c);
-        let valid = prep.labelings(c, faces, tris, topo)?;
-        let chosen = choose(valid, faces, tris, positions, &mut alternatives);
-        for (i, &f) in faces.iter().enumerate() {
-            prep.role[f as usize] = chosen[i];
-        }
-    }
-    let Prep { role, ncomp, .. } = prep;
+    decompose_parts_threads(positions, tris, topo, 1)
+}
+
+/// [`decompose_parts`] on up to `threads` threads (the calling thread
+/// included): the same result for every thread count.
+pub fn decompose_parts_threads(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    threads: usize,
+) -> Result<Decomposition> {
+    let (role, ncomp, alternatives) = roles(positions, tris, topo, false, threads)?;
     build_output(positions, tris, topo, role, ncomp, alternatives)
 }
 
@@ -281,37 +283,110 @@ pub fn decompose_partial(
     tris: &[[u32; 3]],
     topo: &Topology,
 ) -> Decomposition {
-    let (mut prep, comps) = Prep::new(positions.len(), tris, topo);
-    let mut alternatives = Vec::new();
-    let mut labeler = partial::Labeler::default();
-    for c in 0..prep.ncomp {
-        let faces = comps.of(c);
-        let chosen = match prep.labelings(c, faces, tris, topo) {
-            Ok(valid) => choose(valid, faces, tris, positions, &mut alternatives),
-            Err(_) => labeler.label(
-                faces,
-                tris,
-                topo,
-                &prep.can_be_odd,
-                positions,
-                &mut alternatives,
-            ),
-        };
-        for (i, &f) in faces.iter().enumerate() {
-            prep.role[f as usize] = chosen[i];
-        }
-    }
-    let Prep { role, ncomp, .. } = prep;
+    decompose_partial_threads(positions, tris, topo, 1)
+}
+
+/// [`decompose_partial`] on up to `threads` threads (the calling thread
+/// included): the same result for every thread count.
+pub fn decompose_partial_threads(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    threads: usize,
+) -> Decomposition {
+    let (role, ncomp, alternatives) = match roles(positions, tris, topo, true, threads) {
+        Ok(r) => r,
+        Err(_) => unreachable!("the partial labeling never fails"),
+    };
     let mut dec = build_partial(positions, tris, topo, role, ncomp, alternatives);
     dec.partial = true;
     dec
 }
 
-/// What both the strict and the partial decomposition need first.
+/// The role of every face: the single valid labeling of each component, the
+/// tie rule's choice where there are several, and (when `partial`) the
+/// partial labeler's where there is none; strict: the error of the first
+/// component without a valid labeling, as the reference propagation gives it.
+fn roles(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    partial: bool,
+    threads: usize,
+) -> Result<(Vec<u8>, usize, Vec<Alternative>)> {
+    let can_be_odd = can_be_odd(positions.len(), tris, topo);
+    let lab = labels::labels(tris, topo, &can_be_odd, threads);
+    let ncomp = lab.valid.len();
+    if !partial {
+        if let Some(c) = lab.valid.iter().position(|&m| m == 0) {
+            return Err(reference_error(positions.len(), tris, topo, c));
+        }
+    }
+    let labels::Labels {
+        comp,
+        perm,
+        valid,
+        chosen,
+        mut role,
+    } = lab;
+    let mut alternatives = Vec::new();
+    if chosen.contains(&labels::LISTED) {
+        let comps = Components::new(&comp, ncomp);
+        let mut labeler = partial::Labeler::default();
+        for c in (0..ncomp).filter(|&c| chosen[c] == labels::LISTED) {
+            let faces = comps.of(c);
+            let roles = if valid[c] != 0 {
+                let options: Vec<Vec<u8>> = (0..4u8)
+                    .filter(|&s| valid[c] >> s & 1 == 1)
+                    .map(|s| {
+                        faces
+                            .iter()
+                            .map(|&f| labels::state(perm[f as usize], s) + 1)
+                            .collect()
+                    })
+                    .collect();
+                choose(options, faces, tris, positions, &mut alternatives)
+            } else {
+                labeler.label(faces, tris, topo, &can_be_odd, positions, &mut alternatives)
+            };
+            for (i, &f) in faces.iter().enumerate() {
+                role[f as usize] = roles[i];
+            }
+        }
+    }
+    Ok((role, ncomp, alternatives))
+}
+
+/// The strict decomposition's error for component `c`, which has no valid
+/// labeling: the reference propagation's message.
+fn reference_error(nv: usize, tris: &[[u32; 3]], topo: &Topology, c: usize) -> Error {
+    let (mut prep, comps) = Prep::new(nv, tris, topo);
+    match prep.labelings(c, comps.of(c), tris, topo) {
+        Err(e) => e,
+        Ok(_) => unreachable!("component {c} has no valid labeling"),
+    }
+}
+
+/// A vertex can be odd only with valence 6 inside or 4 (three faces) on a border.
+fn can_be_odd(nv: usize, tris: &[[u32; 3]], topo: &Topology) -> Vec<bool> {
+    let on_border = on_border(nv, tris, topo);
+    (0..nv)
+        .map(|v| {
+            let n = topo.faces_of(v as u32).len();
+            if on_border[v] {
+                n == 3
+            } else {
+                n == 6
+            }
+        })
+        .collect()
+}
+
+/// The reference propagation (one pass per hypothesis): the strict error
+/// messages come from it, and tests compare the one-pass labeling with it.
 struct Prep {
     /// A vertex can be odd only with valence 6 inside or 4 (three faces) on a border.
     can_be_odd: Vec<bool>,
-    ncomp: usize,
     role: Vec<u8>,
     label: Vec<u8>,
     scratch: Scratch,
@@ -320,45 +395,13 @@ struct Prep {
 impl Prep {
     fn new(nv: usize, tris: &[[u32; 3]], topo: &Topology) -> (Prep, Components) {
         let (comp, ncomp) = topo.face_components();
-        let on_border = on_border(nv, tris, topo);
-        let can_be_odd: Vec<bool> = (0..nv)
-            .map(|v| {
-                let n = topo.faces_of(v as u32).len();
-                if on_border[v] {
-                    n == 3
-                } else {
-                    n == 6
-                }
-            })
-            .collect();
-        // Faces of each component, in face order (CSR by counting sort).
-        let mut comp_start = vec![0usize; ncomp + 1];
-        for &c in &comp {
-            comp_start[c as usize + 1] += 1;
-        }
-        for c in 0..ncomp {
-            comp_start[c + 1] += comp_start[c];
-        }
-        let mut comp_faces = vec![0u32; tris.len()];
-        let mut fill = comp_start.clone();
-        for (f, &c) in comp.iter().enumerate() {
-            comp_faces[fill[c as usize]] = f as u32;
-            fill[c as usize] += 1;
-        }
         let prep = Prep {
-            can_be_odd,
-            ncomp,
+            can_be_odd: can_be_odd(nv, tris, topo),
             role: vec![UNSET; tris.len()],
             label: vec![L_UNSET; nv],
             scratch: Scratch::default(),
         };
-        (
-            prep,
-            Components {
-                start: comp_start,
-                faces: comp_faces,
-            },
-        )
+        (prep, Components::new(&comp, ncomp))
     }
 
     /// The valid labelings of one component (roles in the order of `faces`),
@@ -422,6 +465,24 @@ struct Components {
 }
 
 impl Components {
+    /// From the component of each face (counting sort).
+    fn new(comp: &[u32], ncomp: usize) -> Components {
+        let mut start = vec![0usize; ncomp + 1];
+        for &c in comp {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..ncomp {
+            start[c + 1] += start[c];
+        }
+        let mut faces = vec![0u32; comp.len()];
+        let mut fill = start.clone();
+        for (f, &c) in comp.iter().enumerate() {
+            faces[fill[c as usize]] = f as u32;
+            fill[c as usize] += 1;
+        }
+        Components { start, faces }
+    }
+
     fn of(&self, c: usize) -> &[u32] {
         &self.faces[self.start[c]..self.start[c + 1]]
     }
@@ -839,4 +900,99 @@ fn strict_parts(
         }
     }
     Ok((is_even, edges, coarse_triangles))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes;
+
+    /// The roles of the reference propagation (one pass per hypothesis, as
+    /// before the one-pass labeling), strict or partial.
+    fn reference_roles(
+        positions: &[[f64; 3]],
+        tris: &[[u32; 3]],
+        topo: &Topology,
+        partial: bool,
+    ) -> Result<(Vec<u8>, usize, Vec<Alternative>)> {
+        let (mut prep, comps) = Prep::new(positions.len(), tris, topo);
+        let ncomp = comps.start.len() - 1;
+        let mut alternatives = Vec::new();
+        let mut labeler = partial::Labeler::default();
+        for c in 0..ncomp {
+            let faces = comps.of(c);
+            let chosen = match prep.labelings(c, faces, tris, topo) {
+                Ok(valid) => choose(valid, faces, tris, positions, &mut alternatives),
+                Err(e) if !partial => return Err(e),
+                Err(_) => labeler.label(
+                    faces,
+                    tris,
+                    topo,
+                    &prep.can_be_odd,
+                    positions,
+                    &mut alternatives,
+                ),
+            };
+            for (i, &f) in faces.iter().enumerate() {
+                prep.role[f as usize] = chosen[i];
+            }
+        }
+        Ok((prep.role, ncomp, alternatives))
+    }
+
+    /// A flipped interior edge of face f (its edge k): the two faces on it
+    /// take the other diagonal.
+    fn flip(tris: &mut [[u32; 3]], topo: &Topology, f: usize, k: usize) {
+        let g = topo.adj[f][k] as usize;
+        let t = tris[f];
+        let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+        let h = tris[g];
+        let d = *h.iter().find(|&&x| x != a && x != b).unwrap();
+        tris[f] = [c, a, d];
+        tris[g] = [d, b, c];
+    }
+
+    /// The one-pass labeling gives the reference propagation's roles, tie
+    /// alternatives and strict errors, on intact, ambiguous, multi-component
+    /// and damaged meshes.
+    #[test]
+    fn one_pass_labeling_matches_the_reference() {
+        let a = shapes::icosphere(3, 0.05, 1);
+        let b = shapes::torus(8, 6, 2, 0.05, 2, false);
+        let meshes = [
+            shapes::icosphere(3, 0.05, 1),
+            shapes::tetrasphere(3, 0.04, 3),
+            shapes::patch(4, 2, 0.1, 3),
+            shapes::torus(6, 5, 2, 0.1, 4, true),
+            shapes::torus(8, 6, 2, 0.05, 2, false),
+            shapes::union(&a, &shapes::union(&b, &a, [3.0, 0.0, 0.0]), [0.0, 3.0, 0.0]),
+        ];
+        let mut checked = 0;
+        for m in &meshes {
+            let pos = m.positions();
+            for flips in 0..4usize {
+                let mut tris = m.triangles().to_vec();
+                let topo0 = Topology::build(pos.len(), &tris).unwrap();
+                for i in 0..flips {
+                    let f = (i * 7919 + 13) % tris.len();
+                    flip(&mut tris, &topo0, f, i % 3);
+                }
+                let Ok(topo) = Topology::build(pos.len(), &tris) else {
+                    continue;
+                };
+                for partial in [false, true] {
+                    let reference = reference_roles(pos, &tris, &topo, partial);
+                    for threads in [1, 2, 3] {
+                        let fast = roles(pos, &tris, &topo, partial, threads);
+                        assert_eq!(
+                            fast, reference,
+                            "flips {flips}, partial {partial}, {threads} threads"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 40, "{checked}");
+    }
 }

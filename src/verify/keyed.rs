@@ -22,7 +22,7 @@ use crate::mesh::Mesh;
 use crate::params::{Params, Precision};
 use crate::progress::Tracker;
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
-use crate::subdivision::{decompose_partial, CoarseEdge, Decomposition};
+use crate::subdivision::{decompose_partial_threads, CoarseEdge, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
@@ -419,10 +419,11 @@ pub(super) fn verify(
     tracker: &mut Tracker,
 ) -> Result<Report> {
     tracker.phase(0.0, 0.06)?;
-    let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    let threads = crate::parallel::thread_count(params.threads);
+    let topo = Topology::build_threads(mesh.vertex_count(), mesh.triangles(), threads)?;
     tracker.phase(0.06, 0.16)?;
     // Where the 1-to-4 structure is broken the damage is located, the rest judged.
-    let dec = decompose_partial(mesh.positions(), mesh.triangles(), &topo);
+    let dec = decompose_partial_threads(mesh.positions(), mesh.triangles(), &topo, threads);
     tracker.phase(0.16, 0.17)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();

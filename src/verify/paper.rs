@@ -21,7 +21,7 @@ use crate::progress::Tracker;
 use crate::quantizer::{symbols_of, ClassRange, SymbolSet};
 use crate::report::{EdgeState, Report};
 use crate::seal::ladder_position;
-use crate::subdivision::{decompose_partial, Decomposition};
+use crate::subdivision::{decompose_partial_threads, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
@@ -37,10 +37,11 @@ pub(super) fn verify(
     tracker: &mut Tracker,
 ) -> Result<Report> {
     tracker.phase(0.0, 0.15)?;
-    let topo = Topology::build(mesh.vertex_count(), mesh.triangles())?;
+    let threads = crate::parallel::thread_count(params.threads);
+    let topo = Topology::build_threads(mesh.vertex_count(), mesh.triangles(), threads)?;
     tracker.phase(0.15, 0.4)?;
     // Where the 1-to-4 structure is broken the damage is located, the rest judged.
-    let dec = decompose_partial(mesh.positions(), mesh.triangles(), &topo);
+    let dec = decompose_partial_threads(mesh.positions(), mesh.triangles(), &topo, threads);
     tracker.phase(0.4, 1.0)?;
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
