@@ -564,6 +564,28 @@ fn main() {
             per_call.push(thread_cpu_ms() - c);
         }
         let cpu_mean = (thread_cpu_ms() - c0) / n as f64;
+        if op == "decompose" || op == "decompose-threads" || op == "partial" || op == "topology" {
+            // Peak extra heap of one more call (the result included).
+            let t = (threads as usize).max(1);
+            let ((), peak) = peak_extra(|| {
+                let topo =
+                    Topology::build_threads(mesh.vertex_count(), mesh.triangles(), t).unwrap();
+                if op != "topology" {
+                    let (pos, tris) = (mesh.positions(), mesh.triangles());
+                    drop(black_box(decompose_partial_threads(pos, tris, &topo, t)));
+                }
+                drop(black_box(topo));
+            });
+            eprintln!(
+                "peak extra heap (topology{}): {:.0} B per vertex",
+                if op == "topology" {
+                    ""
+                } else {
+                    " + decompose_partial"
+                },
+                peak as f64 / mesh.vertex_count() as f64
+            );
+        }
         let wall_mean = t0.elapsed().as_secs_f64() * 1e3 / n as f64;
         let faults = (minor_faults() - f0) / n as u64;
         let min = per_call.iter().copied().fold(f64::INFINITY, f64::min);

@@ -111,7 +111,12 @@ impl Topology {
                 ok &= (t[0].max(t[1]).max(t[2]) as usize) < vertex_count;
                 for &v in t {
                     let v = v as usize;
-                    if r.contains(&v) {
+                    if threads == 1 {
+                        // One thread owns every vertex; an index out of
+                        // range goes to the sentinel (and the checked path).
+                        // SAFETY: no other thread.
+                        unsafe { *counts.at(v.min(vertex_count)) += 1 };
+                    } else if r.contains(&v) {
                         // SAFETY: v is in this thread's range, which no
                         // other thread touches.
                         unsafe { *counts.at(v) += 1 };
@@ -148,7 +153,7 @@ impl Topology {
                 for (f, t) in tris.iter().enumerate().rev() {
                     for k in (0..3).rev() {
                         let v = t[k] as usize;
-                        if r.contains(&v) {
+                        if threads == 1 || r.contains(&v) {
                             // SAFETY: v is in this thread's range, and so are
                             // the slots of v's list.
                             unsafe {
