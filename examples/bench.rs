@@ -25,8 +25,11 @@
 //! * `--keep-ply DIR`     keep the sealed binary PLY files the OpenMesh
 //!   baseline reads, as DIR/SIZE.ply (sealed with the key of 32 bytes 0x2a),
 //!   e.g. to time whole `meshseal verify` processes against `openmesh_read`.
-//! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`, `seal`,
-//!   `verify`, `import`) N times on SIZE, for `perf record`.
+//! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`,
+//!   `decompose-threads`, `partial`, `seal`, `verify`, `import`) N times on
+//!   SIZE, for `perf record`; `topology`, `decompose-threads` and `partial`
+//!   (topology + `decompose_partial`, what verify runs first) use
+//!   `--threads`, and the decomposition ops print their peak extra heap.
 //!
 //! The last table compares the figures with the targets of issue 14 (at 1M
 //! vertices, one core) and says whether each is met.
