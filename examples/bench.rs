@@ -25,8 +25,11 @@
 //! * `--keep-ply DIR`     keep the sealed binary PLY files the OpenMesh
 //!   baseline reads, as DIR/SIZE.ply (sealed with the key of 32 bytes 0x2a),
 //!   e.g. to time whole `meshseal verify` processes against `openmesh_read`.
-//! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`, `seal`,
-//!   `verify`, `import`) N times on SIZE, for `perf record`.
+//! * `--profile OP SIZE [N]`  run only OP (`topology`, `decompose`,
+//!   `decompose-threads`, `partial`, `seal`, `verify`, `import`) N times on
+//!   SIZE, for `perf record`; `topology`, `decompose-threads` and `partial`
+//!   (topology + `decompose_partial`, what verify runs first) use
+//!   `--threads`, and the decomposition ops print their peak extra heap.
 //!
 //! The last table compares the figures with the targets of issue 14 (at 1M
 //! vertices, one core) and says whether each is met.
@@ -35,6 +38,7 @@
 //! of live heap bytes during one call, minus what was live before it (the
 //! input `Mesh` and the f32/u32 buffers are not counted; the call's result is).
 
+use meshseal::subdivision::{decompose_partial_threads, decompose_parts_threads};
 use meshseal::topology::Topology;
 use meshseal::{
     decompose, seal, seal_with_progress, verify, verify_with_progress, KeySet, Mesh, Params,
@@ -510,8 +514,28 @@ fn main() {
                     Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap(),
                 )),
                 "decompose" => drop(black_box(decompose(&mesh).unwrap())),
+                // What seal (strict) and verify (partial) run first, on
+                // `--threads` threads.
+                "decompose-threads" | "partial" => {
+                    let t = (threads as usize).max(1);
+                    let topo =
+                        Topology::build_threads(mesh.vertex_count(), mesh.triangles(), t).unwrap();
+                    let (pos, tris) = (mesh.positions(), mesh.triangles());
+                    if op == "partial" {
+                        drop(black_box(decompose_partial_threads(pos, tris, &topo, t)));
+                    } else {
+                        drop(black_box(
+                            decompose_parts_threads(pos, tris, &topo, t).unwrap(),
+                        ));
+                    }
+                }
                 "topology" => drop(black_box(
-                    Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap(),
+                    Topology::build_threads(
+                        mesh.vertex_count(),
+                        mesh.triangles(),
+                        (threads as usize).max(1),
+                    )
+                    .unwrap(),
                 )),
                 "seal" if trace => {
                     let mut m = mesh.clone();
@@ -543,6 +567,28 @@ fn main() {
             per_call.push(thread_cpu_ms() - c);
         }
         let cpu_mean = (thread_cpu_ms() - c0) / n as f64;
+        if op == "decompose" || op == "decompose-threads" || op == "partial" || op == "topology" {
+            // Peak extra heap of one more call (the result included).
+            let t = (threads as usize).max(1);
+            let ((), peak) = peak_extra(|| {
+                let topo =
+                    Topology::build_threads(mesh.vertex_count(), mesh.triangles(), t).unwrap();
+                if op != "topology" {
+                    let (pos, tris) = (mesh.positions(), mesh.triangles());
+                    drop(black_box(decompose_partial_threads(pos, tris, &topo, t)));
+                }
+                drop(black_box(topo));
+            });
+            eprintln!(
+                "peak extra heap (topology{}): {:.0} B per vertex",
+                if op == "topology" {
+                    ""
+                } else {
+                    " + decompose_partial"
+                },
+                peak as f64 / mesh.vertex_count() as f64
+            );
+        }
         let wall_mean = t0.elapsed().as_secs_f64() * 1e3 / n as f64;
         let faults = (minor_faults() - f0) / n as u64;
         let min = per_call.iter().copied().fold(f64::INFINITY, f64::min);
