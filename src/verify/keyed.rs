@@ -116,11 +116,12 @@ fn candidates(
     params: &Params,
     level: u32,
     stride: usize,
+    central_only: bool,
 ) -> Candidates {
     let n = frames.start.len() - 1;
     let threads = crate::parallel::thread_count(params.threads);
     let mut parts = crate::parallel::map_ranges(n, threads, |r| {
-        candidates_in(frames, book, params, level, stride, r)
+        candidates_in(frames, book, params, level, stride, central_only, r)
     });
     if parts.len() == 1 {
         return parts.pop().expect("one part");
@@ -141,13 +142,17 @@ fn candidates(
     all
 }
 
-/// [`candidates`] of the edges in `range` (a CSR of its own).
+/// [`candidates`] of the edges in `range` (a CSR of its own). `central_only`:
+/// just the seal's exact reading of each edge (all that [`votes`] counts).
+// One pass, its inputs are the pass's own.
+#[allow(clippy::too_many_arguments)]
 fn candidates_in(
     frames: &EdgeFrames,
     book: &KeyedBook,
     params: &Params,
     level: u32,
     stride: usize,
+    central_only: bool,
     range: std::ops::Range<usize>,
 ) -> Candidates {
     let n = range.len();
@@ -169,6 +174,33 @@ fn candidates_in(
                 // The descriptor keys do not depend on the coefficient's step.
                 descs.clear();
                 keys.clear();
+                if central_only {
+                    let zero = [0.0; crate::frame::FEATURES];
+                    if f.primary
+                        && book.desc_keys(
+                            &f.features[..nf],
+                            &zero[..nf],
+                            &f.feature_cond[..nf],
+                            *scale,
+                            level,
+                            params.descriptor_cells,
+                            0.0,
+                            1,
+                            &mut keys,
+                        )
+                    {
+                        list.push(Candidate {
+                            u: f.u,
+                            err: f.err,
+                            desc_key: keys[0],
+                            slot: book.slot_hash(keys[0]),
+                            kappa_steps: j0,
+                            flat: f.flat,
+                            central: true,
+                        });
+                    }
+                    continue;
+                }
                 if !book.desc_keys(
                     &f.features[..nf],
                     &f.feature_err[..nf],
@@ -406,7 +438,7 @@ fn other_seal(
     let stride = (edges.len() / (LEVEL_SAMPLE / 4)).max(1);
     let mut scored: Vec<(u32, u32)> = (0..LEVELS)
         .map(|k| {
-            let c = candidates(&sub, book, params, k, stride);
+            let c = candidates(&sub, book, params, k, stride, true);
             (
                 level_score(&votes(&[&c], book, k, usize::MAX, 1), book.bits),
                 k,
@@ -416,7 +448,7 @@ fn other_seal(
         .collect();
     scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     for &(_, k) in scored.iter().take(3) {
-        let c = candidates(&sub, book, params, k, 1);
+        let c = candidates(&sub, book, params, k, 1, false);
         let found = decode(&votes(&[&c], book, k, usize::MAX, 1), book)
             .filter(|r| r.header.level == k && !seen(r.header.id));
         if let Some(rec) = found {
@@ -657,7 +689,7 @@ fn valid_edges_at(
         ) else {
             return 0;
         };
-        let cands = candidates(&frames, book, params, level, 1);
+        let cands = candidates(&frames, book, params, level, 1, false);
         per_sign.push(judge(&cands, book, level, expect, 1).state);
     }
     // Per component, the orientation with more valid edges.
@@ -764,10 +796,10 @@ fn judge_decomposition(
     let frame_sets: Vec<&EdgeFrames> = std::iter::once(&plus).chain(minus.as_ref()).collect();
     let n = dec.edges.len();
     let stride = (n / LEVEL_SAMPLE).max(1);
-    let at = |level: u32, stride: usize| -> Vec<Candidates> {
+    let at = |level: u32, stride: usize, central_only: bool| -> Vec<Candidates> {
         frame_sets
             .iter()
-            .map(|f| candidates(f, book, params, level, stride))
+            .map(|f| candidates(f, book, params, level, stride, central_only))
             .collect()
     };
 
@@ -779,7 +811,7 @@ fn judge_decomposition(
     tracker.phase(0.4, 0.6)?;
     let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
     for k in 0..LEVELS {
-        let c = at(k, stride);
+        let c = at(k, stride, true);
         let refs: Vec<&Candidates> = c.iter().collect();
         let score = level_score(&votes(&refs, book, k, usize::MAX, threads), book.bits);
         if score > 0 {
@@ -799,7 +831,7 @@ fn judge_decomposition(
     for (t, &(_, k)) in scored.iter().take(LEVEL_TRIES).enumerate() {
         // Most headers decode at the first try; the others share what is left.
         tracker.at(1.0 - 0.5f32.powi(t as i32))?;
-        let c = at(k, 1);
+        let c = at(k, 1, false);
         let refs: Vec<&Candidates> = c.iter().collect();
         let all_votes = votes(&refs, book, k, usize::MAX, threads);
         let share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
@@ -819,7 +851,7 @@ fn judge_decomposition(
         // No header at any level: an anonymous seal (small or symmetric mesh)?
         let (hits, k) = (0..LEVELS)
             .map(|k| {
-                let c = at(k, stride);
+                let c = at(k, stride, true);
                 let refs: Vec<&Candidates> = c.iter().collect();
                 (anonymous_hits(&refs, book, k, usize::MAX), k)
             })
@@ -852,7 +884,7 @@ fn judge_decomposition(
             });
         }
         level = k;
-        sets_owned = at(level, 1);
+        sets_owned = at(level, 1, false);
     }
     let expect = match &found {
         Some(rec) => Expect::Header(rec),
