@@ -851,7 +851,10 @@ fn judge_decomposition(
         // No header at any level: an anonymous seal (small or symmetric mesh)?
         let (hits, k) = (0..LEVELS)
             .map(|k| {
-                let c = at(k, stride, true);
+                // Every reading, as the judge reads them (central readings
+                // alone missed the anonymous seal of a 645-vertex mesh with a
+                // hole: tests/connectivity_damage.rs).
+                let c = at(k, stride, false);
                 let refs: Vec<&Candidates> = c.iter().collect();
                 (anonymous_hits(&refs, book, k, usize::MAX), k)
             })
