@@ -264,6 +264,9 @@ fn candidates_in(
 /// Levels (best agreement first) whose votes are decoded before giving up.
 const LEVEL_TRIES: usize = 8;
 
+/// Levels (most central anonymous hits first) counted again with every reading.
+const ANONYMOUS_RECOUNT: usize = 3;
+
 /// Up to this many edges decide the level.
 const LEVEL_SAMPLE: usize = 4096;
 
@@ -662,10 +665,11 @@ fn valid_edges_at(
     expect: &Expect,
 ) -> usize {
     let (tri_comp, signs) = orientations(pos, dec, delta);
-    let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
+    let (lambda, _) = component_scales(pos, dec, &tri_comp, signs.len());
+    let window = median_windows(pos, dec, &tri_comp, &lambda);
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
-        (lambda[c], scale_window(counts[c]))
+        (lambda[c], window[c])
     };
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let mut per_sign = Vec::with_capacity(2);
@@ -717,22 +721,25 @@ struct Outcome {
     provenance: Vec<crate::report::Provenance>,
 }
 
-/// Per component, how far the sealed median coarse edge length may be from
-/// the one measured when connectivity damage took coarse edges out (or put
-/// foreign ones in): with at most k edges changed, the sealed median lies
-/// within k ranks of the measured one (k = the damaged vertices). 0 without
-/// damage; so that the rest of a damaged mesh is judged at its sealed scale.
-fn damage_spread(
+/// Per component, the relative window within which the sealed median coarse
+/// edge length lies: the measured median's neighbours [`MEDIAN_RANKS`] ranks
+/// away (a local edit changes the lengths of a few coarse edges, so it moves
+/// the median by a few ranks), plus one rank per damaged vertex (connectivity
+/// damage takes coarse edges out or puts foreign ones in), at least
+/// [`scale_window`]'s floor (rounding). Read from the lengths themselves, so a
+/// regular mesh (lengths nearly equal) gets a narrow window and few readings.
+fn median_windows(
     pos: &[[f64; 3]],
     dec: &Decomposition,
     tri_comp: &[u32],
     lambda: &[f64],
 ) -> Vec<f64> {
-    let k: usize = dec.damage.iter().map(|d| d.vertices.len()).sum();
-    let mut out = vec![0.0; lambda.len()];
-    if k == 0 {
-        return out;
-    }
+    let damaged: usize = dec.damage.iter().map(|d| d.vertices.len()).sum();
+    let k = MEDIAN_RANKS + damaged;
+    let floor = scale_window(usize::MAX);
+    // As wide as the old count-based window at most, unless damage widens it.
+    let cap = if damaged > 0 { 0.5 } else { scale_window(1) };
+    let mut out = vec![floor; lambda.len()];
     let mut lens: Vec<Vec<f64>> = vec![Vec::new(); lambda.len()];
     for e in &dec.edges {
         let l = (v3(pos[e.a as usize]) - v3(pos[e.b as usize])).length();
@@ -747,10 +754,13 @@ fn damage_spread(
         let (lo, hi) = (l[m.saturating_sub(k)], l[(m + k).min(l.len() - 1)]);
         out[c] = (hi / lambda[c] - 1.0)
             .max(1.0 - lo / lambda[c])
-            .clamp(0.0, 0.5);
+            .clamp(floor, cap);
     }
     out
 }
+
+/// Ranks by which a local edit may move a component's median coarse edge.
+const MEDIAN_RANKS: usize = 30;
 
 fn judge_decomposition(
     pos: &[[f64; 3]],
@@ -763,11 +773,11 @@ fn judge_decomposition(
     let (tri_comp, signs) = orientations(pos, dec, delta);
     tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
-    let (lambda, counts) = component_scales(pos, dec, &tri_comp, signs.len());
-    let spread = damage_spread(pos, dec, &tri_comp, &lambda);
+    let (lambda, _) = component_scales(pos, dec, &tri_comp, signs.len());
+    let window = median_windows(pos, dec, &tri_comp, &lambda);
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
-        (lambda[c], scale_window(counts[c]).max(spread[c]))
+        (lambda[c], window[c])
     };
     let plus = edge_frame_lists(
         pos,
@@ -849,15 +859,21 @@ fn judge_decomposition(
     let anonymous = found.is_none();
     if anonymous {
         // No header at any level: an anonymous seal (small or symmetric mesh)?
-        let (hits, k) = (0..LEVELS)
-            .map(|k| {
-                // Every reading, as the judge reads them (central readings
-                // alone missed the anonymous seal of a 645-vertex mesh with a
-                // hole: tests/connectivity_damage.rs).
-                let c = at(k, stride, false);
-                let refs: Vec<&Candidates> = c.iter().collect();
-                (anonymous_hits(&refs, book, k, usize::MAX), k)
-            })
+        // The central readings rank the levels; the best few are counted
+        // again with every reading, as the judge reads them (central readings
+        // alone missed the anonymous seal of a 645-vertex mesh with a hole:
+        // tests/connectivity_damage.rs).
+        let hits_at = |k: u32, central_only: bool| {
+            let c = at(k, stride, central_only);
+            let refs: Vec<&Candidates> = c.iter().collect();
+            anonymous_hits(&refs, book, k, usize::MAX)
+        };
+        let mut ranked: Vec<(usize, u32)> = (0..LEVELS).map(|k| (hits_at(k, true), k)).collect();
+        ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let (hits, k) = ranked
+            .iter()
+            .take(ANONYMOUS_RECOUNT)
+            .map(|&(_, k)| (hits_at(k, false), k))
             .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
             .unwrap_or((0, 0));
         let sampled = (n / (n / LEVEL_SAMPLE).max(1)).max(1);
