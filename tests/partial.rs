@@ -675,11 +675,14 @@ fn partial_decomposition_is_linear_and_costs_nothing_on_intact_meshes() {
         "time x4 input: tori x{tori_growth:.1}, fans x{fan_growth:.1} (linear 4, quadratic 16)"
     );
     // Loose bounds (a shared machine): the partial path on an intact mesh is
-    // the strict one; a damaged component costs about ten strict passes
-    // (masks, fan holonomies, block clusters, peeling), never a quadratic
-    // term: four times the input costs at most about four times the time.
+    // the strict one; a damaged component costs ten to twenty strict passes
+    // (masks, fan holonomies, block clusters, peeling; the strict labelling
+    // became a single union-find pass in issue 14's second round, which
+    // raised the ratio from about 10 to about 18 at the same ns per face),
+    // never a quadratic term: four times the input costs at most about four
+    // times the time.
     assert!(intact_ms <= 1.5 * strict_ms + 5.0);
-    assert!(damaged_ms <= 15.0 * strict_ms + 20.0);
+    assert!(damaged_ms <= 30.0 * strict_ms + 20.0);
     assert!(per(many[2].1, &many[2].0) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
     assert!(per(fans[2].2, &fans[2].0) <= 6.0 * per(damaged_ms, &flipped) + 200.0);
     assert!(tori_growth <= 9.0, "tori: x{tori_growth:.1} for x4 input");
