@@ -510,9 +510,9 @@ impl KeyedBook {
     /// near them. Appends to `out`; false when there would be more than `max`.
     ///
     /// Each feature's grid follows its own error bound: the best conditioned
-    /// feature's conditioning `min(cond)` reads a step above `level`
-    /// ([`scale_steps`], within a rounding window; `window` 0 is the exact
-    /// reading, any other value a read copy's), and feature j's grid is `cells`
+    /// feature's scale `min(cond) * scale` reads a step above `level`
+    /// ([`scale_steps`], within `window`; 0 is the exact reading), and
+    /// feature j's grid is `cells`
     /// cells at that step plus [`sub_steps`] of `cond[j] / min(cond)` (its
     /// box at the budget is then about `DECIDE_SHARE` of such a cell). So a
     /// poorly conditioned angle (a sliver) coarsens its own grid, not the
@@ -552,14 +552,16 @@ impl KeyedBook {
             }
         };
         let mut total = 0usize;
-        // The base step follows the best feature's conditioning alone, not
-        // the component's median edge (`scale`): a feature's error bound in
-        // radians is its conditioning times the relative vertex error, which
-        // the median scales by `scale` (0.7-1.6 on most edges), so its share
-        // of a cell varies by that factor; in exchange no median reading (and
-        // no window over it) enters the descriptor.
-        let base_window = if window > 0.0 { sub_window(best) } else { 0.0 };
-        for base in scale_steps(best, base_window) {
+        // The base step follows the best feature's conditioning times the
+        // edge's scale (a feature's error bound is its conditioning times the
+        // relative vertex error, which the component's median edge scales),
+        // read within the median's window and a rounding window.
+        let base_window = if window > 0.0 {
+            window.max(sub_window(best))
+        } else {
+            0.0
+        };
+        for base in scale_steps(best * scale, base_window) {
             // Per feature, the (step, grid index) words it may read.
             let mut words = [[0i64; 8]; 8];
             let mut count = [0usize; 8];
