@@ -146,6 +146,12 @@ static size_t count_marked(const M& m, const mv::Verdict& v, size_t* bad_marks) 
         const bool is_red = vert.cC() == vcg::Color4b(vcg::Color4b::Red);
         const bool is_white = vert.cC() == vcg::Color4b(vcg::Color4b::White);
         red += is_red;
+        if (v.state(i) == mv::VertexState::undecidable) {
+            // Undecidable (a box that straddles a cell next to an edit): the
+            // adapter's third colour, half quality, selected.
+            if (is_red || is_white || vert.cQ() != 0.5f || !vert.IsS()) ++bad;
+            continue;
+        }
         if (valid != is_white || valid == is_red || vert.cQ() != (valid ? 1.0f : 0.0f) || vert.IsS() == valid) ++bad;
     }
     *bad_marks = bad;
@@ -253,14 +259,18 @@ static void tamper(const M& sealed, const mv::Keys& keys, const std::string& out
     for (const auto& vert : t.vert) selected += vert.IsS();
     size_t in_regions = 0;
     for (const auto& r : v.regions) in_regions += r.vertices.size();
+    // Regions hold the invalid vertices and the undecidable ones.
+    size_t undecidable = 0;
+    for (size_t i = 0; i < v.vertex_state.size(); ++i) undecidable += v.state(i) == mv::VertexState::undecidable;
     EXPECT(!v.authentic, "tampered mesh reported authentic");
     EXPECT(v.summary.region_count >= 1 && v.regions.size() == v.summary.region_count, "regions");
-    EXPECT(in_regions == v.invalid_vertices.size(), "%zu vertices in regions, %zu invalid", in_regions,
-           v.invalid_vertices.size());
+    EXPECT(in_regions == v.invalid_vertices.size() + undecidable, "%zu vertices in regions, %zu invalid, %zu undecidable",
+           in_regions, v.invalid_vertices.size(), undecidable);
     EXPECT(flagged * 2 >= patch, "only %zu of %zu patch vertices flagged", flagged, patch);
     EXPECT(far == 0, "%zu invalid vertices more than %d rings from the patch", far, slack);
-    EXPECT(red == v.invalid_vertices.size() && selected == red && bad == 0,
-           "%zu red, %zu selected, %zu invalid, %zu wrongly marked", red, selected, v.invalid_vertices.size(), bad);
+    EXPECT(red == v.invalid_vertices.size() && selected == red + undecidable && bad == 0,
+           "%zu red, %zu selected, %zu invalid, %zu undecidable, %zu wrongly marked", red, selected,
+           v.invalid_vertices.size(), undecidable, bad);
     if constexpr (std::is_same<M, FMesh>::value) {
         if (!out_ply.empty()) {
             const int mask = vcg::tri::io::Mask::IOM_VERTCOLOR | vcg::tri::io::Mask::IOM_VERTQUALITY;
@@ -352,11 +362,15 @@ static void deleted_elements(const M& original, const mv::Keys& keys) {
 
     mv::Verdict v = mv::verify_and_mark(m, keys);
     EXPECT(v.authentic, "the sealed mesh with deleted elements is not authentic");
-    // Move one live vertex: the flagged set is the compact mesh's, through the map.
-    const size_t target = nv / 2;
+    // Move a few live vertices (one alone escapes with the valid density
+    // times its readings, about 0.1-0.5% on a mesh this small): the flagged
+    // set is the compact mesh's, through the map.
     vcg::tri::UpdateBounding<M>::Box(compact);
-    m.vert[live_slot[target]].P() += P(1, 2, -1) * typename M::ScalarType(1e-3 * compact.bbox.Diag());
-    compact.vert[target].P() = m.vert[live_slot[target]].cP();
+    for (size_t k = 0; k < 5; ++k) {
+        const size_t target = (nv / 2 + 37 * k) % nv;
+        m.vert[live_slot[target]].P() += P(1, 2, -1) * typename M::ScalarType(1e-3 * compact.bbox.Diag());
+        compact.vert[target].P() = m.vert[live_slot[target]].cP();
+    }
     v = mv::verify_and_mark(m, keys);
     mv::Verdict vc = mv::verify(compact, keys);
     EXPECT(!v.authentic && v.invalid_vertices == vc.invalid_vertices,
