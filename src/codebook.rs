@@ -505,6 +505,33 @@ impl KeyedBook {
         }
     }
 
+    /// The seal's reading of a descriptor: its key at these exact features
+    /// (no error bound, no window; see [`KeyedBook::desc_keys`]).
+    pub fn exact_desc_key(
+        &self,
+        features: &[f64],
+        cond: &[f64],
+        scale: f64,
+        level: u32,
+        cells: f64,
+    ) -> Option<u64> {
+        let zero = [0.0; FEATURES];
+        let mut k = Vec::with_capacity(1);
+        let n = features.len();
+        self.desc_keys(
+            features,
+            &zero[..n],
+            cond,
+            scale,
+            level,
+            cells,
+            0.0,
+            1,
+            &mut k,
+        )
+        .then(|| k[0])
+    }
+
     /// The descriptor keys the features may quantise to, given their error
     /// bounds `err`: one when every feature is clear of its grid lines, more
     /// near them. Appends to `out`; false when there would be more than `max`.

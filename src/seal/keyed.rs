@@ -315,21 +315,16 @@ pub(super) fn seal(
         for r in edges.iter_mut() {
             r.steps = steps_at(r, level, r.frame.u);
             let f = &r.frame;
-            let mut keys = Vec::with_capacity(1);
             let n = f.feature_count;
-            let zero = [0.0; crate::frame::FEATURES];
-            book.desc_keys(
-                &f.features[..n],
-                &zero[..n],
-                &f.feature_cond[..n],
-                r.scale,
-                level,
-                params.descriptor_cells,
-                0.0,
-                1,
-                &mut keys,
-            );
-            r.desc = keys[0];
+            r.desc = book
+                .exact_desc_key(
+                    &f.features[..n],
+                    &f.feature_cond[..n],
+                    r.scale,
+                    level,
+                    params.descriptor_cells,
+                )
+                .expect("an exact reading has one key");
         }
 
         let header = SealHeader {

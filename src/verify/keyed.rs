@@ -174,26 +174,22 @@ fn candidates_in(
                 // The descriptor keys do not depend on the coefficient's step.
                 descs.clear();
                 keys.clear();
+                let exact = || {
+                    book.exact_desc_key(
+                        &f.features[..nf],
+                        &f.feature_cond[..nf],
+                        *scale,
+                        level,
+                        params.descriptor_cells,
+                    )
+                };
                 if central_only {
-                    let zero = [0.0; crate::frame::FEATURES];
-                    if f.primary
-                        && book.desc_keys(
-                            &f.features[..nf],
-                            &zero[..nf],
-                            &f.feature_cond[..nf],
-                            *scale,
-                            level,
-                            params.descriptor_cells,
-                            0.0,
-                            1,
-                            &mut keys,
-                        )
-                    {
+                    if let Some(k) = f.primary.then(exact).flatten() {
                         list.push(Candidate {
                             u: f.u,
                             err: f.err,
-                            desc_key: keys[0],
-                            slot: book.slot_hash(keys[0]),
+                            desc_key: k,
+                            slot: book.slot_hash(k),
                             kappa_steps: j0,
                             flat: f.flat,
                             central: true,
@@ -216,25 +212,7 @@ fn candidates_in(
                     continue;
                 }
                 // The exact reading's key, when this is the exact frame.
-                let exact = f
-                    .primary
-                    .then(|| {
-                        let mut k0 = Vec::with_capacity(1);
-                        let zero = [0.0; crate::frame::FEATURES];
-                        book.desc_keys(
-                            &f.features[..nf],
-                            &zero[..nf],
-                            &f.feature_cond[..nf],
-                            *scale,
-                            level,
-                            params.descriptor_cells,
-                            0.0,
-                            1,
-                            &mut k0,
-                        );
-                        k0.first().copied()
-                    })
-                    .flatten();
+                let exact = f.primary.then(exact).flatten();
                 descs.extend(keys.iter().map(|&k| (k, exact == Some(k))));
                 for j in scale_steps(q, *window) {
                     for &(k, exact) in &descs {
