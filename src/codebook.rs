@@ -5,16 +5,25 @@
 //! An edge's coefficient, in its canonical frame ([`crate::frame`]) and in
 //! units of its normalisation length, is a point u in R^3. Space is cut into
 //! cubic cells of side `cell_size(level)` whose lattice is shifted by a keyed
-//! dither per edge and level. Every cell has a keyed `bits`-bit value
+//! dither per edge and level. The cells are grouped in blocks of 2^bits cells
+//! (`bits = log2(M^2)`; 16 x 8 x 8 at M = 32, 32 x 32 x 1 on a flat frame),
+//! and every cell has a keyed `bits`-bit value, its place in its block under
+//! the block's own keyed permutation ([`crate::cellperm`]):
 //!
 //! ```text
-//! value(cell) = SipHash(k_cell; desc_key, level, cell_x, cell_y, cell_z) mod 2^bits
+//! key(block) = SipHash(k_cell; desc_key, level, block_x, block_y, block_z)
+//! value(cell) = P_key(block)(place of the cell in its block)
 //! ```
 //!
-//! with `bits = log2(M^2)`, and the edge is valid when the value of the cell
-//! that holds u equals the code-word chunk its slot must carry ([`crate::identity`]):
-//! a keyed pseudo-random valid set of density 1/M^2 over the joint cells, with no
-//! period and no symmetry an attacker could use. `desc_key` is a keyed hash of
+//! The edge is valid when the value of the cell that holds u equals the
+//! code-word chunk its slot must carry ([`crate::identity`]): a keyed
+//! pseudo-random valid set of density 1/M^2 over the joint cells, exactly one
+//! valid cell per block, with no period and no symmetry an attacker could use
+//! (each block's permutation is keyed on its own; a move within the block
+//! always leaves the valid set, a move to another block lands in it with
+//! probability 1/M^2). The structure is what makes the seal fast: the valid
+//! cell of a block is one inverse permutation away, so the nearest valid
+//! cell is the nearest of a few blocks' cells, not a scan of about M^2 cells. `desc_key` is a keyed hash of
 //! the edge's quantised local descriptor (shape of its two coarse triangles), so
 //! edges of different shape have unrelated code books, and the slot (which
 //! chunk an edge carries) is a keyed hash of `desc_key`, so the chunks of the
@@ -199,23 +208,12 @@ impl KeyedBook {
         ]
     }
 
-    /// The state that `cell_value` continues for one edge and level.
+    /// The state that an edge's block keys continue, for one edge and level.
     #[inline]
     pub fn edge_state(&self, desc_key: u64, level: u32) -> Sip {
         Sip::new(self.cell.0, self.cell.1)
             .absorb(desc_key)
             .absorb(level as u64)
-    }
-
-    /// The keyed value of a cell, `bits` bits.
-    #[inline]
-    pub fn cell_value(&self, state: &Sip, cell: [i64; 3]) -> u32 {
-        let h = state
-            .absorb(cell[0] as u64)
-            .absorb(cell[1] as u64)
-            .absorb(cell[2] as u64)
-            .finish();
-        (h & ((1u64 << self.bits) - 1)) as u32
     }
 
     /// Which chunk an edge carries (see [`crate::identity::Layout`]).
@@ -278,8 +276,13 @@ pub struct EdgeBook {
     state: Sip,
     dither: [f64; 3],
     pub cell: f64,
-    /// Bits of the value that must match: all of them, or half on a flat frame.
+    /// Bits of the value that must match (all of them).
     mask: u32,
+    /// Bits of a cell value.
+    bits: u32,
+    /// log2 of a block's side along each axis (the sides multiply to 2^bits
+    /// cells; a flat frame's blocks are one cell thick along its fixed axis).
+    block: [u32; 3],
 }
 
 impl EdgeBook {
@@ -307,10 +310,44 @@ impl EdgeBook {
         cell.iter().all(|&i| i != -1)
     }
 
-    /// The keyed value of a cell.
+    /// The keyed value of a cell: its place in its block under the block's
+    /// keyed permutation.
     #[inline]
     pub fn value(&self, book: &KeyedBook, cell: [i64; 3]) -> u32 {
-        book.cell_value(&self.state, cell) & self.mask
+        let _ = book;
+        let mut block = [0i64; 3];
+        let mut place = 0u32;
+        let mut shift = 0;
+        for k in 0..3 {
+            block[k] = cell[k] >> self.block[k];
+            place |= ((cell[k] & ((1i64 << self.block[k]) - 1)) as u32) << shift;
+            shift += self.block[k];
+        }
+        crate::cellperm::forward(self.block_key(block), self.bits, place) & self.mask
+    }
+
+    /// The keyed permutation's key of one block.
+    #[inline]
+    fn block_key(&self, block: [i64; 3]) -> u64 {
+        self.state
+            .absorb(block[0] as u64)
+            .absorb(block[1] as u64)
+            .absorb(block[2] as u64)
+            .finish()
+    }
+
+    /// The one cell of `block` whose value is `value`.
+    #[inline]
+    fn cell_of(&self, block: [i64; 3], value: u32) -> [i64; 3] {
+        let place = crate::cellperm::inverse(self.block_key(block), self.bits, value);
+        let mut cell = [0i64; 3];
+        let mut shift = 0;
+        for k in 0..3 {
+            let local = (place >> shift) & ((1u32 << self.block[k]) - 1);
+            cell[k] = (block[k] << self.block[k]) + local as i64;
+            shift += self.block[k];
+        }
+        cell
     }
 
     /// The part of a chunk value this edge can carry.
@@ -433,46 +470,70 @@ impl EdgeBook {
         } else {
             MAX_SEARCH_RADIUS
         };
-        for radius in 0..=max_radius {
-            // Every cell of this shell is at least (radius - 1) cells away.
-            let shell_min = (radius as f64 - 1.0).max(0.0) * self.cell;
+        // Each block holds exactly one cell of each value: the search visits
+        // blocks by rings about u's block and takes that cell of each.
+        let side = |k: usize| 1i64 << self.block[k];
+        let axes = if fixed_z { 2 } else { 3 };
+        let home_block = [
+            home[0] >> self.block[0],
+            home[1] >> self.block[1],
+            home[2] >> self.block[2],
+        ];
+        let min_side = (0..axes).map(side).min().unwrap_or(1);
+        let want = self.carried(expected);
+        let rings = max_radius / min_side + 2;
+        for ring in 0..=rings {
+            // Every cell of this ring is at least (ring - 1) blocks away along
+            // some axis.
+            let ring_min = ((ring - 1).max(0) * min_side) as f64 * self.cell;
             if let Some((d2, _, _)) = best {
-                if shell_min * shell_min > d2 {
+                if ring_min * ring_min > d2 {
                     break;
                 }
             }
-            for dx in -radius..=radius {
-                let _ = fixed_z;
-                for dy in -radius..=radius {
-                    let edge_xy = dx.abs() == radius || dy.abs() == radius;
-                    let zs: &mut dyn Iterator<Item = i64> = if fixed_z {
-                        if !edge_xy {
-                            continue;
-                        }
-                        &mut (0..=0)
-                    } else if edge_xy {
-                        &mut (-radius..=radius)
+            let zr = if fixed_z { 0 } else { ring };
+            for dx in -ring..=ring {
+                for dy in -ring..=ring {
+                    let edge_xy = dx.abs() == ring || dy.abs() == ring;
+                    let zs: &mut dyn Iterator<Item = i64> = if edge_xy {
+                        &mut (-zr..=zr)
+                    } else if fixed_z {
+                        continue;
                     } else {
-                        &mut [-radius, radius].into_iter()
+                        &mut [-ring, ring].into_iter()
                     };
                     for dz in zs {
-                        let c = [home[0] + dx, home[1] + dy, home[2] + dz];
+                        let b = [home_block[0] + dx, home_block[1] + dy, home_block[2] + dz];
+                        // The block's nearest point to u: nothing nearer inside.
+                        let near2: f64 = (0..3)
+                            .map(|k| {
+                                let lo = self.bounds(b[k] << self.block[k], k).0;
+                                let hi = self.bounds((b[k] + 1) << self.block[k], k).0;
+                                (lo - u[k]).max(u[k] - hi).max(0.0).powi(2)
+                            })
+                            .sum();
+                        if best.is_some_and(|x| near2 >= x.0) {
+                            continue;
+                        }
+                        let c = self.cell_of(b, want);
+                        let far = (0..3).any(|k| (c[k] - home[k]).abs() > max_radius);
                         // A flat frame's second coordinate is a length.
                         let negative = fixed_z && c[1] < 0;
-                        if negative || !EdgeBook::usable(c) || skip.contains(&c) {
+                        if far || negative || !EdgeBook::usable(c) || skip.contains(&c) {
                             continue;
                         }
                         let p = clamp(c);
                         let d2 = dist2(p);
-                        if best.is_some_and(|b| d2 >= b.0) {
+                        if best.is_some_and(|x| d2 >= x.0) {
                             continue;
                         }
                         let norm2: f64 = p.iter().map(|x| x * x).sum();
                         if norm2 > U_CAP * U_CAP {
                             continue;
                         }
+                        debug_assert_eq!(self.value(book, c), want);
                         // `fits`: the box of the new coefficient stays decidable.
-                        if self.value(book, c) == self.carried(expected) && fits(p) {
+                        if fits(p) {
                             best = Some((d2, p, c));
                         }
                     }
@@ -495,13 +556,22 @@ impl KeyedBook {
     /// flat frame has the same valid density 1/M^2 over its two free
     /// coordinates (its nearest valid cell is farther: [`MAX_FLAT_RADIUS`]).
     pub fn edge_book(&self, desc_key: u64, level: u32, flat: bool) -> EdgeBook {
-        let _ = flat;
         let bits = self.bits;
+        // Blocks as near to cubes (squares on a flat frame) as powers of two allow.
+        let block = if flat {
+            [bits - bits / 2, bits / 2, 0]
+        } else {
+            let x = bits.div_ceil(3);
+            let y = (bits - x).div_ceil(2);
+            [x, y, bits - x - y]
+        };
         EdgeBook {
             state: self.edge_state(desc_key, level),
             dither: self.dither(desc_key, level),
             cell: cell_size(level),
             mask: ((1u64 << bits) - 1) as u32,
+            bits,
+            block,
         }
     }
 
@@ -758,20 +828,101 @@ mod tests {
     #[test]
     fn cell_values_are_uniform_and_key_dependent() {
         let p = Params::default();
-        let a = KeyedBook::new(&KeySet::from_secret([1; 32]), &p);
-        let b = KeyedBook::new(&KeySet::from_secret([2; 32]), &p);
-        let (sa, sb) = (a.edge_state(7, 3), b.edge_state(7, 3));
+        let a = KeyedBook::new(&KeySet::from_secret([1; 32]), &p).edge_book(7, 3, false);
+        let b = KeyedBook::new(&KeySet::from_secret([2; 32]), &p).edge_book(7, 3, false);
+        let book = KeyedBook::new(&KeySet::from_secret([1; 32]), &p);
         let mut zero = 0;
         let mut same = 0;
         let n = 200_000;
         for i in 0..n as i64 {
             let cell = [i % 97, i / 97 % 89, i / 8633];
-            let va = a.cell_value(&sa, cell);
+            let va = a.value(&book, cell);
             zero += (va == 0) as u32;
-            same += (va == b.cell_value(&sb, cell)) as u32;
+            same += (va == b.value(&book, cell)) as u32;
         }
         // Density 1/1024: about 195 of 200000; far from any structure.
         assert!((120..280).contains(&zero), "{zero}");
         assert!((120..280).contains(&same), "{same}");
+    }
+
+    /// Each block (16 x 8 x 8 cells, or 32 x 32 x 1 flat) holds every value once.
+    #[test]
+    fn every_block_holds_each_value_once() {
+        let p = Params::default();
+        let book = KeyedBook::new(&KeySet::from_secret([3; 32]), &p);
+        for (flat, side) in [(false, [16i64, 8, 8]), (true, [32, 32, 1])] {
+            let eb = book.edge_book(11, 5, flat);
+            for origin in [[0i64, 0, 0], [-16, -8, 8], [32, -64, -8]] {
+                let origin = if flat {
+                    [origin[0] * 2, origin[1] * 4, origin[2]]
+                } else {
+                    origin
+                };
+                let mut seen = vec![0u32; 1024];
+                for x in 0..side[0] {
+                    for y in 0..side[1] {
+                        for z in 0..side[2] {
+                            let c = [origin[0] + x, origin[1] + y, origin[2] + z];
+                            seen[eb.value(&book, c) as usize] += 1;
+                        }
+                    }
+                }
+                assert!(seen.iter().all(|&n| n == 1), "flat {flat} at {origin:?}");
+            }
+        }
+    }
+
+    /// The block search finds the nearest point that a scan of every cell
+    /// within the search radius finds.
+    #[test]
+    fn nearest_valid_is_the_nearest_of_a_full_scan() {
+        let p = Params::default();
+        let book = KeyedBook::new(&KeySet::from_secret([4; 32]), &p);
+        let mut h = 0x1234_5678_9abc_def0u64;
+        let mut next = || {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            (h >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..60 {
+            let flat = trial % 3 == 0;
+            let eb = book.edge_book(trial, 9, flat);
+            let u = [next() - 0.5, next() * 0.4, next() - 0.5].map(|x| x * 40.0 * eb.cell);
+            let expected = (next() * 1024.0) as u32;
+            let fits = |q: [f64; 3]| q[0] < 6.0 * eb.cell;
+            let got = eb.nearest_valid(&book, u, expected, 0.4, &[], flat, &fits);
+            // The scan.
+            let r = if flat {
+                MAX_FLAT_RADIUS
+            } else {
+                MAX_SEARCH_RADIUS
+            };
+            let home = [eb.index(u[0], 0), eb.index(u[1], 1), eb.index(u[2], 2)];
+            let mut best: Option<(f64, [i64; 3])> = None;
+            for dx in -r..=r {
+                for dy in -r..=r {
+                    for dz in if flat { 0..=0 } else { -r..=r } {
+                        let c = [home[0] + dx, home[1] + dy, home[2] + dz];
+                        if (flat && c[1] < 0)
+                            || !EdgeBook::usable(c)
+                            || eb.value(&book, c) != expected
+                        {
+                            continue;
+                        }
+                        let mut q = [0.0; 3];
+                        for k in 0..3 {
+                            let (a, b) = eb.bounds(c[k], k);
+                            q[k] = u[k].clamp(a + 0.4 * eb.cell, b - 0.4 * eb.cell);
+                        }
+                        let d2: f64 = (0..3).map(|k| (q[k] - u[k]).powi(2)).sum();
+                        if fits(q) && best.is_none_or(|b| d2 < b.0) {
+                            best = Some((d2, c));
+                        }
+                    }
+                }
+            }
+            assert_eq!(got.map(|g| g.1), best.map(|b| b.1), "trial {trial}");
+        }
     }
 }

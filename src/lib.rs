@@ -27,6 +27,7 @@
 // Loops over the three coordinates index several arrays at once; iterators hide that.
 #![allow(clippy::needless_range_loop)]
 
+mod cellperm;
 pub mod codebook;
 pub mod error;
 pub mod ffi;
