@@ -197,7 +197,7 @@ impl Params {
         Params {
             scheme: Scheme::Keyed,
             translation_budget: 2.0,
-            descriptor_cells: 2.0,
+            descriptor_cells: 1.5,
             symbols: 32,
             step_theta_deg: 15.0,
             step_r: 0.006,

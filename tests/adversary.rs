@@ -43,13 +43,21 @@ fn sealed_meshes() -> Vec<(String, Mesh)> {
 /// The canonical frame of each coarse edge of a sealed mesh, as any verifier
 /// (and so any attacker) computes it from public facts.
 fn frames(mesh: &Mesh) -> (Decomposition, Vec<EdgeFrame>) {
+    frames_far(mesh, 0.0)
+}
+
+fn frames_at(mesh: &Mesh, far: f64) -> Vec<EdgeFrame> {
+    frames_far(mesh, far).1
+}
+
+fn frames_far(mesh: &Mesh, far: f64) -> (Decomposition, Vec<EdgeFrame>) {
     let dec = decompose(mesh).unwrap();
     let pos = mesh.positions();
     let (comp, sign) = orientations(pos, &dec, &|_| 0.0);
     // The verifier's tolerance at this placement: where it sees two candidate
     // frames (two coarse triangles of equal area), the edge is "symmetric".
     let tol = Params::default().tolerance_factor * Precision::F32.unit_roundoff();
-    let delta = |v: u32| tol * DVec3::from_array(pos[v as usize]).length();
+    let delta = |v: u32| tol * (DVec3::from_array(pos[v as usize]).length() + far);
     let f = dec
         .edges
         .iter()
@@ -100,6 +108,18 @@ fn odd_attack(
     share: f64,
     attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
 ) -> (usize, usize) {
+    odd_attack_at(mesh, seed, share, DVec3::ZERO, attack)
+}
+
+/// [`odd_attack`], the attacked copy then moved by `shift` (so the verifier
+/// reads it with the larger tolerances of coordinates far out).
+fn odd_attack_at(
+    mesh: &Mesh,
+    seed: u64,
+    share: f64,
+    shift: DVec3,
+    attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
+) -> (usize, usize) {
     let (dec, fr) = frames(mesh);
     let mut r = rng(seed);
     let mut pos = mesh.positions().to_vec();
@@ -124,6 +144,10 @@ fn odd_attack(
             }
         }
     }
+    let pos = pos
+        .iter()
+        .map(|p| (DVec3::from_array(*p) + shift).to_array())
+        .collect();
     let report = verify(&with_positions(mesh, pos), &keys(), &Params::default()).unwrap();
     assert!(!report.authentic || attacked.is_empty());
     let state_of_odd: std::collections::HashMap<u32, EdgeState> = report
@@ -326,6 +350,53 @@ fn symmetric_moves_shifts_and_random_moves_escape_at_most_2_over_m2() {
     println!("worst class: {:.2} / M^2", worst * M2);
 }
 
+/// The attacker may move the edited copy anywhere within the translation
+/// budget, where the verifier's boxes and descriptor readings are widest: the
+/// same bound holds there (random moves, negation, public shifts; the mesh
+/// moved 1.9 diagonals, stored as f32).
+#[test]
+fn attacks_on_a_copy_moved_to_the_translation_budget_escape_at_most_2_over_m2() {
+    let meshes = sealed_meshes();
+    let budget = Params::default().translation_budget;
+    for (ci, (name, attack)) in attack_classes().into_iter().enumerate() {
+        if ![
+            "negate c",
+            "shift one coordinate by 1..4 public cells",
+            "random move of 1e-2..1e-1 L",
+        ]
+        .contains(&name)
+        {
+            continue;
+        }
+        let (mut n, mut esc) = (0, 0);
+        for (mi, (_, mesh)) in meshes.iter().enumerate() {
+            let dir = DVec3::new(0.6, -0.48, 0.64).normalize();
+            let shift = dir * (0.95 * budget * mesh.diagonal());
+            let (a, e) = odd_attack_at(
+                mesh,
+                7000 + 1000 * ci as u64 + mi as u64,
+                0.15,
+                shift,
+                &|e, f, r| attack(mesh, e, f, r),
+            );
+            n += a;
+            esc += e;
+        }
+        let _ = take_flat();
+        let rate = esc as f64 / n.max(1) as f64;
+        println!(
+            "{name:<58} at {:.1} diagonals: attacked {n:>6} escaped {esc:>4} ({:.2} / M^2)",
+            0.95 * budget,
+            rate * M2
+        );
+        assert!(n >= 5000, "{name}: only {n} attacked edges");
+        assert!(
+            rate <= 2.0 / M2,
+            "{name} at the budget: {esc} of {n} ({rate:.2e} > 2/M^2)"
+        );
+    }
+}
+
 /// Copy each attacked edge's frame-relative coefficient from another edge:
 /// the one with the nearest public descriptor in the same mesh, or the same
 /// edge of another seal of the same mesh with the same key (two versions).
@@ -366,7 +437,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         // A donor whose descriptor the verifier cannot tell from the edge's
         // (within its error bounds: congruent edges, as on a regular remesh of
         // a flat face) shares its code book by construction: counted apart.
-        let congruent = |i: usize, d: usize| {
+        let within = |fr: &[EdgeFrame], i: usize, d: usize| {
             let (f, g) = (&fr[i], &fr[d]);
             let n = f.feature_count % 100;
             n == g.feature_count % 100
@@ -374,6 +445,13 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
                     (f.features[j] - g.features[j]).abs() <= f.feature_err[j] + g.feature_err[j]
                 })
         };
+        let congruent = |i: usize, d: usize| within(&fr, i, d);
+        // Reported: donors within the error of a copy at the translation
+        // budget (the descriptor grid is sized for that error: no grid can
+        // tell these apart for every copy the seal must accept).
+        let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
+        let far_twin = |i: usize, d: usize| within(&fr_far, i, d);
+        let far_hits = std::cell::RefCell::new(Vec::new());
         let twins = std::cell::RefCell::new(Vec::new());
         let (a, e) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
             let i = index[&edge.odd];
@@ -384,6 +462,9 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
             if congruent(i, d) {
                 twins.borrow_mut().push(edge.odd);
                 return None;
+            }
+            if far_twin(i, d) {
+                far_hits.borrow_mut().push(edge.odd);
             }
             let u = fr[d].coords(DVec3::from_array(
                 mesh.positions()[dec.edges[d].odd as usize],
@@ -406,6 +487,20 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         esc_twin += te;
         n_in += a;
         esc_in += e;
+        let far_hits = far_hits.into_inner();
+        let (fa, fe) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
+            let i = index[&edge.odd];
+            let d = donor[i];
+            (d != usize::MAX && far_hits.contains(&edge.odd)).then(|| {
+                let u = fr[d].coords(DVec3::from_array(
+                    mesh.positions()[dec.edges[d].odd as usize],
+                ));
+                f.position(u)
+            })
+        });
+        println!(
+            "{name}: donors congruent within the error of a copy at the budget: {fe} of {fa} stayed valid (included in the figures)"
+        );
         let (a_in, e_in) = (a, e);
         // A second seal (another identity) of the same original geometry.
         let mut other = mesh.clone();
