@@ -56,16 +56,65 @@ pub const SCALE_STEPS: u32 = 48;
 /// `window` of a step: q is a smooth function of M1 (the seal and the verifier
 /// read it alike up to rounding), and one vertex moves the median by at most a
 /// few ranks.
+#[inline]
 pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
-    let j = |k: f64| {
-        let x = (2.0 * (k / SCALE_BASE).log2()).floor();
-        if x.is_nan() {
-            SCALE_STEPS
-        } else {
-            x.clamp(0.0, SCALE_STEPS as f64) as u32
-        }
-    };
+    let j = |k: f64| half_octaves(k / SCALE_BASE, SCALE_STEPS);
     j(q * (1.0 - window))..=j(q * (1.0 + window))
+}
+
+/// `floor(2 log2 x)` clamped to `0..=max`, `max` when it is NaN: the half
+/// octaves of [`scale_steps`] and [`sub_steps`]. Read from the exponent and
+/// the mantissa (one comparison with sqrt 2); within a relative 1e-9 of a
+/// half-octave boundary, where only the logarithm's rounding decides, it is
+/// the libm expression itself ([`half_octaves_libm`]), so the result is the
+/// same bit for bit (libm's log2 is off by less than an ulp, 2e-16).
+#[inline]
+pub fn half_octaves(x: f64, max: u32) -> u32 {
+    if reference_path() {
+        return half_octaves_libm(x, max);
+    }
+    // NaN, negative (log2 NaN), zero and below one (negative or -inf: 0).
+    if x.is_nan() || x < 0.0 {
+        return max;
+    }
+    if x < 1.0 {
+        return 0;
+    }
+    // At or above 2^(max/2 + 1) (infinity included): max, far from a boundary.
+    if x >= f64::from_bits(((1023 + max as u64 / 2 + 1) << 52) & 0x7ff0_0000_0000_0000) {
+        return max;
+    }
+    let bits = x.to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | (1023u64 << 52));
+    const GUARD: f64 = 1e-9;
+    if m - 1.0 < GUARD || (m - std::f64::consts::SQRT_2).abs() < GUARD || 2.0 - m < GUARD {
+        return half_octaves_libm(x, max);
+    }
+    let j = 2 * e + (m > std::f64::consts::SQRT_2) as i64;
+    j.clamp(0, max as i64) as u32
+}
+
+/// [`half_octaves`] as the libm expression (the reference it must equal).
+pub fn half_octaves_libm(x: f64, max: u32) -> u32 {
+    let s = (2.0 * x.log2()).floor();
+    if s.is_nan() {
+        max
+    } else {
+        s.clamp(0.0, max as f64) as u32
+    }
+}
+
+/// `x.floor() as i64` without the libm call (the target has no SSE4.1
+/// rounding instruction): the truncation, one less when it lies above x.
+/// Identical for every input, NaN (0) and saturation included.
+#[inline]
+pub fn floor_i64(x: f64) -> i64 {
+    if x.is_nan() || x <= -9.0e18 || reference_path() {
+        return x.floor() as i64;
+    }
+    let t = x as i64;
+    t - ((t as f64) > x) as i64
 }
 
 /// How far (in cells) the seal may move a coefficient, and the share of a cell
@@ -110,7 +159,55 @@ pub fn scale_window(edges: usize) -> f64 {
 /// Side of a keyed cell at `level`.
 #[inline]
 pub fn cell_size(level: u32) -> f64 {
+    if reference_path() {
+        return cell_size_libm(level);
+    }
+    match cell_sizes().get(level as usize) {
+        Some(&c) => c,
+        None => cell_size_libm(level),
+    }
+}
+
+/// [`cell_size`] as computed (the table holds exactly these values).
+fn cell_size_libm(level: u32) -> f64 {
     CELL_BASE * f64::powf(2.0, level as f64 * 0.5)
+}
+
+/// Levels of the cell size table: every level a cell, a scale step and a
+/// descriptor sub-step can add up to.
+const CELL_TABLE: usize = (LEVELS + SCALE_STEPS + SUB_STEPS + 1) as usize;
+
+/// [`cell_size_libm`] of each level below [`CELL_TABLE`], computed once.
+fn cell_sizes() -> &'static [f64; CELL_TABLE] {
+    static TABLE: std::sync::OnceLock<[f64; CELL_TABLE]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| std::array::from_fn(|k| cell_size_libm(k as u32)))
+}
+
+#[cfg(test)]
+thread_local! {
+    static REFERENCE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether this thread runs the slow reference path (test builds only: the
+/// libm expressions of the descriptor quantisation and the verifier's former
+/// passes, against which the fast ones are compared bit for bit); always
+/// false in the library.
+#[inline(always)]
+pub(crate) fn reference_path() -> bool {
+    #[cfg(test)]
+    {
+        REFERENCE.with(|r| r.get())
+    }
+    #[cfg(not(test))]
+    {
+        false
+    }
+}
+
+/// Switch this thread to the reference path (test builds only).
+#[cfg(test)]
+pub(crate) fn set_reference_path(on: bool) {
+    REFERENCE.with(|r| r.set(on));
 }
 
 /// The keyed functions of the keyed code book (SipHash-2-4 keys, wiped on drop).
@@ -516,9 +613,26 @@ impl KeyedBook {
         cells: f64,
     ) -> Option<u64> {
         let zero = [0.0; FEATURES];
-        let mut k = Vec::with_capacity(1);
         let n = features.len();
-        self.desc_keys(
+        if reference_path() {
+            // As it was: the general enumeration into a Vec.
+            let mut k = Vec::with_capacity(1);
+            return self
+                .desc_keys(
+                    features,
+                    &zero[..n],
+                    cond,
+                    scale,
+                    level,
+                    cells,
+                    0.0,
+                    1,
+                    &mut k,
+                )
+                .then(|| k[0]);
+        }
+        let mut k = None;
+        self.desc_keys_to(
             features,
             &zero[..n],
             cond,
@@ -527,9 +641,14 @@ impl KeyedBook {
             cells,
             0.0,
             1,
-            &mut k,
+            &mut |key| {
+                if k.is_none() {
+                    k = Some(key);
+                }
+            },
         )
-        .then(|| k[0])
+        .then_some(k)
+        .flatten()
     }
 
     /// The descriptor keys the features may quantise to, given their error
@@ -560,6 +679,34 @@ impl KeyedBook {
         max: usize,
         out: &mut Vec<u64>,
     ) -> bool {
+        self.desc_keys_to(
+            features,
+            err,
+            cond,
+            scale,
+            level,
+            cells,
+            window,
+            max,
+            &mut |k| out.push(k),
+        )
+    }
+
+    /// [`KeyedBook::desc_keys`], each key handed to `out` in the same order.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn desc_keys_to(
+        &self,
+        features: &[f64],
+        err: &[f64],
+        cond: &[f64],
+        scale: f64,
+        level: u32,
+        cells: f64,
+        window: f64,
+        max: usize,
+        out: &mut impl FnMut(u64),
+    ) -> bool {
         let n = features.len();
         let best = cond
             .iter()
@@ -588,6 +735,12 @@ impl KeyedBook {
         } else {
             0.0
         };
+        // Each feature's sub-steps (they do not depend on the base step).
+        let mut subs = [(0u32, 0u32); FEATURES];
+        for j in 0..n {
+            let r = sub_steps(cond[j] / best, sub_window(cond[j]));
+            subs[j] = (*r.start(), *r.end());
+        }
         for base in scale_steps(best * scale, base_window) {
             // Per feature, the (step, grid index) words it may read.
             let mut words = [[0i64; 8]; 8];
@@ -595,7 +748,7 @@ impl KeyedBook {
             let mut combos = 1usize;
             for j in 0..n {
                 let off = self.offsets[j];
-                for sub in sub_steps(cond[j] / best, sub_window(cond[j])) {
+                for sub in subs[j].0..=subs[j].1 {
                     if count[j] == 8 {
                         return false;
                     }
@@ -623,7 +776,7 @@ impl KeyedBook {
                     if lo > hi {
                         continue;
                     }
-                    let q = |x: f64| (x / step + off).floor() as i64;
+                    let q = |x: f64| floor_i64(x / step + off);
                     for i in q(lo)..=q(hi) {
                         if count[j] == 8 {
                             return false;
@@ -648,7 +801,7 @@ impl KeyedBook {
                 for j in 0..n {
                     w[1 + j] = words[j][cur[j]];
                 }
-                out.push(self.desc_key(&w[..=n]));
+                out(self.desc_key(&w[..=n]));
                 let mut j = 0;
                 loop {
                     if j == n {
@@ -682,15 +835,9 @@ pub const MAX_FEATURE_STEP: f64 = 0.5;
 /// their conditioning ratio `ratio` >= 1, every reading within a relative
 /// `window`. The ratio is a function of the four even vertices alone (no
 /// component statistic), so only rounding moves it ([`sub_window`]).
+#[inline]
 pub fn sub_steps(ratio: f64, window: f64) -> std::ops::RangeInclusive<u32> {
-    let j = |x: f64| {
-        let s = (2.0 * x.log2()).floor();
-        if s.is_nan() {
-            SUB_STEPS
-        } else {
-            s.clamp(0.0, SUB_STEPS as f64) as u32
-        }
-    };
+    let j = |x: f64| half_octaves(x, SUB_STEPS);
     j(ratio * (1.0 - window))..=j(ratio * (1.0 + window))
 }
 
@@ -746,6 +893,56 @@ pub fn lattices(bin: usize, keys: &DerivedKeys, params: &Params) -> EdgeLattices
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Inputs for the quantisation helpers: every half-octave boundary and
+    /// its neighbours a few ulps away, specials, and a fixed pseudo-random spread.
+    fn probe_values() -> Vec<f64> {
+        let mut v = vec![
+            0.0,
+            -0.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            -9.2e18,
+            -9.3e18,
+            9.3e18,
+        ];
+        for j in 0..120 {
+            let b = f64::powf(2.0, j as f64 * 0.5);
+            for k in -4i64..=4 {
+                let x = f64::from_bits((b.to_bits() as i64 + k) as u64);
+                v.extend([x, -x, x * 0.25, x - 0.5]);
+            }
+        }
+        let mut h = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..200_000 {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            let m = (h >> 11) as f64 / (1u64 << 53) as f64;
+            let e = (h & 127) as i32 - 64;
+            v.push((m - 0.25) * f64::powi(2.0, e));
+        }
+        v
+    }
+
+    #[test]
+    fn fast_quantisation_equals_libm() {
+        for x in probe_values() {
+            for max in [SUB_STEPS, SCALE_STEPS, 7] {
+                assert_eq!(half_octaves(x, max), half_octaves_libm(x, max), "{x:e}");
+            }
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x:e}");
+            assert_eq!(floor_i64(x * 1e6 + 0.5), (x * 1e6 + 0.5).floor() as i64);
+        }
+        for level in 0..200 {
+            assert_eq!(cell_size(level).to_bits(), cell_size_libm(level).to_bits());
+        }
+    }
 
     #[test]
     fn value_bits_give_density_one_over_m_squared() {

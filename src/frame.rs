@@ -179,10 +179,14 @@ fn dir_err(len: f64, d: f64) -> f64 {
 fn angle_at(p: DVec3, q: DVec3, r: DVec3, dp: f64, dq: f64, dr: f64) -> (f64, f64) {
     let (x, y) = (q - p, r - p);
     let a = x.cross(y).length().atan2(x.dot(y));
-    (
-        a,
-        dir_err(x.length(), dp + dq) + dir_err(y.length(), dp + dr),
-    )
+    (a, angle_err(p, q, r, dp, dq, dr))
+}
+
+/// The error bound of [`angle_at`] alone (no atan2).
+#[inline]
+fn angle_err(p: DVec3, q: DVec3, r: DVec3, dp: f64, dq: f64, dr: f64) -> f64 {
+    let (x, y) = (q - p, r - p);
+    dir_err(x.length(), dp + dq) + dir_err(y.length(), dp + dr)
 }
 
 /// The local mean length: mean of the distinct coarse edges of the edge's
@@ -389,12 +393,12 @@ pub fn edge_frames(
         // is off by the probe, over the probe (similarity-invariant).
         let mut feature_cond = [0.0; FEATURES];
         let (s0, s1, o) = (main_u.s0, main_u.s1, main_u.o);
-        feature_cond[0] = angle_at(s0.0, s1.0, o.0, s0.1, s1.1, o.1).1 / KAPPA_PROBE;
-        feature_cond[1] = angle_at(s1.0, s0.0, o.0, s1.1, s0.1, o.1).1 / KAPPA_PROBE;
+        feature_cond[0] = angle_err(s0.0, s1.0, o.0, s0.1, s1.1, o.1) / KAPPA_PROBE;
+        feature_cond[1] = angle_err(s1.0, s0.0, o.0, s1.1, s0.1, o.1) / KAPPA_PROBE;
         if let Some((_, tu)) = other {
             let (s0, s1, o) = (tu.s0, tu.s1, tu.o);
-            feature_cond[2] = angle_at(s1.0, s0.0, o.0, s1.1, s0.1, o.1).1 / KAPPA_PROBE;
-            feature_cond[3] = angle_at(s0.0, s1.0, o.0, s0.1, s1.1, o.1).1 / KAPPA_PROBE;
+            feature_cond[2] = angle_err(s1.0, s0.0, o.0, s1.1, s0.1, o.1) / KAPPA_PROBE;
+            feature_cond[3] = angle_err(s0.0, s1.0, o.0, s0.1, s1.1, o.1) / KAPPA_PROBE;
             feature_cond[4] = (main_u.n_err + tu.n_err) / KAPPA_PROBE;
         }
         if let Some((t, _)) = other {
@@ -447,7 +451,8 @@ pub fn edge_frames(
     let first = out.len();
     // Which main triangle the seal (no tolerance) takes.
     let main_is_t0 = t1.as_ref().map_or(true, |t1| t0.area >= t1.area);
-    let mut primary_of: Vec<bool> = Vec::with_capacity(4);
+    // At most two main triangles times two readings.
+    let mut primary_of = PrimaryOf([false; 4], 0);
     match (&t1, &u1) {
         (Some(t1), Some(u1)) => {
             let tie = (t0.area - t1.area).abs() <= t0.area_err + t1.area_err;
@@ -474,9 +479,19 @@ pub fn edge_frames(
             }
         }
     }
-    for (f, p) in out[first..].iter_mut().zip(primary_of) {
+    for (f, &p) in out[first..].iter_mut().zip(&primary_of.0[..primary_of.1]) {
         f.primary = p;
         f.kappa = f.kappa_at(f.u);
+    }
+}
+
+/// Which of an edge's frames is the seal's reading, in push order (no heap).
+struct PrimaryOf([bool; 4], usize);
+
+impl PrimaryOf {
+    fn push(&mut self, p: bool) {
+        self.0[self.1] = p;
+        self.1 += 1;
     }
 }
 
