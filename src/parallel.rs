@@ -88,6 +88,40 @@ pub(crate) fn map_ranges<R: Send>(
     }
 }
 
+/// `f(acc, range)` over contiguous ranges that cover `0..n` in order, with
+/// progress and cancellation as in [`map_tracked`]: on one thread a single
+/// accumulator takes every range in turn (one result, nothing to join); on
+/// several, each block gets its own `init()` and the accumulators come back in
+/// block order (the caller joins them).
+pub(crate) fn fold_ranges_tracked<A: Send>(
+    n: usize,
+    threads: usize,
+    tracker: &mut Tracker,
+    init: impl Fn() -> A + Sync,
+    f: impl Fn(&mut A, std::ops::Range<usize>) + Sync,
+) -> Result<Vec<A>> {
+    let threads = threads.min(n / MIN_PER_THREAD).max(1);
+    let size = n.div_ceil(BLOCKS).max(1);
+    let count = n.div_ceil(size);
+    if threads == 1 {
+        let mut acc = init();
+        if !tracker.active() {
+            f(&mut acc, 0..n);
+            return Ok(vec![acc]);
+        }
+        for b in 0..count {
+            f(&mut acc, b * size..((b + 1) * size).min(n));
+            tracker.at((b + 1) as f32 / count as f32)?;
+        }
+        return Ok(vec![acc]);
+    }
+    blocks(count, threads, tracker, |b| {
+        let mut acc = init();
+        f(&mut acc, b * size..((b + 1) * size).min(n));
+        acc
+    })
+}
+
 /// `f(i)` for i in `0..parts`, in order, one part per thread (the calling
 /// thread included): for passes that each stream the whole input and keep
 /// their own share of it, so the part count is the thread count.

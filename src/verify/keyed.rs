@@ -15,7 +15,7 @@ use crate::codebook::{
     edge_scale, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
 };
 use crate::error::Result;
-use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
+use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
 use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
@@ -26,13 +26,14 @@ use crate::subdivision::{decompose_partial_threads, CoarseEdge, Decomposition};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
-/// One way the verifier may read an edge.
+/// One way the verifier may read an edge: a frame (its coefficient's box),
+/// a descriptor key and a scale step. Its slot is `book.slot_hash(desc_key)`,
+/// computed where it is read.
 #[derive(Clone, Copy, Debug)]
 struct Candidate {
-    u: [f64; 3],
-    err: [f64; 3],
     desc_key: u64,
-    slot: u64,
+    /// Index of the frame in its [`EdgeFrames::list`].
+    frame: u32,
     /// Half octaves added to the mesh's level for this edge's conditioning.
     kappa_steps: u32,
     /// A flat frame.
@@ -45,26 +46,93 @@ struct Candidate {
 }
 
 /// The candidates of every edge (CSR), for one orientation per component.
-struct Candidates {
+struct Candidates<'a> {
+    frames: &'a EdgeFrames,
     start: Vec<u32>,
     list: Vec<Candidate>,
     /// Too many combinations: undecidable.
     overflow: Vec<bool>,
 }
 
-impl Candidates {
+impl Candidates<'_> {
     fn of(&self, i: usize) -> &[Candidate] {
         &self.list[self.start[i] as usize..self.start[i + 1] as usize]
     }
+
+    /// The coefficient and its box's half-widths of a candidate.
+    #[inline]
+    fn coefficient(&self, k: &Candidate) -> ([f64; 3], [f64; 3]) {
+        let f = &self.frames.list[k.frame as usize];
+        (f.u, f.err)
+    }
 }
 
-/// The candidate frames of every edge (CSR), each with its component's median
-/// coarse edge over L (see [`edge_scale`]) and window.
+/// What the verifier reads of one candidate frame of an edge ([`EdgeFrame`]):
+/// the coefficient's box, the conditioning, the descriptor, and its
+/// component's median coarse edge over L (see [`edge_scale`]) and window.
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    u: [f64; 3],
+    err: [f64; 3],
+    kappa: f64,
+    /// [`EdgeFrame::kappa_growth`].
+    growth: f64,
+    scale: f64,
+    window: f64,
+    features: [f64; FEATURES],
+    feature_err: [f64; FEATURES],
+    feature_cond: [f64; FEATURES],
+    feature_count: u8,
+    flat: bool,
+    primary: bool,
+}
+
+impl Frame {
+    fn of(f: &EdgeFrame, lambda: f64, window: f64) -> Frame {
+        Frame {
+            u: f.u,
+            err: f.err,
+            kappa: f.kappa,
+            growth: f.kappa_growth(),
+            scale: lambda / f.l,
+            window,
+            features: f.features,
+            feature_err: f.feature_err,
+            feature_cond: f.feature_cond,
+            feature_count: f.feature_count as u8,
+            flat: f.flat,
+            primary: f.primary,
+        }
+    }
+}
+
+/// The candidate frames of every edge (CSR).
 struct EdgeFrames {
     start: Vec<u32>,
-    list: Vec<(EdgeFrame, f64, f64)>,
+    list: Vec<Frame>,
     /// Edges with two candidate frames.
     symmetric: usize,
+}
+
+impl EdgeFrames {
+    fn of(&self, i: usize) -> &[Frame] {
+        &self.list[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// The frames of `edges` (in that order) as a CSR of their own.
+    fn subset(&self, edges: &[usize]) -> EdgeFrames {
+        let mut sub = EdgeFrames {
+            start: Vec::with_capacity(edges.len() + 1),
+            list: Vec::with_capacity(edges.len() + edges.len() / 4),
+            symmetric: 0,
+        };
+        sub.start.push(0);
+        for &i in edges {
+            sub.list.extend_from_slice(self.of(i));
+            sub.start.push(sub.list.len() as u32);
+        }
+        sub
+    }
 }
 
 fn edge_frame_lists(
@@ -76,49 +144,77 @@ fn edge_frame_lists(
     delta: &(impl Fn(u32) -> f64 + Sync),
     tracker: &mut Tracker,
 ) -> Result<EdgeFrames> {
-    let per_edge = |e: &CoarseEdge| -> Vec<(EdgeFrame, f64, f64)> {
-        let mut frames = Vec::with_capacity(2);
-        edge_frames(pos, e, sigma(e), delta, &mut frames);
-        let (lambda, window) = scale(e);
-        frames
-            .into_iter()
-            .map(|f| {
-                let scale = lambda / f.l;
-                (f, scale, window)
-            })
-            .collect()
-    };
     let threads = crate::parallel::thread_count(params.threads);
-    let all = crate::parallel::map_tracked(edges, threads, per_edge, tracker)?;
-    let mut start = Vec::with_capacity(edges.len() + 1);
-    let mut list = Vec::with_capacity(edges.len());
-    let mut symmetric = 0;
-    start.push(0u32);
-    for f in all {
-        symmetric += (f.len() > 1) as usize;
-        list.extend(f);
-        start.push(list.len() as u32);
+    #[cfg(test)]
+    if crate::codebook::reference_path() {
+        return reference::edge_frame_lists(pos, edges, sigma, scale, params, delta, tracker);
     }
-    Ok(EdgeFrames {
-        start,
-        list,
-        symmetric,
-    })
+    let init = || EdgeFrames {
+        start: Vec::new(),
+        list: Vec::new(),
+        symmetric: 0,
+    };
+    // Ranges append to one CSR (one thread) or each to its own.
+    let fill = |acc: &mut EdgeFrames, r: std::ops::Range<usize>| {
+        if acc.start.is_empty() {
+            acc.start.reserve(r.len() + 1);
+            acc.list.reserve(r.len() + r.len() / 8);
+            acc.start.push(0);
+        }
+        let mut frames = Vec::with_capacity(4);
+        for e in &edges[r] {
+            frames.clear();
+            edge_frames(pos, e, sigma(e), delta, &mut frames);
+            let (lambda, window) = scale(e);
+            acc.symmetric += (frames.len() > 1) as usize;
+            acc.list
+                .extend(frames.iter().map(|f| Frame::of(f, lambda, window)));
+            acc.start.push(acc.list.len() as u32);
+        }
+    };
+    let mut parts =
+        crate::parallel::fold_ranges_tracked(edges.len(), threads, tracker, init, fill)?;
+    if parts.len() == 1 {
+        let mut all = parts.pop().expect("one part");
+        if all.start.is_empty() {
+            all.start.push(0);
+        }
+        return Ok(all);
+    }
+    let mut all = EdgeFrames {
+        start: Vec::with_capacity(edges.len() + 1),
+        list: Vec::with_capacity(parts.iter().map(|p| p.list.len()).sum()),
+        symmetric: 0,
+    };
+    all.start.push(0);
+    for p in parts {
+        let base = all.list.len() as u32;
+        all.start.extend(p.start.iter().skip(1).map(|s| s + base));
+        all.list.extend(p.list);
+        all.symmetric += p.symmetric;
+    }
+    Ok(all)
 }
 
-/// The candidates of every `stride`-th edge at `level` (the others get none):
-/// each frame, each scale step its q may take, each descriptor key its
-/// features may quantise to (the descriptor grid is `descriptor_cells` cells
-/// of the edge's own size, so it is as fine as the tolerance allows).
-fn candidates(
-    frames: &EdgeFrames,
+/// The candidates of every `stride`-th edge at `level` (a CSR over those
+/// edges alone, in order: with `stride` > 1 only [`votes`] and
+/// [`anonymous_hits`] read it, which need no edge index): each frame, each
+/// scale step its q may take, each descriptor key its features may quantise
+/// to (the descriptor grid is `descriptor_cells` cells of the edge's own
+/// size, so it is as fine as the tolerance allows).
+fn candidates<'a>(
+    frames: &'a EdgeFrames,
     book: &KeyedBook,
     params: &Params,
     level: u32,
     stride: usize,
     central_only: bool,
-) -> Candidates {
+) -> Candidates<'a> {
     let n = frames.start.len() - 1;
+    #[cfg(test)]
+    if crate::codebook::reference_path() {
+        return reference::candidates_in(frames, book, params, level, stride, central_only, 0..n);
+    }
     let threads = crate::parallel::thread_count(params.threads);
     let mut parts = crate::parallel::map_ranges(n, threads, |r| {
         candidates_in(frames, book, params, level, stride, central_only, r)
@@ -128,9 +224,10 @@ fn candidates(
     }
     // Join the ranges' CSRs in order.
     let mut all = Candidates {
-        start: Vec::with_capacity(n + 1),
+        frames,
+        start: Vec::with_capacity(n / stride.max(1) + 2),
         list: Vec::with_capacity(parts.iter().map(|p| p.list.len()).sum()),
-        overflow: Vec::with_capacity(n),
+        overflow: Vec::with_capacity(n / stride.max(1) + 1),
     };
     all.start.push(0);
     for p in parts {
@@ -142,97 +239,98 @@ fn candidates(
     all
 }
 
-/// [`candidates`] of the edges in `range` (a CSR of its own). `central_only`:
-/// just the seal's exact reading of each edge (all that [`votes`] counts).
+/// [`candidates`] of the sampled edges in `range` (a CSR of its own).
+/// `central_only`: just the seal's exact reading of each edge (all that
+/// [`votes`] counts).
 // One pass, its inputs are the pass's own.
 #[allow(clippy::too_many_arguments)]
-fn candidates_in(
-    frames: &EdgeFrames,
+fn candidates_in<'a>(
+    frames: &'a EdgeFrames,
     book: &KeyedBook,
     params: &Params,
     level: u32,
     stride: usize,
     central_only: bool,
     range: std::ops::Range<usize>,
-) -> Candidates {
-    let n = range.len();
-    let mut start = Vec::with_capacity(n + 1);
-    let mut list = Vec::with_capacity(n / stride.max(1) + 1);
-    let mut overflow = vec![false; n];
-    let mut keys = Vec::with_capacity(4);
+) -> Candidates<'a> {
+    let stride = stride.max(1);
+    // The sampled edges: the multiples of the stride.
+    let first = range.start.div_ceil(stride) * stride;
+    let sampled = (first..range.end).step_by(stride);
+    let m = sampled.len();
+    let mut start = Vec::with_capacity(m + 1);
+    let mut list = Vec::with_capacity(if central_only { m + 1 } else { m + m / 2 + 1 });
+    let mut overflow = vec![false; m];
     let mut descs: Vec<(u64, bool)> = Vec::with_capacity(4);
     start.push(0u32);
-    for (o, i) in range.enumerate() {
-        if stride <= 1 || i % stride == 0 {
-            let before = list.len();
-            for (f, scale, window) in
-                &frames.list[frames.start[i] as usize..frames.start[i + 1] as usize]
-            {
-                let q = edge_scale(f.kappa, f.kappa_growth(), *scale, level);
-                let j0 = *scale_steps(q, 0.0).start();
-                let nf = f.feature_count;
-                // The descriptor keys do not depend on the coefficient's step.
-                descs.clear();
-                keys.clear();
-                let exact = || {
-                    book.exact_desc_key(
-                        &f.features[..nf],
-                        &f.feature_cond[..nf],
-                        *scale,
-                        level,
-                        params.descriptor_cells,
-                    )
-                };
-                if central_only {
-                    if let Some(k) = f.primary.then(exact).flatten() {
-                        list.push(Candidate {
-                            u: f.u,
-                            err: f.err,
-                            desc_key: k,
-                            slot: book.slot_hash(k),
-                            kappa_steps: j0,
-                            flat: f.flat,
-                            central: true,
-                        });
-                    }
-                    continue;
-                }
-                if !book.desc_keys(
+    for (o, i) in sampled.enumerate() {
+        let before = list.len();
+        let first_frame = frames.start[i];
+        for (fi, f) in frames.of(i).iter().enumerate() {
+            let frame = first_frame + fi as u32;
+            let q = edge_scale(f.kappa, f.growth, f.scale, level);
+            let j0 = *scale_steps(q, 0.0).start();
+            let nf = f.feature_count as usize;
+            let exact = || {
+                book.exact_desc_key(
                     &f.features[..nf],
-                    &f.feature_err[..nf],
                     &f.feature_cond[..nf],
-                    *scale,
+                    f.scale,
                     level,
                     params.descriptor_cells,
-                    *window,
-                    MAX_COMBOS,
-                    &mut keys,
-                ) {
-                    overflow[o] = true;
-                    continue;
+                )
+            };
+            if central_only {
+                if let Some(k) = f.primary.then(exact).flatten() {
+                    list.push(Candidate {
+                        desc_key: k,
+                        frame,
+                        kappa_steps: j0,
+                        flat: f.flat,
+                        central: true,
+                    });
                 }
-                // The exact reading's key, when this is the exact frame.
-                let exact = f.primary.then(exact).flatten();
-                descs.extend(keys.iter().map(|&k| (k, exact == Some(k))));
-                for j in scale_steps(q, *window) {
-                    for &(k, exact) in &descs {
-                        list.push(Candidate {
-                            u: f.u,
-                            err: f.err,
-                            desc_key: k,
-                            slot: book.slot_hash(k),
-                            kappa_steps: j,
-                            flat: f.flat,
-                            central: exact && j == j0,
-                        });
-                    }
+                continue;
+            }
+            // The descriptor keys do not depend on the coefficient's step.
+            descs.clear();
+            if !book.desc_keys_to(
+                &f.features[..nf],
+                &f.feature_err[..nf],
+                &f.feature_cond[..nf],
+                f.scale,
+                level,
+                params.descriptor_cells,
+                f.window,
+                MAX_COMBOS,
+                &mut |k| descs.push((k, false)),
+            ) {
+                overflow[o] = true;
+                continue;
+            }
+            // The exact reading's key, when this is the exact frame.
+            if let Some(x) = f.primary.then(exact).flatten() {
+                for d in descs.iter_mut() {
+                    d.1 = d.0 == x;
                 }
             }
-            overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
+            for j in scale_steps(q, f.window) {
+                for &(k, exact) in &descs {
+                    list.push(Candidate {
+                        desc_key: k,
+                        frame,
+                        kappa_steps: j,
+                        flat: f.flat,
+                        central: exact && j == j0,
+                    });
+                }
+            }
         }
+        overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
         start.push(list.len() as u32);
     }
     Candidates {
+        frames,
         start,
         list,
         overflow,
@@ -277,8 +375,9 @@ fn votes(
                         continue;
                     }
                     let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
-                    if let Some(v) = eb.value_of_box(book, k.u, k.err) {
-                        out.push((k.slot, v));
+                    let (u, err) = c.coefficient(k);
+                    if let Some(v) = eb.value_of_box(book, u, err) {
+                        out.push((book.slot_hash(k.desc_key), v));
                     }
                 }
             }
@@ -317,7 +416,7 @@ impl Expect<'_> {
     fn of(&self, book: &KeyedBook, k: &Candidate) -> Option<Option<u32>> {
         match self {
             Expect::Anonymous => Some(Some(book.anonymous_value(k.desc_key))),
-            Expect::Header(rec) => rec.expected(k.slot, book),
+            Expect::Header(rec) => rec.expected(book.slot_hash(k.desc_key), book),
         }
     }
 }
@@ -332,14 +431,14 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
             let list = c.of(i);
             if c.overflow[i]
                 || list.is_empty()
-                || (stride > 1 && (list[0].slot >> 40) % stride != 0)
+                || (stride > 1 && (book.slot_hash(list[0].desc_key) >> 40) % stride != 0)
             {
                 continue;
             }
             hits += list.iter().any(|k| {
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
-                eb.value_of_box(book, k.u, k.err)
-                    == Some(eb.carried(book.anonymous_value(k.desc_key)))
+                let (u, err) = c.coefficient(k);
+                eb.value_of_box(book, u, err) == Some(eb.carried(book.anonymous_value(k.desc_key)))
             }) as usize;
         }
     }
@@ -373,14 +472,20 @@ fn judge_edge(
         return EdgeState::Undecidable;
     }
     let mut seen_undecidable = false;
-    for k in cands.of(i) {
+    // Any valid candidate makes the edge valid, so the order does not change
+    // the state: the seal's own reading first (most edges stop there).
+    let list = cands.of(i);
+    let reference = crate::codebook::reference_path();
+    let central = list.iter().filter(|k| k.central || reference);
+    for k in central.chain(list.iter().filter(|k| !k.central && !reference)) {
         let Some(expected) = expect.of(book, k) else {
             seen_undecidable = true;
             continue;
         };
+        let (u, err) = cands.coefficient(k);
         match book
             .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
-            .judge(book, k.u, k.err, expected)
+            .judge(book, u, err, expected)
         {
             Judgement::Valid => return EdgeState::Valid,
             Judgement::Undecidable => seen_undecidable = true,
@@ -404,16 +509,7 @@ fn other_seal(
     edges: &[usize],
     seen: &dyn Fn(u64) -> bool,
 ) -> Option<(u64, Vec<bool>)> {
-    let mut sub = EdgeFrames {
-        start: vec![0],
-        list: Vec::new(),
-        symmetric: 0,
-    };
-    for &i in edges {
-        let (a, b) = (frames.start[i] as usize, frames.start[i + 1] as usize);
-        sub.list.extend_from_slice(&frames.list[a..b]);
-        sub.start.push(sub.list.len() as u32);
-    }
+    let sub = frames.subset(edges);
     // A smaller sample and fewer tries than the main search: this runs on
     // every tampered mesh, and a real seal's level stands out clearly.
     let stride = (edges.len() / (LEVEL_SAMPLE / 4)).max(1);
@@ -727,9 +823,18 @@ fn median_windows(
         if l.is_empty() || lambda[c] <= 0.0 {
             continue;
         }
-        l.sort_unstable_by(f64::total_cmp);
+        if crate::codebook::reference_path() {
+            l.sort_unstable_by(f64::total_cmp);
+        }
+        // The two ranks by selection (the values a full sort puts there).
         let m = l.len() / 2;
-        let (lo, hi) = (l[m.saturating_sub(k)], l[(m + k).min(l.len() - 1)]);
+        let (r_lo, r_hi) = (m.saturating_sub(k), (m + k).min(l.len() - 1));
+        let hi = *l.select_nth_unstable_by(r_hi, f64::total_cmp).1;
+        let lo = if r_lo < r_hi {
+            *l[..r_hi].select_nth_unstable_by(r_lo, f64::total_cmp).1
+        } else {
+            hi
+        };
         out[c] = (hi / lambda[c] - 1.0)
             .max(1.0 - lo / lambda[c])
             .clamp(floor, cap);
@@ -784,11 +889,33 @@ fn judge_decomposition(
     let frame_sets: Vec<&EdgeFrames> = std::iter::once(&plus).chain(minus.as_ref()).collect();
     let n = dec.edges.len();
     let stride = (n / LEVEL_SAMPLE).max(1);
+    // The sampled edges' frames, copied once: the level search reads them at
+    // every level (a few thousand edges stay in cache; `candidates` of the
+    // whole set with the stride reads the same edges in the same order).
+    let sample_sets: Vec<EdgeFrames> = if stride > 1 {
+        let sampled: Vec<usize> = (0..n).step_by(stride).collect();
+        frame_sets.iter().map(|f| f.subset(&sampled)).collect()
+    } else {
+        Vec::new()
+    };
     let at = |level: u32, stride: usize, central_only: bool| -> Vec<Candidates> {
-        frame_sets
-            .iter()
-            .map(|f| candidates(f, book, params, level, stride, central_only))
-            .collect()
+        if crate::codebook::reference_path() {
+            return frame_sets
+                .iter()
+                .map(|f| candidates(f, book, params, level, stride, central_only))
+                .collect();
+        }
+        if stride > 1 {
+            sample_sets
+                .iter()
+                .map(|f| candidates(f, book, params, level, 1, central_only))
+                .collect()
+        } else {
+            frame_sets
+                .iter()
+                .map(|f| candidates(f, book, params, level, 1, central_only))
+                .collect()
+        }
     };
 
     // The level: among those under which a keyed sample of cell values agrees
@@ -1090,4 +1217,268 @@ fn indeterminate_reason(n: usize, stored: Precision, sealed_for: Option<Precisio
         ),
     }
     s
+}
+
+/// The verifier's former passes, kept as the reference of the fast ones
+/// (`tests::fast_path_matches_reference_path`): per-edge Vecs of frames, and
+/// candidates over every edge of the range with the stride's edges filled in.
+#[cfg(test)]
+mod reference {
+    use super::*;
+
+    pub(super) fn edge_frame_lists(
+        pos: &[[f64; 3]],
+        edges: &[CoarseEdge],
+        sigma: &(dyn Fn(&CoarseEdge) -> f64 + Sync),
+        scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
+        params: &Params,
+        delta: &(impl Fn(u32) -> f64 + Sync),
+        tracker: &mut Tracker,
+    ) -> Result<EdgeFrames> {
+        let per_edge = |e: &CoarseEdge| -> Vec<Frame> {
+            let mut frames = Vec::with_capacity(2);
+            edge_frames(pos, e, sigma(e), delta, &mut frames);
+            let (lambda, window) = scale(e);
+            frames
+                .iter()
+                .map(|f| Frame::of(f, lambda, window))
+                .collect()
+        };
+        let threads = crate::parallel::thread_count(params.threads);
+        let all = crate::parallel::map_tracked(edges, threads, per_edge, tracker)?;
+        let mut out = EdgeFrames {
+            start: vec![0],
+            list: Vec::new(),
+            symmetric: 0,
+        };
+        for f in all {
+            out.symmetric += (f.len() > 1) as usize;
+            out.list.extend(f);
+            out.start.push(out.list.len() as u32);
+        }
+        Ok(out)
+    }
+
+    /// Every edge of `range` gets an entry; only every `stride`-th has candidates.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn candidates_in<'a>(
+        frames: &'a EdgeFrames,
+        book: &KeyedBook,
+        params: &Params,
+        level: u32,
+        stride: usize,
+        central_only: bool,
+        range: std::ops::Range<usize>,
+    ) -> Candidates<'a> {
+        let n = range.len();
+        let mut start = vec![0u32];
+        let mut list = Vec::new();
+        let mut overflow = vec![false; n];
+        let mut keys = Vec::with_capacity(4);
+        for (o, i) in range.enumerate() {
+            if stride <= 1 || i % stride == 0 {
+                let before = list.len();
+                let a = frames.start[i];
+                for (fi, f) in frames.of(i).iter().enumerate() {
+                    let frame = a + fi as u32;
+                    let q = edge_scale(f.kappa, f.growth, f.scale, level);
+                    let j0 = *scale_steps(q, 0.0).start();
+                    let nf = f.feature_count as usize;
+                    keys.clear();
+                    let exact = || {
+                        book.exact_desc_key(
+                            &f.features[..nf],
+                            &f.feature_cond[..nf],
+                            f.scale,
+                            level,
+                            params.descriptor_cells,
+                        )
+                    };
+                    if central_only {
+                        if let Some(k) = f.primary.then(exact).flatten() {
+                            list.push(Candidate {
+                                desc_key: k,
+                                frame,
+                                kappa_steps: j0,
+                                flat: f.flat,
+                                central: true,
+                            });
+                        }
+                        continue;
+                    }
+                    if !book.desc_keys(
+                        &f.features[..nf],
+                        &f.feature_err[..nf],
+                        &f.feature_cond[..nf],
+                        f.scale,
+                        level,
+                        params.descriptor_cells,
+                        f.window,
+                        MAX_COMBOS,
+                        &mut keys,
+                    ) {
+                        overflow[o] = true;
+                        continue;
+                    }
+                    let exact = f.primary.then(exact).flatten();
+                    for j in scale_steps(q, f.window) {
+                        for &k in &keys {
+                            list.push(Candidate {
+                                desc_key: k,
+                                frame,
+                                kappa_steps: j,
+                                flat: f.flat,
+                                central: exact == Some(k) && j == j0,
+                            });
+                        }
+                    }
+                }
+                overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
+            }
+            start.push(list.len() as u32);
+        }
+        Candidates {
+            frames,
+            start,
+            list,
+            overflow,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::codebook::set_reference_path;
+    use crate::{seal_with, shapes, verify, KeySet, Mesh, Params, Precision, SealOptions};
+
+    /// A shared mesh (`../shared/meshes`, or `$MESHSEAL_MESHES`), None when absent.
+    fn shared(name: &str) -> Option<Mesh> {
+        let dir = std::env::var_os("MESHSEAL_MESHES")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| {
+                std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes")
+            });
+        let text = std::fs::read_to_string(dir.join(name)).ok()?;
+        let mut tok = text
+            .lines()
+            .map(|l| l.split('#').next().unwrap_or(""))
+            .flat_map(|l| l.split_whitespace())
+            .skip(1);
+        let mut next = || tok.next().expect("token");
+        let nv: usize = next().parse().ok()?;
+        let nf: usize = next().parse().ok()?;
+        next();
+        let pos = (0..nv)
+            .map(|_| [0; 3].map(|_| next().parse::<f64>().expect("coordinate")))
+            .collect();
+        let tris = (0..nf)
+            .map(|_| {
+                assert_eq!(next(), "3");
+                [0; 3].map(|_| next().parse::<u32>().expect("index"))
+            })
+            .collect();
+        Some(Mesh::new(pos, tris, Precision::F64).expect("mesh"))
+    }
+
+    /// `mesh` with every `every`-th vertex moved by about `amp` of its size.
+    fn moved(mesh: &Mesh, every: usize, amp: f64) -> Mesh {
+        let d = mesh.diagonal() * amp;
+        let mut pos = mesh.positions().to_vec();
+        for (i, p) in pos.iter_mut().enumerate().step_by(every) {
+            let s = ((i * 2654435761) % 1000) as f64 / 1000.0 - 0.5;
+            p[0] += d * s;
+            p[1] -= d * s * 0.5;
+        }
+        Mesh::new(pos, mesh.triangles().to_vec(), mesh.precision()).unwrap()
+    }
+
+    /// `mesh` without its face `f` (a hole: connectivity damage).
+    fn holed(mesh: &Mesh, f: usize) -> Mesh {
+        let mut tris = mesh.triangles().to_vec();
+        tris.remove(f % tris.len());
+        Mesh::new(mesh.positions().to_vec(), tris, mesh.precision()).unwrap()
+    }
+
+    /// The fast quantisation and verifier passes give the reference path's
+    /// results bit for bit: sealed positions and statistics, and whole
+    /// reports (verdicts, edge and vertex states, regions, recovered header
+    /// and payload) of sealed, moved, holed, wrongly keyed and unsealed
+    /// copies; generated meshes (closed, ambiguous torus, open patch, two
+    /// components) and the small shared meshes when present.
+    #[test]
+    fn fast_path_matches_reference_path() {
+        let t0 = std::time::Instant::now();
+        let keys = KeySet::from_secret([7; 32]);
+        let wrong = KeySet::from_secret([8; 32]);
+        let ico = shapes::icosphere(4, 0.05, 11);
+        let tetra = shapes::tetrasphere(3, 0.04, 5);
+        let mut meshes: Vec<(String, Mesh)> = vec![
+            ("icosphere".into(), ico.clone()),
+            ("torus".into(), shapes::torus(10, 7, 2, 0.0, 1, false)),
+            ("patch".into(), shapes::patch(6, 3, 0.02, 4)),
+            ("union".into(), shapes::union(&ico, &tetra, [3.0, 0.0, 0.0])),
+        ];
+        for name in [
+            "wtt_torus_192.off",
+            "wtt_cut_ico_645.off",
+            "wtt_bunny_16386.off",
+            "elephant_holes_butterfly_22k.off",
+        ] {
+            match shared(name) {
+                Some(m) => meshes.push((name.into(), m)),
+                None => eprintln!("skipping {name}: shared meshes not found"),
+            }
+        }
+        let both = |f: &dyn Fn() -> String| {
+            set_reference_path(true);
+            let slow = f();
+            set_reference_path(false);
+            (f(), slow)
+        };
+        let mut compared = 0;
+        for (name, mesh) in &meshes {
+            // Both budgets on the small meshes, the calibrated one on the others.
+            let runs = if mesh.vertex_count() > 5000 { 1 } else { 2 };
+            for (budget, payload) in [(2.0, Vec::new()), (0.0, b"payload".to_vec())]
+                .into_iter()
+                .take(runs)
+            {
+                let params = Params {
+                    translation_budget: budget,
+                    ..Params::calibrated()
+                };
+                let opts = SealOptions {
+                    payload,
+                    identity: Some(0x005e_ed1d),
+                };
+                let sealed = || {
+                    let mut m = mesh.clone();
+                    seal_with(&mut m, &keys, &params, &opts).map(|st| (m, st))
+                };
+                let (fast, slow) = both(&|| format!("{:?}", sealed()));
+                assert!(fast == slow, "{name}, budget {budget}: seals differ");
+                let Ok((sealed, _)) = sealed() else { continue };
+                let copies = [
+                    ("sealed", sealed.clone(), &keys),
+                    ("moved", moved(&sealed, 97, 1e-4), &keys),
+                    ("holed", holed(&sealed, 31), &keys),
+                    ("wrong key", sealed.clone(), &wrong),
+                    ("unsealed", mesh.clone(), &keys),
+                ];
+                for (what, m, k) in &copies {
+                    let (fast, slow) = both(&|| format!("{:?}", verify(m, k, &params)));
+                    assert!(
+                        fast == slow,
+                        "{name}, budget {budget}, {what}: reports differ"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        eprintln!(
+            "{compared} reports identical on {} meshes in {:.1} s",
+            meshes.len(),
+            t0.elapsed().as_secs_f64()
+        );
+    }
 }
