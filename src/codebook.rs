@@ -631,24 +631,37 @@ impl KeyedBook {
                 )
                 .then(|| k[0]);
         }
-        let mut k = None;
-        self.desc_keys_to(
-            features,
-            &zero[..n],
-            cond,
-            scale,
-            level,
-            cells,
-            0.0,
-            1,
-            &mut |key| {
-                if k.is_none() {
-                    k = Some(key);
-                }
-            },
-        )
-        .then_some(k)
-        .flatten()
+        // The enumeration of `desc_keys` at no error and no window: one base
+        // step, one sub-step and one word per feature.
+        let best = cond
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        if !best.is_finite() {
+            return None;
+        }
+        let base = half_octaves(best * scale / SCALE_BASE, SCALE_STEPS);
+        let mut s =
+            Sip::new(self.desc.0, self.desc.1).absorb((n as i64 | (base as i64) << 8) as u64);
+        for j in 0..n {
+            let sub = half_octaves(cond[j] / best, SUB_STEPS);
+            let step = cells * cell_size(level + base + sub);
+            let limit = FEATURE_LIMIT[j];
+            let f = features[j];
+            let word = if sub >= SUB_STEPS || step > MAX_FEATURE_STEP || f < -limit || f > limit {
+                i64::MIN
+            } else if f.is_nan() {
+                // Its box would span the whole range: more than one key.
+                return None;
+            } else {
+                floor_i64(f / step + self.offsets[j])
+                    .wrapping_mul(64)
+                    .wrapping_add(sub as i64)
+            };
+            s = s.absorb(word as u64);
+        }
+        Some(s.finish())
     }
 
     /// The descriptor keys the features may quantise to, given their error
@@ -942,6 +955,57 @@ mod tests {
         for level in 0..200 {
             assert_eq!(cell_size(level).to_bits(), cell_size_libm(level).to_bits());
         }
+    }
+
+    #[test]
+    fn exact_desc_key_equals_the_general_enumeration() {
+        let book = KeyedBook::new(&KeySet::from_secret([3; 32]), &Params::default());
+        let v = probe_values();
+        let mut h = 0x2545_f491_4f6c_dd1du64;
+        let mut pick = |k: u64| {
+            h = h
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (h >> 33) % k
+        };
+        let (mut some, mut none) = (0, 0);
+        for _ in 0..100_000 {
+            let n = [2, 5][pick(2) as usize];
+            let mut f = [0.0; FEATURES];
+            let mut c = [0.0; FEATURES];
+            for j in 0..n {
+                // Mostly plausible angles and conditionings, sometimes anything.
+                f[j] = match pick(16) {
+                    0 => v[pick(v.len() as u64) as usize],
+                    1 => FEATURE_LIMIT[j] * [1.0, -1.0][pick(2) as usize],
+                    2 => f64::NAN,
+                    _ => (pick(1 << 20) as f64 / (1 << 20) as f64 - 0.3) * 4.0,
+                };
+                c[j] = match pick(8) {
+                    0 => v[pick(v.len() as u64) as usize],
+                    1 => f64::INFINITY,
+                    _ => 0.5 + pick(1 << 20) as f64 / 1e3,
+                };
+            }
+            let scale = [1.0, 0.01, 37.5, f64::NAN][pick(4) as usize];
+            let level = pick(LEVELS as u64) as u32;
+            let cells = [0.5, 2.0, 8.0][pick(3) as usize];
+            let fast = book.exact_desc_key(&f[..n], &c[..n], scale, level, cells);
+            set_reference_path(true);
+            let slow = book.exact_desc_key(&f[..n], &c[..n], scale, level, cells);
+            set_reference_path(false);
+            assert_eq!(
+                fast,
+                slow,
+                "{:?} {:?} {scale} {level} {cells}",
+                &f[..n],
+                &c[..n]
+            );
+            some += fast.is_some() as u32;
+            none += fast.is_none() as u32;
+        }
+        eprintln!("exact_desc_key: {some} keys and {none} none, equal to the enumeration's");
+        assert!(some > 30_000 && none > 1000, "{some} keys, {none} none");
     }
 
     #[test]

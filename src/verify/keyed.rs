@@ -555,7 +555,9 @@ pub(super) fn verify(
     let precision = mesh.effective_precision();
     let pos = mesh.positions();
     let factor = precision.tolerance(params.tolerance_factor);
-    let delta = |v: u32| factor * v3(pos[v as usize]).length();
+    // Each vertex's error bound, once (the frames read it about 15 times per edge).
+    let deltas: Vec<f64> = pos.iter().map(|&p| factor * v3(p).length()).collect();
+    let delta = |v: u32| deltas[v as usize];
     let book = KeyedBook::new(keys, params);
 
     let mut judge =
