@@ -92,19 +92,20 @@ pub(crate) fn map_ranges<R: Send>(
 /// progress and cancellation as in [`map_tracked`]: on one thread a single
 /// accumulator takes every range in turn (one result, nothing to join); on
 /// several, each block gets its own `init()` and the accumulators come back in
-/// block order (the caller joins them).
+/// block order (the caller joins them). `init(m)`: an accumulator for `m`
+/// items in all.
 pub(crate) fn fold_ranges_tracked<A: Send>(
     n: usize,
     threads: usize,
     tracker: &mut Tracker,
-    init: impl Fn() -> A + Sync,
+    init: impl Fn(usize) -> A + Sync,
     f: impl Fn(&mut A, std::ops::Range<usize>) + Sync,
 ) -> Result<Vec<A>> {
     let threads = threads.min(n / MIN_PER_THREAD).max(1);
     let size = n.div_ceil(BLOCKS).max(1);
     let count = n.div_ceil(size);
     if threads == 1 {
-        let mut acc = init();
+        let mut acc = init(n);
         if !tracker.active() {
             f(&mut acc, 0..n);
             return Ok(vec![acc]);
@@ -116,8 +117,9 @@ pub(crate) fn fold_ranges_tracked<A: Send>(
         return Ok(vec![acc]);
     }
     blocks(count, threads, tracker, |b| {
-        let mut acc = init();
-        f(&mut acc, b * size..((b + 1) * size).min(n));
+        let r = b * size..((b + 1) * size).min(n);
+        let mut acc = init(r.len());
+        f(&mut acc, r);
         acc
     })
 }

@@ -149,18 +149,21 @@ fn edge_frame_lists(
     if crate::codebook::reference_path() {
         return reference::edge_frame_lists(pos, edges, sigma, scale, params, delta, tracker);
     }
-    let init = || EdgeFrames {
-        start: Vec::new(),
-        list: Vec::new(),
-        symmetric: 0,
+    // Ranges append to one CSR (one thread) or each to its own. The lists
+    // are large (about 250 bytes per edge): huge pages, asked for before
+    // the first touch, fault in 512 times less often.
+    let init = |m: usize| {
+        let mut acc = EdgeFrames {
+            start: Vec::with_capacity(m + 1),
+            list: Vec::with_capacity(m + m / 4),
+            symmetric: 0,
+        };
+        crate::topology::hint_huge_pages(&acc.start);
+        crate::topology::hint_huge_pages(&acc.list);
+        acc.start.push(0);
+        acc
     };
-    // Ranges append to one CSR (one thread) or each to its own.
     let fill = |acc: &mut EdgeFrames, r: std::ops::Range<usize>| {
-        if acc.start.is_empty() {
-            acc.start.reserve(r.len() + 1);
-            acc.list.reserve(r.len() + r.len() / 8);
-            acc.start.push(0);
-        }
         let mut frames = Vec::with_capacity(4);
         for e in &edges[r] {
             frames.clear();
@@ -175,11 +178,7 @@ fn edge_frame_lists(
     let mut parts =
         crate::parallel::fold_ranges_tracked(edges.len(), threads, tracker, init, fill)?;
     if parts.len() == 1 {
-        let mut all = parts.pop().expect("one part");
-        if all.start.is_empty() {
-            all.start.push(0);
-        }
-        return Ok(all);
+        return Ok(parts.pop().expect("one part"));
     }
     let mut all = EdgeFrames {
         start: Vec::with_capacity(edges.len() + 1),
@@ -259,7 +258,12 @@ fn candidates_in<'a>(
     let sampled = (first..range.end).step_by(stride);
     let m = sampled.len();
     let mut start = Vec::with_capacity(m + 1);
-    let mut list = Vec::with_capacity(if central_only { m + 1 } else { m + m / 2 + 1 });
+    let mut list = Vec::with_capacity(if central_only {
+        m + 1
+    } else {
+        2 * m + m / 4 + 1
+    });
+    crate::topology::hint_huge_pages(&list);
     let mut overflow = vec![false; m];
     let mut descs: Vec<(u64, bool)> = Vec::with_capacity(4);
     start.push(0u32);
