@@ -149,17 +149,13 @@ fn edge_frame_lists(
     if crate::codebook::reference_path() {
         return reference::edge_frame_lists(pos, edges, sigma, scale, params, delta, tracker);
     }
-    // Ranges append to one CSR (one thread) or each to its own. The lists
-    // are large (about 250 bytes per edge): huge pages, asked for before
-    // the first touch, fault in 512 times less often.
+    // Ranges append to one CSR (one thread) or each to its own.
     let init = |m: usize| {
         let mut acc = EdgeFrames {
             start: Vec::with_capacity(m + 1),
             list: Vec::with_capacity(m + m / 4),
             symmetric: 0,
         };
-        crate::topology::hint_huge_pages(&acc.start);
-        crate::topology::hint_huge_pages(&acc.list);
         acc.start.push(0);
         acc
     };
@@ -263,7 +259,6 @@ fn candidates_in<'a>(
     } else {
         2 * m + m / 4 + 1
     });
-    crate::topology::hint_huge_pages(&list);
     let mut overflow = vec![false; m];
     let mut descs: Vec<(u64, bool)> = Vec::with_capacity(4);
     start.push(0u32);
