@@ -14,7 +14,9 @@ mod common;
 use common::anywhere::{centre, moved_to, run_case, Figures, Outcome};
 use common::*;
 use meshseal::params::round_digits;
-use meshseal::{seal, shapes, verify, KeySet, Mesh, Params, Precision, Verdict};
+use meshseal::{
+    seal, seal_with, shapes, verify, KeySet, Mesh, Params, Precision, SealOptions, Verdict,
+};
 
 fn key() -> KeySet {
     KeySet::from_secret(*b"anywhere test key -- 32 bytes!!!")
@@ -353,6 +355,40 @@ fn an_f32_seal_saved_with_six_digits_is_indeterminate_and_says_what_to_do() {
                 assert!(r.authentic, "{name} at {d}, 9 digits {how}: {:?}", r.reason);
             }
         }
+    }
+}
+
+/// An unchanged f32 seal saved with 6 digits is never tampered: on a dense
+/// mesh with several identities (a copy coarser than the level stands for may
+/// read another scale step or descriptor cell than the seal; such an edge is
+/// undecidable). One of three CLI seals of bunny_remesh_70k read one edge
+/// invalid before.
+#[test]
+fn six_digit_copies_of_f32_seals_of_a_dense_mesh_are_never_tampered() {
+    let Some(mesh) = shared_mesh("bunny_remesh_70k.off") else {
+        return;
+    };
+    let p = Params::default();
+    for id in 1..=6u64 {
+        let mut sealed = mesh.clone();
+        let opts = SealOptions {
+            payload: vec![],
+            identity: Some(id),
+        };
+        seal_with(&mut sealed, &key(), &p, &opts).unwrap();
+        let r = verify(&saved_with(&sealed, 6, false), &key(), &p).unwrap();
+        eprintln!(
+            "bunny_remesh_70k identity {id}, 6 digits: {:?}, {} invalid / {} undecidable edges",
+            r.verdict,
+            r.invalid_edge_count(),
+            r.undecidable_edges
+        );
+        assert_eq!(
+            r.verdict,
+            Verdict::Indeterminate,
+            "identity {id}: {:?}",
+            r.reason
+        );
     }
 }
 

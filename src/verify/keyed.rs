@@ -12,7 +12,8 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    edge_scale, scale_steps, scale_window, Judgement, KeyedBook, LEVELS, MAX_COMBOS,
+    cell_size, edge_scale, scale_steps, scale_window, Judgement, KeyedBook, DECIDE_SHARE, LEVELS,
+    MAX_COMBOS, SCALE_BASE,
 };
 use crate::error::Result;
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
@@ -491,11 +492,31 @@ fn judge_edge(
             Judgement::Invalid => {}
         }
     }
-    if seen_undecidable || cands.of(i).is_empty() {
+    // Where the copy is stored coarser than the level stands for, a reading
+    // the seal used may be missing from the candidates: no invalid reading
+    // then proves a change.
+    let unguarded = list
+        .iter()
+        .any(|k| beyond_the_level(&cands.frames.list[k.frame as usize], level));
+    if seen_undecidable || list.is_empty() || unguarded {
         EdgeState::Undecidable
     } else {
         EdgeState::Invalid
     }
+}
+
+/// Whether this copy's own vertex error (read from the frame's feature boxes:
+/// each is the feature's conditioning times the relative vertex error)
+/// exceeds the relative vertex error that `level` stands for. The seal
+/// guarantees its readings (descriptor grid cells, sub-steps, scale steps)
+/// only up to that error, which covers every copy stored at the precision it
+/// was sealed for within its translation budget; a copy stored with fewer
+/// digits, or moved beyond the budget, may read another step, and an edge
+/// there is undecidable rather than invalid (a 6-digit copy of an f32 seal
+/// read one edge of bunny_remesh_70k at the neighbouring scale step).
+fn beyond_the_level(f: &Frame, level: u32) -> bool {
+    let level_error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * f.scale;
+    (0..f.feature_count as usize).any(|j| f.feature_err[j] > f.feature_cond[j] * level_error)
 }
 
 /// Another seal of this key among some edges (provenance): the cell level
