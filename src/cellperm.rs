@@ -33,29 +33,26 @@ fn round(key: u64, i: u64, half: u64) -> u64 {
 /// The value at place `x` (below 2^bits) of the block with key `key`.
 #[inline]
 pub fn forward(key: u64, bits: u32, x: u32) -> u32 {
+    network(key, bits, x, 0..HALF_ROUNDS)
+}
+
+/// The place in the block with key `key` whose value is `y`: the inverse of
+/// [`forward`] (each half-round is its own inverse, so the same rounds
+/// backwards).
+#[inline]
+pub fn inverse(key: u64, bits: u32, y: u32) -> u32 {
+    network(key, bits, y, (0..HALF_ROUNDS).rev())
+}
+
+/// The half-rounds `order` of the network applied to `x`: even ones XOR the
+/// high half with a keyed mix of the low one, odd ones the reverse.
+#[inline]
+fn network(key: u64, bits: u32, x: u32, order: impl Iterator<Item = u64>) -> u32 {
     let lo_bits = bits / 2;
     let lo_mask = (1u64 << lo_bits) - 1;
     let hi_mask = (1u64 << (bits - lo_bits)) - 1;
     let (mut hi, mut lo) = ((x as u64) >> lo_bits, x as u64 & lo_mask);
-    for i in 0..HALF_ROUNDS {
-        if i % 2 == 0 {
-            hi ^= round(key, i, lo) & hi_mask;
-        } else {
-            lo ^= round(key, i, hi) & lo_mask;
-        }
-    }
-    (hi << lo_bits | lo) as u32
-}
-
-/// The place in the block with key `key` whose value is `y`: the inverse of
-/// [`forward`].
-#[inline]
-pub fn inverse(key: u64, bits: u32, y: u32) -> u32 {
-    let lo_bits = bits / 2;
-    let lo_mask = (1u64 << lo_bits) - 1;
-    let hi_mask = (1u64 << (bits - lo_bits)) - 1;
-    let (mut hi, mut lo) = ((y as u64) >> lo_bits, y as u64 & lo_mask);
-    for i in (0..HALF_ROUNDS).rev() {
+    for i in order {
         if i % 2 == 0 {
             hi ^= round(key, i, lo) & hi_mask;
         } else {

@@ -410,8 +410,7 @@ impl EdgeBook {
     /// The keyed value of a cell: its place in its block under the block's
     /// keyed permutation.
     #[inline]
-    pub fn value(&self, book: &KeyedBook, cell: [i64; 3]) -> u32 {
-        let _ = book;
+    pub fn value(&self, cell: [i64; 3]) -> u32 {
         let mut block = [0i64; 3];
         let mut place = 0u32;
         let mut shift = 0;
@@ -455,13 +454,7 @@ impl EdgeBook {
 
     /// Whether every, no, or some of the coefficients in the box u +- err
     /// sit in a valid cell for `expected` (None: every cell is invalid).
-    pub fn judge(
-        &self,
-        book: &KeyedBook,
-        u: [f64; 3],
-        err: [f64; 3],
-        expected: Option<u32>,
-    ) -> Judgement {
+    pub fn judge(&self, u: [f64; 3], err: [f64; 3], expected: Option<u32>) -> Judgement {
         // Wholly beyond the sealed range.
         let lo_norm: f64 = (0..3)
             .map(|k| (u[k].abs() - err[k]).max(0.0).powi(2))
@@ -490,7 +483,7 @@ impl EdgeBook {
                 for z in lo[2]..=hi[2] {
                     let cell = [x, y, z];
                     let ok = EdgeBook::usable(cell)
-                        && expected.is_some_and(|e| self.value(book, cell) == self.carried(e));
+                        && expected.is_some_and(|e| self.value(cell) == self.carried(e));
                     any_valid |= ok;
                     any_invalid |= !ok;
                 }
@@ -504,7 +497,7 @@ impl EdgeBook {
     }
 
     /// The value of the one usable cell holding the box, if it is one cell.
-    pub fn value_of_box(&self, book: &KeyedBook, u: [f64; 3], err: [f64; 3]) -> Option<u32> {
+    pub fn value_of_box(&self, u: [f64; 3], err: [f64; 3]) -> Option<u32> {
         let mut cell = [0i64; 3];
         for k in 0..3 {
             if !err[k].is_finite() {
@@ -516,7 +509,7 @@ impl EdgeBook {
             }
             cell[k] = a;
         }
-        EdgeBook::usable(cell).then(|| self.value(book, cell))
+        EdgeBook::usable(cell).then(|| self.value(cell))
     }
 
     /// The point of a valid cell nearest to `u`, at least `margin` cells inside
@@ -529,7 +522,6 @@ impl EdgeBook {
     #[allow(clippy::too_many_arguments)]
     pub fn nearest_valid(
         &self,
-        book: &KeyedBook,
         u: [f64; 3],
         expected: u32,
         margin: f64,
@@ -628,7 +620,7 @@ impl EdgeBook {
                         if norm2 > U_CAP * U_CAP {
                             continue;
                         }
-                        debug_assert_eq!(self.value(book, c), want);
+                        debug_assert_eq!(self.value(c), want);
                         // `fits`: the box of the new coefficient stays decidable.
                         if fits(p) {
                             best = Some((d2, p, c));
@@ -1091,15 +1083,14 @@ mod tests {
         let p = Params::default();
         let a = KeyedBook::new(&KeySet::from_secret([1; 32]), &p).edge_book(7, 3, false);
         let b = KeyedBook::new(&KeySet::from_secret([2; 32]), &p).edge_book(7, 3, false);
-        let book = KeyedBook::new(&KeySet::from_secret([1; 32]), &p);
         let mut zero = 0;
         let mut same = 0;
         let n = 200_000;
         for i in 0..n as i64 {
             let cell = [i % 97, i / 97 % 89, i / 8633];
-            let va = a.value(&book, cell);
+            let va = a.value(cell);
             zero += (va == 0) as u32;
-            same += (va == b.value(&book, cell)) as u32;
+            same += (va == b.value(cell)) as u32;
         }
         // Density 1/1024: about 195 of 200000; far from any structure.
         assert!((120..280).contains(&zero), "{zero}");
@@ -1124,7 +1115,7 @@ mod tests {
                     for y in 0..side[1] {
                         for z in 0..side[2] {
                             let c = [origin[0] + x, origin[1] + y, origin[2] + z];
-                            seen[eb.value(&book, c) as usize] += 1;
+                            seen[eb.value(c) as usize] += 1;
                         }
                     }
                 }
@@ -1152,7 +1143,7 @@ mod tests {
             let u = [next() - 0.5, next() * 0.4, next() - 0.5].map(|x| x * 40.0 * eb.cell);
             let expected = (next() * 1024.0) as u32;
             let fits = |q: [f64; 3]| q[0] < 6.0 * eb.cell;
-            let got = eb.nearest_valid(&book, u, expected, 0.4, &[], flat, &fits);
+            let got = eb.nearest_valid(u, expected, 0.4, &[], flat, &fits);
             // The scan.
             let r = if flat {
                 MAX_FLAT_RADIUS
@@ -1165,10 +1156,7 @@ mod tests {
                 for dy in -r..=r {
                     for dz in if flat { 0..=0 } else { -r..=r } {
                         let c = [home[0] + dx, home[1] + dy, home[2] + dz];
-                        if (flat && c[1] < 0)
-                            || !EdgeBook::usable(c)
-                            || eb.value(&book, c) != expected
-                        {
+                        if (flat && c[1] < 0) || !EdgeBook::usable(c) || eb.value(c) != expected {
                             continue;
                         }
                         let mut q = [0.0; 3];

@@ -383,8 +383,7 @@ pub(super) fn seal(
                     let limit = LIMIT * eb.cell;
                     r.budget.err_at(u).iter().all(|&x| x <= limit) && steps_at(r, level, u) == j
                 };
-                if let Some((p, retried)) =
-                    place_edge(&r.frame, &eb, &book, expected(desc), target, &fits)
+                if let Some((p, retried)) = place_edge(&r.frame, &eb, expected(desc), target, &fits)
                 {
                     return Ok((p, retried || j != r.steps, j));
                 }
@@ -532,14 +531,13 @@ fn decodes(f: &EdgeFrame, eb: &EdgeBook, p: [f64; 3], cell: [i64; 3]) -> bool {
 fn place_edge(
     f: &EdgeFrame,
     eb: &EdgeBook,
-    book: &KeyedBook,
     expected: u32,
     target: crate::params::Precision,
     fits: &dyn Fn([f64; 3]) -> bool,
 ) -> Option<([f64; 3], bool)> {
     let mut skip: Vec<[i64; 3]> = Vec::new();
     for attempt in 0..MAX_CELL_TRIES {
-        let (u, cell) = eb.nearest_valid(book, f.u, expected, SEAL_MARGIN, &skip, f.flat, fits)?;
+        let (u, cell) = eb.nearest_valid(f.u, expected, SEAL_MARGIN, &skip, f.flat, fits)?;
         let p = round3(f.position(u).to_array(), target);
         if decodes(f, eb, p, cell) {
             return Some((p, attempt > 0));

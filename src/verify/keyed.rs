@@ -376,7 +376,7 @@ fn votes(
                     }
                     let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
                     let (u, err) = c.coefficient(k);
-                    if let Some(v) = eb.value_of_box(book, u, err) {
+                    if let Some(v) = eb.value_of_box(u, err) {
                         out.push((book.slot_hash(k.desc_key), v));
                     }
                 }
@@ -438,7 +438,7 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
             hits += list.iter().any(|k| {
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
                 let (u, err) = c.coefficient(k);
-                eb.value_of_box(book, u, err) == Some(eb.carried(book.anonymous_value(k.desc_key)))
+                eb.value_of_box(u, err) == Some(eb.carried(book.anonymous_value(k.desc_key)))
             }) as usize;
         }
     }
@@ -485,7 +485,7 @@ fn judge_edge(
         let (u, err) = cands.coefficient(k);
         match book
             .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
-            .judge(book, u, err, expected)
+            .judge(u, err, expected)
         {
             Judgement::Valid => return EdgeState::Valid,
             Judgement::Undecidable => seen_undecidable = true,
