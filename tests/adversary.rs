@@ -451,37 +451,32 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         // tell these apart for every copy the seal must accept).
         let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
         let far_twin = |i: usize, d: usize| within(&fr_far, i, d);
-        let far_hits = std::cell::RefCell::new(Vec::new());
-        let twins = std::cell::RefCell::new(Vec::new());
+        let far_hits = std::cell::RefCell::new(std::collections::HashSet::new());
+        let twins = std::cell::RefCell::new(std::collections::HashSet::new());
+        // The edge's odd vertex with its donor's frame-relative coefficient.
+        let copied = |edge: &CoarseEdge, f: &EdgeFrame| {
+            let d = donor[index[&edge.odd]];
+            (d != usize::MAX).then(|| {
+                let odd = DVec3::from_array(mesh.positions()[dec.edges[d].odd as usize]);
+                f.position(fr[d].coords(odd))
+            })
+        };
         let (a, e) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
             let i = index[&edge.odd];
             let d = donor[i];
-            if d == usize::MAX {
+            if d != usize::MAX && congruent(i, d) {
+                twins.borrow_mut().insert(edge.odd);
                 return None;
             }
-            if congruent(i, d) {
-                twins.borrow_mut().push(edge.odd);
-                return None;
+            if d != usize::MAX && far_twin(i, d) {
+                far_hits.borrow_mut().insert(edge.odd);
             }
-            if far_twin(i, d) {
-                far_hits.borrow_mut().push(edge.odd);
-            }
-            let u = fr[d].coords(DVec3::from_array(
-                mesh.positions()[dec.edges[d].odd as usize],
-            ));
-            Some(f.position(u))
+            copied(edge, f)
         });
+        // The congruent ones, and those within the budget's error, attacked on their own.
         let twins = twins.into_inner();
-        // The congruent ones, attacked on their own.
         let (ta, te) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
-            let i = index[&edge.odd];
-            let d = donor[i];
-            (d != usize::MAX && twins.contains(&edge.odd)).then(|| {
-                let u = fr[d].coords(DVec3::from_array(
-                    mesh.positions()[dec.edges[d].odd as usize],
-                ));
-                f.position(u)
-            })
+            twins.contains(&edge.odd).then(|| copied(edge, f)).flatten()
         });
         n_twin += ta;
         esc_twin += te;
@@ -489,14 +484,10 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         esc_in += e;
         let far_hits = far_hits.into_inner();
         let (fa, fe) = odd_attack(mesh, 77 + mi as u64, 0.15, &|edge, f, _| {
-            let i = index[&edge.odd];
-            let d = donor[i];
-            (d != usize::MAX && far_hits.contains(&edge.odd)).then(|| {
-                let u = fr[d].coords(DVec3::from_array(
-                    mesh.positions()[dec.edges[d].odd as usize],
-                ));
-                f.position(u)
-            })
+            far_hits
+                .contains(&edge.odd)
+                .then(|| copied(edge, f))
+                .flatten()
         });
         println!(
             "{name}: donors congruent within the error of a copy at the budget: {fe} of {fa} stayed valid (included in the figures)"
