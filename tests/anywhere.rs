@@ -389,6 +389,22 @@ fn six_digit_copies_of_f32_seals_of_a_dense_mesh_are_never_tampered() {
             "identity {id}: {:?}",
             r.reason
         );
+        // The rule only withholds "invalid": an edited copy saved the same
+        // way is never authentic (the first tenth of the vertices moved 1e-3
+        // of the diagonal along x).
+        let d = 1e-3 * sealed.diagonal();
+        let mut pos = sealed.positions().to_vec();
+        let n = pos.len() / 10;
+        for q in pos.iter_mut().take(n) {
+            q[0] += d;
+        }
+        let mut edited = sealed.clone();
+        edited.set_positions(pos, Precision::F64).unwrap();
+        let r = verify(&saved_with(&edited, 6, false), &key(), &p).unwrap();
+        assert!(
+            !r.authentic,
+            "identity {id}: an edited 6-digit copy is authentic"
+        );
     }
 }
 
