@@ -712,6 +712,50 @@ fn far_odd_vertex_does_not_hang() {
     assert!(r.is_ok() || r.unwrap_err().code() == ErrorCode::SealFailed);
 }
 
+/// One even vertex thrown 4.5e7 away (a fuzzed wtt_cut_ico_645 found it): the
+/// needle triangles around it have no feature whose error bound is finite, so
+/// an edge there has no descriptor key. The seal panicked ("an exact reading
+/// has one key"); it must refuse the mesh, unchanged, at every precision and
+/// scale of the throw.
+#[test]
+fn far_even_vertex_is_refused_not_a_panic() {
+    let s = sphere();
+    let dec = decompose(&s).unwrap();
+    let even = dec.edges[0].a as usize;
+    let mut decided = 0;
+    for far in [1e5, 1e7, 4.5e7, 1e9] {
+        for target in [Precision::F32, Precision::F64] {
+            let mut q = s.positions().to_vec();
+            q[even][1] -= far;
+            let thrown = f64_mesh(q, s.triangles().to_vec());
+            let mut m = thrown.clone();
+            let params = Params {
+                target_precision: target,
+                ..Params::default()
+            };
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                seal(&mut m, &keys(), &params).map(|_| ())
+            }))
+            .unwrap_or_else(|_| panic!("seal panicked: even vertex {far} away, {target:?}"));
+            match r {
+                Ok(()) => {
+                    let report = verify(&m, &keys(), &params).unwrap();
+                    assert!(
+                        report.authentic,
+                        "{far} {target:?}: sealed but not authentic"
+                    );
+                }
+                Err(e) => {
+                    assert_eq!(e.code(), ErrorCode::SealFailed, "{far} {target:?}: {e}");
+                    assert_eq!(m, thrown, "a failed seal changed the mesh");
+                    decided += 1;
+                }
+            }
+        }
+    }
+    assert!(decided > 0, "no throw was refused: the probe lost its case");
+}
+
 /// The same bug at its root, without a mesh.
 #[test]
 fn nearest_of_class_on_huge_values_returns() {

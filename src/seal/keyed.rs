@@ -312,10 +312,14 @@ pub(super) fn seal(
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
         // descriptor scale (which the coefficient does not change).
         let mut edges = edges.clone();
-        for r in edges.iter_mut() {
+        for (r, e) in edges.iter_mut().zip(&dec.edges) {
             r.steps = steps_at(r, level, r.frame.u);
             let f = &r.frame;
             let n = f.feature_count;
+            // No key where no feature has a finite error bound (triangles so
+            // thin that a move of a probe's size turns every angle) or a
+            // feature is NaN: the verifier can never decide such an edge,
+            // so no seal of this mesh could verify as authentic.
             r.desc = book
                 .exact_desc_key(
                     &f.features[..n],
@@ -324,7 +328,14 @@ pub(super) fn seal(
                     level,
                     params.descriptor_cells,
                 )
-                .expect("an exact reading has one key");
+                .ok_or_else(|| {
+                    Error::SealFailed(format!(
+                        "coarse edge {}-{} (odd vertex {}) cannot carry a code word: its \
+                         triangles are too degenerate for any of its descriptor's angles to \
+                         be read back",
+                        e.a, e.b, e.odd
+                    ))
+                })?;
         }
 
         let header = SealHeader {
