@@ -112,6 +112,38 @@ impl EdgeFrame {
 
     /// The half-widths of the box of coefficient `u` under this frame's vertex errors.
     pub fn err_at(&self, u: [f64; 3]) -> [f64; 3] {
+        self.box_model().err_at(u)
+    }
+
+    /// The terms of [`EdgeFrame::err_at`] alone: what the seal keeps of an
+    /// edge's frame at the budget (a tenth of the frame's size).
+    pub fn box_model(&self) -> BoxModel {
+        BoxModel {
+            err: self.err,
+            err_base: self.err_base,
+            err_axis: self.err_axis,
+            err_length: self.err_length,
+            flat: self.flat,
+        }
+    }
+}
+
+/// A frame's box half-widths as a function of the coefficient (see
+/// [`EdgeFrame::err_at`]), without the frame.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxModel {
+    /// The half-widths at the frame's own coefficient.
+    pub err: [f64; 3],
+    pub err_base: f64,
+    pub err_axis: [f64; 3],
+    pub err_length: f64,
+    pub flat: bool,
+}
+
+impl BoxModel {
+    /// The half-widths of the box of coefficient `u`.
+    #[inline]
+    pub fn err_at(&self, u: [f64; 3]) -> [f64; 3] {
         let z = if self.flat { 0.0 } else { u[2] };
         let norm = (u[0] * u[0] + u[1] * u[1] + z * z).sqrt();
         let mut e = [0.0; 3];
@@ -124,7 +156,9 @@ impl EdgeFrame {
         }
         e
     }
+}
 
+impl EdgeFrame {
     /// The conditioning of the coefficient `u` in this frame: the largest
     /// half-width of its box, over L, when every vertex may be off by a small
     /// relative error (first order), over that error. It grows with |u|

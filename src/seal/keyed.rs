@@ -17,7 +17,7 @@ use crate::codebook::{
     MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
-use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame};
+use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
 use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
 use crate::identity::{Layout, SealHeader};
 use crate::keys::KeySet;
@@ -42,11 +42,8 @@ const LIMIT: f64 = DECIDE_SHARE;
 struct EdgeRead {
     /// The exact frame it is placed in.
     frame: EdgeFrame,
-    /// The same frame under the budget's vertex errors (its box model).
-    budget: EdgeFrame,
-    desc: u64,
-    /// Half octaves of its cells above the level.
-    steps: u32,
+    /// The same frame under the budget's vertex errors: its box model.
+    budget: BoxModel,
     /// Its component's median coarse edge over L, and how fast its kappa
     /// grows with |u| (see [`edge_scale`]).
     scale: f64,
@@ -192,13 +189,11 @@ pub(super) fn seal(
             .iter()
             .filter(|b| b.flat == f.flat && b.axes[0].dot(f.axes[0]) > 0.5)
             .max_by(|a, b| a.err_base.total_cmp(&b.err_base))
-            .copied()
-            .unwrap_or(f);
+            .unwrap_or(&f)
+            .box_model();
         EdgeRead {
             frame: f,
             budget,
-            desc: 0,
-            steps: 0,
             scale: lambda[tri_comp[e.tris[0] as usize] as usize] / f.l,
             growth: f.kappa_growth(),
             symmetric: frames.len() > 1,
@@ -311,16 +306,17 @@ pub(super) fn seal(
     let mut seal_at = |level: u32| -> Result<Option<Placed>> {
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
         // descriptor scale (which the coefficient does not change).
-        let mut edges = edges.clone();
-        for (r, e) in edges.iter_mut().zip(&dec.edges) {
-            r.steps = steps_at(r, level, r.frame.u);
+        // Each edge's descriptor key and half octaves of its cells above the level.
+        let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(edges.len());
+        for (r, e) in edges.iter().zip(&dec.edges) {
+            let steps = steps_at(r, level, r.frame.u);
             let f = &r.frame;
             let n = f.feature_count;
             // No key where no feature has a finite error bound (triangles so
             // thin that a move of a probe's size turns every angle) or a
             // feature is NaN: the verifier can never decide such an edge,
             // so no seal of this mesh could verify as authentic.
-            r.desc = book
+            let desc = book
                 .exact_desc_key(
                     &f.features[..n],
                     &f.feature_cond[..n],
@@ -336,6 +332,7 @@ pub(super) fn seal(
                         e.a, e.b, e.odd
                     ))
                 })?;
+            keyed.push((desc, steps));
         }
 
         let header = SealHeader {
@@ -355,7 +352,7 @@ pub(super) fn seal(
         let layout = Layout::new(header.payload_len, book.bits);
         // The header needs enough independent carriers per chunk; a mesh too small
         // or too symmetric (congruent edges share descriptors) gets an anonymous seal.
-        let carried = carriers_per_chunk(edges.iter().map(|x| x.desc), &book, &layout);
+        let carried = carriers_per_chunk(keyed.iter().map(|x| x.0), &book, &layout);
         let anonymous = carried.iter().any(|&n| n < MIN_CARRIERS);
         if anonymous && !payload.is_empty() {
             return Err(Error::SealFailed(format!(
@@ -379,15 +376,14 @@ pub(super) fn seal(
         // the nearest valid cells all cross to the next step (a coefficient whose
         // scale sits just at a step), the neighbouring steps' code books are tried.
         let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
-            let (e, r) = (&dec.edges[*i], &edges[*i]);
+            let (e, r, (desc, steps)) = (&dec.edges[*i], &edges[*i], keyed[*i]);
             let tries = [
-                Some(r.steps),
-                Some(r.steps + 1),
-                Some(r.steps + 2),
-                r.steps.checked_sub(1),
+                Some(steps),
+                Some(steps + 1),
+                Some(steps + 2),
+                steps.checked_sub(1),
             ];
             for j in tries.into_iter().flatten() {
-                let desc = r.desc;
                 let eb = book.edge_book(desc, level + j, r.frame.flat);
                 // The box fits, and the verifier reads the same scale step there.
                 let fits = |u: [f64; 3]| {
@@ -396,7 +392,7 @@ pub(super) fn seal(
                 };
                 if let Some((p, retried)) = place_edge(&r.frame, &eb, expected(desc), target, &fits)
                 {
-                    return Ok((p, retried || j != r.steps, j));
+                    return Ok((p, retried || j != steps, j));
                 }
             }
             Err(Error::SealFailed(format!(
@@ -436,7 +432,7 @@ pub(super) fn seal(
             return Ok(None);
         }
         let count_if = |f: &dyn Fn(u64) -> bool| {
-            (!anonymous) as usize * edges.iter().filter(|r| f(book.slot_hash(r.desc))).count()
+            (!anonymous) as usize * keyed.iter().filter(|k| f(book.slot_hash(k.0))).count()
         };
         Ok(Some(Placed {
             level,
