@@ -17,8 +17,8 @@ mod common;
 use common::attacks::*;
 use common::*;
 use meshseal::{
-    seal, seal_with, shapes, verify, EdgeState, KeySet, Mesh, Params, Primitives, Report,
-    SealOptions, SettingsMismatch, Verdict,
+    seal, seal_with, shapes, verify, EdgeState, KeySet, Mesh, Params, Precision, Primitives,
+    Report, SealOptions, SettingsMismatch, Verdict,
 };
 use std::sync::OnceLock;
 
@@ -536,4 +536,34 @@ fn paper_seals_name_the_settings_they_were_sealed_with() {
             assert!(r.regions.iter().any(|g| g.damage.is_some()), "{name}");
         }
     }
+}
+
+/// A two-primitive paper seal with few symbols (M = 2) is judged with the
+/// primitives asked for: its phi agrees with the edge's symbol one time in M by
+/// chance, which made most of a small mesh's edges "carry" a three-primitive
+/// reading, and the settings search judged the seal with three primitives and
+/// read its own unchanged output tampered (found by the params fuzz target).
+#[test]
+fn few_symbol_two_primitive_paper_seal_is_not_judged_with_three() {
+    let params = Params {
+        primitives: Primitives::Two,
+        symbols: 2,
+        target_precision: Precision::F64,
+        ..Params::paper()
+    };
+    let mut switched = 0;
+    for seed in 0..24 {
+        let mesh = shapes::icosphere(1, 0.1, seed);
+        let mut m = mesh.clone();
+        seal(&mut m, &keys(), &params).unwrap();
+        let r = verify(&m, &keys(), &params).unwrap();
+        assert_ne!(
+            r.verdict,
+            Verdict::Tampered,
+            "seed {seed}: {:?}",
+            r.settings_mismatch
+        );
+        switched += (r.settings_mismatch == Some(SettingsMismatch::SealedThreePrimitives)) as usize;
+    }
+    assert_eq!(switched, 0, "two-primitive seals judged with three");
 }

@@ -155,7 +155,7 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
                         ..params.clone()
                     };
                     let alt = paper::verify(mesh, keys, &three, &mut Tracker::none())?;
-                    if carries(&alt) {
+                    if carries(&alt) && phi_beyond_chance(&alt, &r, params.symbols) {
                         return Ok(named(alt, SettingsMismatch::SealedThreePrimitives));
                     }
                     Ok(r)
@@ -165,6 +165,21 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
         }
         Scheme::Keyed => Ok(r),
     }
+}
+
+/// Whether the three-primitive reading `three` of a mesh that the two-primitive
+/// reading `two` judged confirms `two`'s valid edges far beyond chance. A
+/// two-primitive seal's phi agrees with its edge's symbol one time in M, so
+/// with few symbols most edges may agree by chance: at M = 2 a 30-edge
+/// two-primitive seal was judged with three and read tampered. A seal made
+/// with three primitives confirms nearly all of them.
+fn phi_beyond_chance(three: &Report, two: &Report, symbols: u32) -> bool {
+    let trials = valid_count(&two.edge_state) as f64;
+    let confirmed = valid_count(&three.edge_state) as f64;
+    let p = 1.0 / symbols.max(1) as f64;
+    let chance = p * trials;
+    let sigma = (trials * p * (1.0 - p)).sqrt();
+    confirmed >= chance + 0.5 * (trials - chance) && confirmed >= chance + 5.0 * sigma
 }
 
 /// Whole-mesh passes of the paper scheme's tie rule.
