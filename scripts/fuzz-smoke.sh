@@ -10,6 +10,11 @@
 # RUSTC_BOOTSTRAP=1 lets the stable compiler accept them, so no nightly
 # toolchain is needed. cargo-fuzz is installed from crates.io if missing.
 #
+# The run is seeded (FUZZ_SEED, default 1): with the same corpus, a CI run
+# repeats the same mutations in the same order, so its verdict is the code's,
+# not the draw's; a longer session draws its own (FUZZ_SEED=0: libFuzzer
+# seeds from the clock).
+#
 # Exit status: 0 when no target found a crash, a leak or a timeout; 1 otherwise.
 # Crashing inputs are kept in fuzz/artifacts/<target>/ (reproduce one with
 # `RUSTC_BOOTSTRAP=1 cargo fuzz run -a <target> fuzz/artifacts/<target>/<file>`).
@@ -18,6 +23,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 export RUSTC_BOOTSTRAP=1
 seconds="${FUZZ_SECONDS:-20}"
+seed="${FUZZ_SEED:-1}"
 # Per-input time limit: an input slower than this is reported as a hang.
 per_input="${FUZZ_TIMEOUT:-10}"
 
@@ -45,7 +51,7 @@ for t in "${targets[@]}"; do
     echo "=== fuzz-smoke: $t for ${seconds}s ==="
     mkdir -p "fuzz/corpus/$t"
     if (cd fuzz && cargo fuzz run -a "$t" -- \
-        -max_total_time="$seconds" -timeout="$per_input" \
+        -max_total_time="$seconds" -timeout="$per_input" -seed="$seed" \
         -rss_limit_mb=4096 -detect_leaks=1 -print_final_stats=1); then
         echo "=== fuzz-smoke: $t: no crash ==="
     else
