@@ -20,7 +20,9 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 
-step() { echo; echo "== $*"; }
+# Each step prints the seconds since the start, so a slow step shows in CI's log.
+start=$SECONDS
+step() { echo; echo "== [$((SECONDS - start)) s] $*"; }
 
 step "format"
 cargo fmt --all -- --check
@@ -49,4 +51,4 @@ if [ -f examples/bench.rs ]; then
   cargo run --release --example bench -- --quick
 fi
 echo
-echo "all test suites passed"
+echo "all test suites passed in $((SECONDS - start)) s"
