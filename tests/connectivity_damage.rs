@@ -567,3 +567,48 @@ fn few_symbol_two_primitive_paper_seal_is_not_judged_with_three() {
     }
     assert_eq!(switched, 0, "two-primitive seals judged with three");
 }
+
+/// A paper seal whose own level leaves every edge undecidable under the
+/// verifier's tolerance (fine phi cells against float32 at 64 roundings), one
+/// ladder level from a boundary: the neighbouring level, tried too, agreed on
+/// 2 edges by chance (M = 2) and was kept for its "more valid edges", so the
+/// unchanged seal read tampered (found by the params fuzz target). Judged on
+/// the level with fewer invalid edges first, it is never tampered.
+#[test]
+fn paper_ladder_neighbour_never_makes_an_unchanged_seal_tampered() {
+    let params = Params {
+        symbols: 2,
+        step_theta_deg: 88.9398193359375,
+        step_r: 0.015533447265625,
+        step_phi_deg: 2.1368408203125,
+        alpha_theta: 0.5061264038085938,
+        alpha_r: 0.5058822631835938,
+        alpha_phi: 0.5058822631835938,
+        bins: 26738,
+        gr_min: 2.0,
+        gr_max: 4.0,
+        r_floor: 0.5,
+        step_levels: 16,
+        primitives: Primitives::Three,
+        target_precision: Precision::F32,
+        precision_aware: true,
+        tolerance_factor: 64.0,
+        ..Params::paper()
+    };
+    let mut tampered = Vec::new();
+    for seed in 0..40 {
+        let mesh = shapes::icosphere(1, 0.1, seed);
+        let mut m = mesh.clone();
+        if seal(&mut m, &keys(), &params).is_err() {
+            continue;
+        }
+        let r = verify(&m, &keys(), &params).unwrap();
+        if r.verdict == Verdict::Tampered {
+            tampered.push(seed);
+        }
+    }
+    assert!(
+        tampered.is_empty(),
+        "unchanged paper seals read tampered: seeds {tampered:?}"
+    );
+}

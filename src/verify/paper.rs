@@ -56,7 +56,7 @@ pub(super) fn verify(
     let at: Vec<Params> = (0..levels).map(|k| params.level(k)).collect();
     // The ladder level is recomputed from M1; near a level boundary (where
     // rounding could tip it) the neighbour is tried too and the level with
-    // more valid edges kept.
+    // fewer invalid edges, then more valid ones, kept ([`EdgeResults::rank`]).
     let check =
         |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta);
     let level_of = |d: &Decomposition| -> Result<(u32, EdgeResults)> {
@@ -73,7 +73,7 @@ pub(super) fn verify(
         };
         if let Some(n) = neighbour {
             let r = check(d, n);
-            if r.valid_count() > best.1.valid_count() {
+            if r.rank() < best.1.rank() {
                 best = (n, r);
             }
         }
@@ -107,6 +107,22 @@ struct EdgeResults {
 impl EdgeResults {
     fn valid_count(&self) -> usize {
         super::valid_count(&self.state)
+    }
+
+    /// Lower is the better reading of a ladder level: fewer invalid edges,
+    /// then more valid ones. The seal's own level has no invalid edge on an
+    /// unchanged copy, though its edges may be undecidable under the
+    /// tolerance; a wrong level's symbols agree only by chance, and with few
+    /// symbols a few do: ranked by valid edges alone, a level with 2 chance
+    /// agreements beat the seal's level with every edge undecidable, and an
+    /// unchanged seal read tampered.
+    fn rank(&self) -> (usize, std::cmp::Reverse<usize>) {
+        let invalid = self
+            .state
+            .iter()
+            .filter(|s| **s == EdgeState::Invalid)
+            .count();
+        (invalid, std::cmp::Reverse(self.valid_count()))
     }
 }
 
