@@ -236,12 +236,31 @@ pub(super) fn seal(
             miss_chance(r, cell_size(k + steps_at(r, k, r.frame.u)), density)
         }
     };
+    // Both passes below run on the seal's threads and give the serial
+    // result whatever their number: each range reports in edge order, and
+    // the totals are taken in that order.
     let level_misses = |k: u32| -> Option<usize> {
+        // Each range's miss chances; a range whose own sum passes twice the
+        // budget settles it (the sum over every edge, in any order, passes
+        // the budget then).
+        let parts = crate::parallel::map_ranges(edges.len(), threads, |range| {
+            let (mut chances, mut sum) = (Vec::new(), 0.0);
+            for r in &edges[range] {
+                let p = miss_at(r, k);
+                if p > 0.0 {
+                    chances.push(p);
+                    sum += p;
+                    if sum > 2.0 * MISS_BUDGET {
+                        return None;
+                    }
+                }
+            }
+            Some(chances)
+        });
         let mut sum = 0.0;
         let mut count = 0;
-        for r in &edges {
-            let p = miss_at(r, k);
-            if p > 0.0 {
+        for part in parts {
+            for p in part? {
                 sum += p;
                 count += 1;
                 if sum > MISS_BUDGET {
@@ -251,19 +270,30 @@ pub(super) fn seal(
         }
         Some(count)
     };
+    // The edges that miss the rule at level `k`, counted up to just past `cap`.
+    let failing_at = |k: u32, cap: usize| -> usize {
+        crate::parallel::map_ranges(edges.len(), threads, |range| {
+            let mut n = 0;
+            for r in &edges[range] {
+                if !fits_at(r, k) {
+                    n += 1;
+                    if n > cap {
+                        break;
+                    }
+                }
+            }
+            n
+        })
+        .into_iter()
+        .sum()
+    };
     // The level all but 1/1024 of the edges need under the rule (a robust
     // statistic: one vertex moves a few edges); the others may not coarsen it
     // by more than MAX_COARSENING half octaves (a seal coarsened for a few
     // edges is no useful seal: refused instead).
     let outliers = edges.len() / 1024;
     let bulk = (0..LEVELS)
-        .find(|&k| {
-            edges
-                .iter()
-                .filter(|r| !fits_at(r, k))
-                .nth(outliers)
-                .is_none()
-        })
+        .find(|&k| failing_at(k, outliers) <= outliers)
         .unwrap_or(LEVELS - 1);
     let levels = 0..(bulk + MAX_COARSENING + 1).min(LEVELS);
     let level = levels
@@ -306,33 +336,41 @@ pub(super) fn seal(
     let mut seal_at = |level: u32| -> Result<Option<Placed>> {
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
         // descriptor scale (which the coefficient does not change).
-        // Each edge's descriptor key and half octaves of its cells above the level.
-        let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(edges.len());
-        for (r, e) in edges.iter().zip(&dec.edges) {
-            let steps = steps_at(r, level, r.frame.u);
-            let f = &r.frame;
-            let n = f.feature_count;
-            // No key where no feature has a finite error bound (triangles so
-            // thin that a move of a probe's size turns every angle) or a
-            // feature is NaN: the verifier can never decide such an edge,
-            // so no seal of this mesh could verify as authentic.
-            let desc = book
-                .exact_desc_key(
-                    &f.features[..n],
-                    &f.feature_cond[..n],
-                    r.scale,
-                    level,
-                    params.descriptor_cells,
-                )
-                .ok_or_else(|| {
-                    Error::SealFailed(format!(
-                        "coarse edge {}-{} (odd vertex {}) cannot carry a code word: its \
+        // Each edge's descriptor key and half octaves of its cells above the
+        // level (on the seal's threads; the first failure in edge order).
+        let key_range = |range: std::ops::Range<usize>| -> Result<Vec<(u64, u32)>> {
+            let mut keyed = Vec::with_capacity(range.len());
+            for (r, e) in edges[range.clone()].iter().zip(&dec.edges[range]) {
+                let steps = steps_at(r, level, r.frame.u);
+                let f = &r.frame;
+                let n = f.feature_count;
+                // No key where no feature has a finite error bound (triangles so
+                // thin that a move of a probe's size turns every angle) or a
+                // feature is NaN: the verifier can never decide such an edge,
+                // so no seal of this mesh could verify as authentic.
+                let desc = book
+                    .exact_desc_key(
+                        &f.features[..n],
+                        &f.feature_cond[..n],
+                        r.scale,
+                        level,
+                        params.descriptor_cells,
+                    )
+                    .ok_or_else(|| {
+                        Error::SealFailed(format!(
+                            "coarse edge {}-{} (odd vertex {}) cannot carry a code word: its \
                          triangles are too degenerate for any of its descriptor's angles to \
                          be read back",
-                        e.a, e.b, e.odd
-                    ))
-                })?;
-            keyed.push((desc, steps));
+                            e.a, e.b, e.odd
+                        ))
+                    })?;
+                keyed.push((desc, steps));
+            }
+            Ok(keyed)
+        };
+        let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(edges.len());
+        for part in crate::parallel::map_ranges(edges.len(), threads, key_range) {
+            keyed.extend(part?);
         }
 
         let header = SealHeader {
@@ -493,7 +531,7 @@ pub(super) fn seal(
         symmetric_edges: symmetric,
         edges_sealed: dec.edges.len(),
         edges_resealed: resealed,
-        edges_reach_limited: edges.iter().filter(|r| !fits_at(r, level)).count(),
+        edges_reach_limited: failing_at(level, usize::MAX),
         edges_with_phi: 0,
         max_displacement: max,
         rms_displacement: rms,
