@@ -356,8 +356,13 @@ pub const U_MAX: f64 = 8.0;
 pub const U_CAP: f64 = 0.9 * U_MAX;
 /// A tolerance box may meet at most this many cells; a larger one is undecidable.
 pub const MAX_BOX_CELLS: usize = 8;
-/// At most this many descriptor/frame combinations per edge; more is undecidable.
-pub const MAX_COMBOS: usize = 128;
+/// At most this many readings of an edge (frames times descriptor keys times
+/// scale steps); an edge with more is undecidable. Each reading is one more
+/// chance of 1/M^2 for a forged coefficient, so this bounds a forger's chance
+/// on any one edge at MAX_READINGS / M^2. One frame may take them all: the
+/// bound is per edge (honest copies of a 4.5M-vertex mesh had single frames
+/// of 144-192 keys, every feature near a grid line).
+pub const MAX_READINGS: usize = 256;
 
 /// How one box of possible coefficients relates to an edge's valid cells.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

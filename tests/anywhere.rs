@@ -524,3 +524,49 @@ fn the_seal_reports_what_it_achieved() {
         );
     }
 }
+
+/// Copies moved to the edge of the translation budget stay decidable: the
+/// verifier tries at most 256 readings per edge, and on fandisk_remesh_51k
+/// (this key) one edge's worst reading at the budget exceeded that at the
+/// level the seal chose; the seal now reads every placed edge as a copy at
+/// the budget would and goes one level coarser. Copies translated 1.99
+/// diagonals along 26 directions (cube faces, edges and corners) of the mesh's
+/// centre, stored as f32, must all verify authentic.
+#[test]
+fn copies_at_the_edge_of_the_budget_read_every_edge() {
+    let Some(mesh) = shared_mesh("fandisk_remesh_51k.off") else {
+        eprintln!("skipped: the shared meshes folder is absent");
+        return;
+    };
+    let keys = KeySet::from_secret([2; 32]);
+    let params = Params::calibrated();
+    let mut m = mesh.clone();
+    let stats = seal(&mut m, &keys, &params).unwrap();
+    let d = m.diagonal();
+    let mut failed = Vec::new();
+    for dx in -1i32..=1 {
+        for dy in -1i32..=1 {
+            for dz in -1i32..=1 {
+                if (dx, dy, dz) == (0, 0, 0) {
+                    continue;
+                }
+                let n = ((dx * dx + dy * dy + dz * dz) as f64).sqrt();
+                let t = [dx, dy, dz].map(|c| 1.99 * d * c as f64 / n);
+                let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+                let copy = transform(&m, id, 1.0, t, Precision::F32);
+                let r = verify(&copy, &keys, &params).unwrap();
+                if !r.authentic {
+                    failed.push(format!(
+                        "({dx}, {dy}, {dz}): {:?} {:?}",
+                        r.verdict, r.reason
+                    ));
+                }
+            }
+        }
+    }
+    eprintln!("sealed at level {}; failed: {failed:?}", stats.step_level);
+    assert!(
+        failed.is_empty(),
+        "copies within the budget not authentic: {failed:?}"
+    );
+}

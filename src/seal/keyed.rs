@@ -13,11 +13,13 @@
 
 use super::{displacement, grid_neighbours, round3, stored_input};
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS,
+    cell_size, edge_scale, scale_steps, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS, MAX_READINGS,
     MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
-use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
+use crate::frame::{
+    component_scales, edge_frames, median_windows, orientations, BoxModel, EdgeFrame,
+};
 use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
 use crate::identity::{Layout, SealHeader};
 use crate::keys::KeySet;
@@ -131,6 +133,42 @@ fn miss_chance(r: &EdgeRead, cell: f64, density: f64) -> f64 {
     (-usable.max(0.0) * density).exp()
 }
 
+/// Whether the verifier, reading the frames `frames` of one edge (every
+/// frame a copy within the budget may take, with the budget's error bounds),
+/// would find more readings than it tries ([`MAX_READINGS`]), and so call
+/// the edge undecidable.
+fn over_read(
+    frames: &[EdgeFrame],
+    book: &KeyedBook,
+    params: &Params,
+    level: u32,
+    lambda: f64,
+    window: f64,
+) -> bool {
+    let mut total = 0;
+    for f in frames {
+        let n = f.feature_count;
+        let scale = lambda / f.l;
+        let mut keys = 0usize;
+        if !book.desc_keys_to(
+            &f.features[..n],
+            &f.feature_err[..n],
+            &f.feature_cond[..n],
+            scale,
+            level,
+            params.descriptor_cells,
+            window,
+            MAX_READINGS,
+            &mut |_| keys += 1,
+        ) {
+            return true;
+        }
+        let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
+        total += scale_steps(q, window).count() * keys;
+    }
+    total > MAX_READINGS
+}
+
 /// Cells tried per edge before giving up.
 const MAX_CELL_TRIES: usize = 6;
 
@@ -166,6 +204,9 @@ pub(super) fn seal(
     };
 
     let (lambda, _) = component_scales(&pos, &dec, &tri_comp, signs.len());
+    // The verifier's scale windows of an unchanged copy (its coarse lengths
+    // are the seal's: even vertices do not move).
+    let windows = median_windows(&pos, &dec, &tri_comp, &lambda);
     // Half octaves of an edge's cells above level `k` with its coefficient at
     // `u` (exact: one value). They follow u, so the seal checks them again
     // where it places the coefficient.
@@ -467,6 +508,36 @@ pub(super) fn seal(
         }
         if let Some(e) = failed {
             *last_failure.borrow_mut() = Some(e);
+            return Ok(None);
+        }
+        // The verifier tries every frame, descriptor key and scale step a
+        // copy's boxes reach, up to a bound, and calls an edge that reaches
+        // more undecidable. A copy within the budget reaches at most what the
+        // placed mesh reaches at the budget's error: where that is more (every
+        // feature of an edge near a grid line: 8 of 3.4M edges of a
+        // 4.5M-vertex mesh at budget 0), this level cannot give a decidable
+        // seal, and the next is tried.
+        let over = crate::parallel::map_ranges(dec.edges.len(), threads, |range| {
+            let mut frames = Vec::with_capacity(4);
+            for i in range {
+                let e = &dec.edges[i];
+                frames.clear();
+                edge_frames(&out, e, sigma(e), &budget_delta, &mut frames);
+                let c = tri_comp[e.tris[0] as usize] as usize;
+                if over_read(&frames, &book, params, level, lambda[c], windows[c]) {
+                    return Some(i);
+                }
+            }
+            None
+        });
+        if let Some(i) = over.into_iter().flatten().next() {
+            let e = &dec.edges[i];
+            *last_failure.borrow_mut() = Some(Error::SealFailed(format!(
+                "coarse edge {}-{} (odd vertex {}) reads more descriptor keys at the \
+                 translation budget than the verifier tries, at every level tried: seal with a \
+                 lower translation budget or at a higher precision",
+                e.a, e.b, e.odd
+            )));
             return Ok(None);
         }
         let count_if = |f: &dyn Fn(u64) -> bool| {

@@ -12,11 +12,13 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, scale_window, Judgement, KeyedBook, DECIDE_SHARE, LEVELS,
-    MAX_COMBOS, SCALE_BASE,
+    cell_size, edge_scale, scale_steps, Judgement, KeyedBook, DECIDE_SHARE, LEVELS, MAX_READINGS,
+    SCALE_BASE,
 };
 use crate::error::Result;
-use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
+use crate::frame::{
+    component_scales, edge_frames, median_windows, orientations, EdgeFrame, FEATURES,
+};
 use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
@@ -302,7 +304,7 @@ fn candidates_in<'a>(
                 level,
                 params.descriptor_cells,
                 f.window,
-                MAX_COMBOS,
+                MAX_READINGS,
                 &mut |k| descs.push((k, false)),
             ) {
                 overflow[o] = true;
@@ -326,7 +328,7 @@ fn candidates_in<'a>(
                 }
             }
         }
-        overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
+        overflow[o] |= list.len() - before > MAX_READINGS;
         start.push(list.len() as u32);
     }
     Candidates {
@@ -817,56 +819,6 @@ struct Outcome {
     provenance: Vec<crate::report::Provenance>,
 }
 
-/// Per component, the relative window within which the sealed median coarse
-/// edge length lies: the measured median's neighbours [`MEDIAN_RANKS`] ranks
-/// away (a local edit changes the lengths of a few coarse edges, so it moves
-/// the median by a few ranks), plus one rank per damaged vertex (connectivity
-/// damage takes coarse edges out or puts foreign ones in), at least
-/// [`scale_window`]'s floor (rounding). Read from the lengths themselves, so a
-/// regular mesh (lengths nearly equal) gets a narrow window and few readings.
-fn median_windows(
-    pos: &[[f64; 3]],
-    dec: &Decomposition,
-    tri_comp: &[u32],
-    lambda: &[f64],
-) -> Vec<f64> {
-    let damaged: usize = dec.damage.iter().map(|d| d.vertices.len()).sum();
-    let k = MEDIAN_RANKS + damaged;
-    let floor = scale_window(usize::MAX);
-    // As wide as the old count-based window at most, unless damage widens it.
-    let cap = if damaged > 0 { 0.5 } else { scale_window(1) };
-    let mut out = vec![floor; lambda.len()];
-    let mut lens: Vec<Vec<f64>> = vec![Vec::new(); lambda.len()];
-    for e in &dec.edges {
-        let l = (v3(pos[e.a as usize]) - v3(pos[e.b as usize])).length();
-        lens[tri_comp[e.tris[0] as usize] as usize].push(l);
-    }
-    for (c, mut l) in lens.into_iter().enumerate() {
-        if l.is_empty() || lambda[c] <= 0.0 {
-            continue;
-        }
-        if crate::codebook::reference_path() {
-            l.sort_unstable_by(f64::total_cmp);
-        }
-        // The two ranks by selection (the values a full sort puts there).
-        let m = l.len() / 2;
-        let (r_lo, r_hi) = (m.saturating_sub(k), (m + k).min(l.len() - 1));
-        let hi = *l.select_nth_unstable_by(r_hi, f64::total_cmp).1;
-        let lo = if r_lo < r_hi {
-            *l[..r_hi].select_nth_unstable_by(r_lo, f64::total_cmp).1
-        } else {
-            hi
-        };
-        out[c] = (hi / lambda[c] - 1.0)
-            .max(1.0 - lo / lambda[c])
-            .clamp(floor, cap);
-    }
-    out
-}
-
-/// Ranks by which a local edit may move a component's median coarse edge.
-const MEDIAN_RANKS: usize = 30;
-
 fn judge_decomposition(
     pos: &[[f64; 3]],
     dec: &Decomposition,
@@ -1336,7 +1288,7 @@ mod reference {
                         level,
                         params.descriptor_cells,
                         f.window,
-                        MAX_COMBOS,
+                        MAX_READINGS,
                         &mut keys,
                     ) {
                         overflow[o] = true;
@@ -1355,7 +1307,7 @@ mod reference {
                         }
                     }
                 }
-                overflow[o] |= list.len() - before > 2 * MAX_COMBOS;
+                overflow[o] |= list.len() - before > MAX_READINGS;
             }
             start.push(list.len() as u32);
         }
