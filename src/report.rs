@@ -67,7 +67,8 @@ pub enum SettingsMismatch {
     /// cells), verified with other values: the report is the defaults'.
     SealedKeyedDefaults,
     /// Paper scheme: sealed with three primitives, verified with two. The
-    /// report is the three-primitive check (never the weaker one asked for).
+    /// report is the three-primitive check (never the weaker one asked for),
+    /// except that an edge only the third primitive rejects is undecidable.
     SealedThreePrimitives,
     /// Paper scheme: sealed with two primitives, verified with three. The
     /// report is the three-primitive check asked for (not authentic: the seal
@@ -97,7 +98,7 @@ impl SettingsMismatch {
             }
             SettingsMismatch::SealedThreePrimitives => {
                 "sealed with 3 primitives, verified with 2: judged with 3 (the seal's stronger \
-                 check)"
+                 check; an edge only the third primitive rejects is undecidable)"
             }
             SettingsMismatch::SealedTwoPrimitives => {
                 "sealed with 2 primitives, verified with 3: the seal cannot carry the check asked \

@@ -612,3 +612,54 @@ fn paper_ladder_neighbour_never_makes_an_unchanged_seal_tampered() {
         "unchanged paper seals read tampered: seeds {tampered:?}"
     );
 }
+
+/// A two-primitive paper seal whose edges all share one symbol (a theta step
+/// of 79 degrees: every odd vertex near perpendicular to its edge) and one phi
+/// cell (phi near 0 everywhere, a phi step of 157 degrees): its phi agrees
+/// with the symbol on every edge by construction, so the settings search took
+/// it for a three-primitive seal, and the one edge phi rejected read
+/// tampered (params fuzz target). An edge only the third primitive rejects is
+/// now undecidable: never tampered.
+#[test]
+fn two_primitive_paper_seal_with_one_symbol_everywhere_is_never_tampered() {
+    let params = Params {
+        symbols: 9,
+        step_theta_deg: 78.70468139648438,
+        step_r: 0.8744964599609375,
+        step_phi_deg: 157.40936279296875,
+        alpha_theta: 0.9372482299804688,
+        alpha_r: 0.9372482299804688,
+        alpha_phi: 0.9372482299804688,
+        bins: 24575,
+        gr_min: 1.999969482421875,
+        gr_max: 3.49993896484375,
+        normalization: meshseal::Normalization::EdgeLength,
+        r_floor: 0.43724822998046875,
+        step_levels: 1,
+        primitives: Primitives::Two,
+        target_precision: Precision::F64,
+        ..Params::paper()
+    };
+    // The fuzzer's mesh seed and key first, then more of both.
+    let found = KeySet::from_secret([
+        33, 31, 223, 223, 223, 223, 223, 223, 223, 223, 3, 3, 3, 3, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0, 0, 0,
+    ]);
+    let cases = std::iter::once((16131858542891098079u64, found))
+        .chain((0..40).map(|s| (s, KeySet::from_secret([s as u8; 32]))));
+    let mut tampered = Vec::new();
+    for (seed, key) in cases {
+        let mut m = shapes::icosphere(1, 0.1, seed);
+        if seal(&mut m, &key, &params).is_err() {
+            continue;
+        }
+        let r = verify(&m, &key, &params).unwrap();
+        if r.verdict == Verdict::Tampered {
+            tampered.push(seed);
+        }
+    }
+    assert!(
+        tampered.is_empty(),
+        "unchanged paper seals read tampered: seeds {tampered:?}"
+    );
+}

@@ -154,7 +154,7 @@ fn settings_of_the_seal(mesh: &Mesh, keys: &KeySet, params: &Params, r: Report) 
                         primitives: Primitives::Three,
                         ..params.clone()
                     };
-                    let alt = paper::verify(mesh, keys, &three, &mut Tracker::none())?;
+                    let alt = paper::verify_confirming(mesh, keys, &three, &r)?;
                     if carries(&alt) && phi_beyond_chance(&alt, &r, params.symbols) {
                         return Ok(named(alt, SettingsMismatch::SealedThreePrimitives));
                     }

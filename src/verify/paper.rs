@@ -36,6 +36,35 @@ pub(super) fn verify(
     params: &Params,
     tracker: &mut Tracker,
 ) -> Result<Report> {
+    verify_over(mesh, keys, params, None, tracker)
+}
+
+/// [`verify`] with three primitives of a mesh that a two-primitive reading
+/// `two` judged: an edge `two` found valid that only the third primitive
+/// rejects is undecidable, not invalid (the seal may have had two primitives:
+/// on a mesh whose edges all share one symbol and one phi cell, a
+/// two-primitive seal agrees with phi on every edge but one, which then read
+/// tampered).
+pub(super) fn verify_confirming(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    two: &Report,
+) -> Result<Report> {
+    let mut valid_odd = vec![false; mesh.vertex_count()];
+    for (e, s) in two.edges.iter().zip(&two.edge_state) {
+        valid_odd[e.odd as usize] = *s == EdgeState::Valid;
+    }
+    verify_over(mesh, keys, params, Some(&valid_odd), &mut Tracker::none())
+}
+
+fn verify_over(
+    mesh: &Mesh,
+    keys: &KeySet,
+    params: &Params,
+    valid_odd: Option<&[bool]>,
+    tracker: &mut Tracker,
+) -> Result<Report> {
     tracker.phase(0.0, 0.15)?;
     let threads = crate::parallel::thread_count(params.threads);
     let topo = Topology::build_threads(mesh.vertex_count(), mesh.triangles(), threads)?;
@@ -57,8 +86,17 @@ pub(super) fn verify(
     // The ladder level is recomputed from M1; near a level boundary (where
     // rounding could tip it) the neighbour is tried too and the level with
     // fewer invalid edges, then more valid ones, kept ([`EdgeResults::rank`]).
-    let check =
-        |d: &Decomposition, k: u32| edge_validity(pos, d, &at[k as usize], &derived, &delta);
+    let check = |d: &Decomposition, k: u32| {
+        let mut r = edge_validity(pos, d, &at[k as usize], &derived, &delta);
+        if let Some(valid) = valid_odd {
+            for (s, e) in r.state.iter_mut().zip(&d.edges) {
+                if *s == EdgeState::Invalid && valid[e.odd as usize] {
+                    *s = EdgeState::Undecidable;
+                }
+            }
+        }
+        r
+    };
     let level_of = |d: &Decomposition| -> Result<(u32, EdgeResults)> {
         let x = ladder_position(pos, d, params);
         let k = (x.floor() as u32).min(levels - 1);
