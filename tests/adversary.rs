@@ -111,6 +111,21 @@ fn odd_attack(
     odd_attack_at(mesh, seed, share, DVec3::ZERO, attack)
 }
 
+/// [`odd_attack_at`] counting every move of at least `floor` L.
+fn odd_attack_floor(
+    mesh: &Mesh,
+    seed: u64,
+    share: f64,
+    shift: DVec3,
+    floor: f64,
+    attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
+) -> (usize, usize) {
+    MOVE_FLOOR.with(|f| f.set(floor));
+    let out = odd_attack_at(mesh, seed, share, shift, attack);
+    MOVE_FLOOR.with(|f| f.set(MIN_MOVE));
+    out
+}
+
 /// [`odd_attack`], the attacked copy then moved by `shift` (so the verifier
 /// reads it with the larger tolerances of coordinates far out).
 fn odd_attack_at(
@@ -134,7 +149,7 @@ fn odd_attack_at(
             // A move below the sensitivity floor (within about a cell) is no
             // edit: only moves of at least MIN_MOVE L are counted.
             let moved = (DVec3::from_array(q) - DVec3::from_array(pos[e.odd as usize])).length();
-            if moved >= MIN_MOVE * f.l {
+            if moved >= MOVE_FLOOR.with(|c| c.get()) * f.l {
                 pos[e.odd as usize] = q;
                 if f.flat || symmetric(f) {
                     flat.push(e.odd);
@@ -149,7 +164,8 @@ fn odd_attack_at(
         .map(|p| (DVec3::from_array(*p) + shift).to_array())
         .collect();
     let report = verify(&with_positions(mesh, pos), &keys(), &Params::default()).unwrap();
-    assert!(!report.authentic || attacked.is_empty());
+    // Below the sensitivity floor (the size sweep only) a copy may be authentic.
+    assert!(!report.authentic || attacked.is_empty() || MOVE_FLOOR.with(|c| c.get()) < MIN_MOVE);
     let state_of_odd: std::collections::HashMap<u32, EdgeState> = report
         .edges
         .iter()
@@ -173,6 +189,8 @@ fn odd_attack_at(
 }
 
 thread_local! {
+    /// The smallest counted move, over L ([`MIN_MOVE`] but in the size sweep).
+    static MOVE_FLOOR: std::cell::Cell<f64> = const { std::cell::Cell::new(MIN_MOVE) };
     /// (attacked, escaped) flat-frame edges since the last `take_flat`.
     static FLAT: std::cell::RefCell<(usize, usize)> = const { std::cell::RefCell::new((0, 0)) };
 }
@@ -531,25 +549,83 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
 }
 
 /// Move even vertices and fix up every coefficient whose frame they touch so
-/// that its frame-relative coordinates stay as sealed.
+/// that its frame-relative coordinates stay as sealed (the attacker
+/// recomputes every frame), beside random moves of odd vertices of the same
+/// sizes, band by band (log-uniform sizes within a band, every move counted).
+///
+/// The unit is one edit: an odd vertex moved (one edge), or an even vertex
+/// moved with its fix-ups (about ten edges: those it ends and those it is
+/// the apex of). An even vertex's edit goes unseen only when every edge it
+/// touches keeps its descriptor key, so per edit it is caught better than an
+/// odd vertex of the same move, although each of its edges stays valid more
+/// often (printed as "finest-level edges"). Asserted: odd moves of 1e-2 L and
+/// more (the random-move class) and even-vertex edits of 1e-3 L and more at
+/// 2/M^2; smaller moves show the sensitivity floor (about a cell).
 #[test]
 fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
     let meshes = sealed_meshes();
-    // Moves of 1e-2..1e-1 L are asserted at 2/M^2 (as for odd vertices).
-    // Open (SECURITY.md): smaller ones approach the descriptor grid (a few
-    // times the features' error at the budget), and moves that keep every
-    // angle within its grid cell escape; reported, asserted only against
-    // gross failure.
-    for (lo, hi, bound) in [(-2.0, -1.0, 2.0 / M2), (-3.0, -2.0, 0.9)] {
-        even_moves(&meshes, lo, hi, bound);
+    let bands = [
+        (-4.0, -3.5),
+        (-3.5, -3.0),
+        (-3.0, -2.5),
+        (-2.5, -2.0),
+        (-2.0, -1.5),
+        (-1.5, -1.0),
+    ];
+    for (bi, &(lo, hi)) in bands.iter().enumerate() {
+        let (mut n, mut esc) = (0, 0);
+        for (mi, (_, mesh)) in meshes.iter().enumerate() {
+            let (a, e) = odd_attack_floor(
+                mesh,
+                7000 + 100 * bi as u64 + mi as u64,
+                0.15,
+                DVec3::ZERO,
+                0.0,
+                &|e, f, r| {
+                    let dir = DVec3::new(unit(r) - 0.5, unit(r) - 0.5, unit(r) - 0.5).normalize();
+                    let amount = f.l * 10f64.powf(lo + (hi - lo) * unit(r));
+                    Some(DVec3::from_array(mesh.positions()[e.odd as usize]) + dir * amount)
+                },
+            );
+            n += a;
+            esc += e;
+        }
+        take_flat();
+        let m = even_moves(&meshes, lo, hi);
+        let (odd, even) = (esc as f64 / n as f64, m.escv as f64 / m.nv as f64);
+        println!(
+            "moves of 1e{lo}..1e{hi} L: odd vertices {esc} of {n} valid ({:.3}, {:.2} / M^2); even vertices with fix-ups {} of {} unflagged ({:.3}, {:.2} / M^2; finest-level edges {} of {} valid)",
+            odd,
+            odd * M2,
+            m.escv,
+            m.nv,
+            even,
+            even * M2,
+            m.esc,
+            m.n
+        );
+        assert!(
+            n >= 5000 && m.nv >= 5000,
+            "only {n} odd and {} even edits",
+            m.nv
+        );
+        if lo >= -2.0 {
+            assert!(odd <= 2.0 / M2, "odd vertices: {odd:.2e}");
+        }
+        if lo >= -3.0 {
+            assert!(even <= 2.0 / M2, "even vertices: {even:.2e}");
+        }
     }
 }
 
-fn even_moves(meshes: &[(String, Mesh)], lo: f64, hi: f64, bound: f64) {
-    let (mut n, mut esc) = (0usize, 0usize);
-    for (mi, (_, mesh)) in meshes.iter().enumerate() {
+/// (edges attacked, edges still valid) when even vertices move by
+/// 10^lo..10^hi L and every odd neighbour is fixed up.
+fn even_moves(meshes: &[(String, Mesh)], lo: f64, hi: f64) -> EvenMoves {
+    let (mut n, mut esc, mut nv, mut escv) = (0usize, 0usize, 0usize, 0usize);
+    for (round, mi) in (0..EVEN_ROUNDS).flat_map(|r| (0..meshes.len()).map(move |m| (r, m))) {
+        let mesh = &meshes[mi].1;
         let (dec, fr) = frames(mesh);
-        let mut r = rng(500 + mi as u64);
+        let mut r = rng(500 + 100 * round + mi as u64);
         let pos0 = mesh.positions().to_vec();
         let mut pos = pos0.clone();
         // Edges whose frame reads each even vertex.
@@ -599,19 +675,38 @@ fn even_moves(meshes: &[(String, Mesh)], lo: f64, hi: f64, bound: f64) {
             .zip(&report.edge_state)
             .map(|(e, &s)| (e.odd, s))
             .collect();
+        // The edit of one even vertex goes unseen when neither it nor any
+        // odd vertex it fixed up is flagged (decided invalid or undecidable).
+        nv += moved.len();
+        escv += moved
+            .iter()
+            .filter(|&&v| {
+                report.vertex_state[v] == EdgeState::Valid
+                    && touching[v].iter().all(|&i| {
+                        report.vertex_state[dec.edges[i].odd as usize] == EdgeState::Valid
+                    })
+            })
+            .count();
         n += attacked.len();
         esc += attacked
             .iter()
             .filter(|o| state[o] == EdgeState::Valid)
             .count();
     }
-    let rate = esc as f64 / n as f64;
-    println!(
-        "even vertices moved 1e{lo}..1e{hi} L, odd ones fixed up: {esc} of {n} edges valid ({:.2} / M^2)",
-        rate * M2
-    );
-    assert!(n >= 5000, "only {n} edges");
-    assert!(rate <= bound, "{rate:.2e} > {bound:.2e}");
+    EvenMoves { n, esc, nv, escv }
+}
+
+/// Independent draws of moved even vertices per mesh (about 2000 in all each).
+const EVEN_ROUNDS: u64 = 3;
+
+/// What [`even_moves`] counts: coarse edges of the finest level fixed up
+/// (`n`) and still valid (`esc`); moved even vertices (`nv`) whose edit no
+/// flag shows (`escv`).
+struct EvenMoves {
+    n: usize,
+    esc: usize,
+    nv: usize,
+    escv: usize,
 }
 
 #[test]
