@@ -558,9 +558,13 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
 /// the apex of). An even vertex's edit goes unseen only when every edge it
 /// touches keeps its descriptor key, so per edit it is caught better than an
 /// odd vertex of the same move, although each of its edges stays valid more
-/// often (printed as "finest-level edges"). Asserted: odd moves of 1e-2 L and
-/// more (the random-move class) and even-vertex edits of 1e-3 L and more at
-/// 2/M^2; smaller moves show the sensitivity floor (about a cell).
+/// often (printed as "fixed-up edges"). Even vertices move in a random
+/// direction, and along the surface normal (the attacker's best direction:
+/// the angles change only to second order there). Asserted at 2/M^2: odd
+/// moves of 1e-2 L and more (the random-move class), even-vertex edits of
+/// 1e-3 L and more in random directions and of 10^-2.5 L and more along the
+/// normal; smaller moves show the sensitivity floor (about a cell), for odd
+/// vertices as well.
 #[test]
 fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
     let meshes = sealed_meshes();
@@ -591,21 +595,31 @@ fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
             esc += e;
         }
         take_flat();
-        let m = even_moves(&meshes, lo, hi);
-        let (odd, even) = (esc as f64 / n as f64, m.escv as f64 / m.nv as f64);
+        let (m, mn) = (
+            even_moves(&meshes, lo, hi, false),
+            even_moves(&meshes, lo, hi, true),
+        );
+        let rate = |a: usize, b: usize| a as f64 / b as f64;
+        let (odd, even, normal) = (rate(esc, n), rate(m.escv, m.nv), rate(mn.escv, mn.nv));
         println!(
-            "moves of 1e{lo}..1e{hi} L: odd vertices {esc} of {n} valid ({:.3}, {:.2} / M^2); even vertices with fix-ups {} of {} unflagged ({:.3}, {:.2} / M^2; finest-level edges {} of {} valid)",
+            "moves of 1e{lo}..1e{hi} L: odd vertices {esc} of {n} valid ({:.3}, {:.2} / M^2); even-vertex edits unflagged: random direction {} of {} ({:.3}, {:.2} / M^2), along the normal {} of {} ({:.3}, {:.2} / M^2); fixed-up edges still valid {} of {} and {} of {}",
             odd,
             odd * M2,
             m.escv,
             m.nv,
             even,
             even * M2,
+            mn.escv,
+            mn.nv,
+            normal,
+            normal * M2,
             m.esc,
-            m.n
+            m.n,
+            mn.esc,
+            mn.n
         );
         assert!(
-            n >= 5000 && m.nv >= 5000,
+            n >= 5000 && m.nv >= 5000 && mn.nv >= 5000,
             "only {n} odd and {} even edits",
             m.nv
         );
@@ -615,12 +629,18 @@ fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
         if lo >= -3.0 {
             assert!(even <= 2.0 / M2, "even vertices: {even:.2e}");
         }
+        if lo >= -2.5 {
+            assert!(
+                normal <= 2.0 / M2,
+                "even vertices along the normal: {normal:.2e}"
+            );
+        }
     }
 }
 
-/// (edges attacked, edges still valid) when even vertices move by
-/// 10^lo..10^hi L and every odd neighbour is fixed up.
-fn even_moves(meshes: &[(String, Mesh)], lo: f64, hi: f64) -> EvenMoves {
+/// Even vertices moved by 10^lo..10^hi L (in a random direction, or along
+/// the surface normal) and every odd neighbour fixed up.
+fn even_moves(meshes: &[(String, Mesh)], lo: f64, hi: f64, along_normal: bool) -> EvenMoves {
     let (mut n, mut esc, mut nv, mut escv) = (0usize, 0usize, 0usize, 0usize);
     for (round, mi) in (0..EVEN_ROUNDS).flat_map(|r| (0..meshes.len()).map(move |m| (r, m))) {
         let mesh = &meshes[mi].1;
@@ -645,8 +665,20 @@ fn even_moves(meshes: &[(String, Mesh)], lo: f64, hi: f64) -> EvenMoves {
                 continue;
             }
             let l = fr[touching[v][0]].l;
-            let dir =
+            let mut dir =
                 DVec3::new(unit(&mut r) - 0.5, unit(&mut r) - 0.5, unit(&mut r) - 0.5).normalize();
+            if along_normal {
+                // Out of the surface, where the angles change only to second
+                // order and only the dihedral angles see the move.
+                let n: DVec3 = touching[v]
+                    .iter()
+                    .filter(|&&i| !fr[i].flat)
+                    .map(|&i| fr[i].axes[1])
+                    .sum();
+                if n.length() > 0.0 {
+                    dir = n.normalize() * if unit(&mut r) < 0.5 { -1.0 } else { 1.0 };
+                }
+            }
             let amount = l * 10f64.powf(lo + (hi - lo) * unit(&mut r));
             pos[v] = (DVec3::from_array(pos[v]) + dir * amount).to_array();
             for &i in &touching[v] {
