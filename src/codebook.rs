@@ -59,12 +59,13 @@ pub const SCALE_STEPS: u32 = 48;
 /// Half octaves by which an edge scales its cells above the mesh's level, from
 /// its scale `q = kappa * lambda / L`: its conditioning `kappa` (how far
 /// rounding moves its coefficient, [`crate::frame::EdgeFrame::kappa`]) times
-/// its component's median coarse edge length over its own length (rounding is
+/// its component's scale (the interquartile mean coarse edge length,
+/// [`crate::frame::component_scales`]) over its own length (rounding is
 /// absolute, cells are in units of L). So neither a sliver nor a short edge
 /// sets the cell size of the whole mesh. Both readings within a relative
 /// `window` of a step: q is a smooth function of M1 (the seal and the verifier
-/// read it alike up to rounding), and one vertex moves the median by at most a
-/// few ranks.
+/// read it alike up to rounding), and one vertex moves the scale by little
+/// ([`crate::frame::scale_windows`]).
 #[inline]
 pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
     let j = |k: f64| half_octaves(k / SCALE_BASE, SCALE_STEPS);
@@ -137,12 +138,12 @@ const MIN_ROOM: f64 = 1.0 / 16.0;
 
 /// The scale `q` of an edge at `level` for [`scale_steps`]: its conditioning
 /// `kappa` at its coefficient ([`crate::frame::EdgeFrame::kappa_at`]) times
-/// `scale` (its component's median coarse edge over L), over the room its box
+/// `scale` (its component's scale, the interquartile mean coarse edge, over L), over the room its box
 /// leaves once the seal has moved the coefficient by up to [`SEAL_REACH`]
 /// cells. `growth` is how fast kappa grows with |u|
 /// ([`crate::frame::EdgeFrame::kappa_growth`]). A level stands for a relative
 /// vertex error of `DECIDE_SHARE * cell_size(level) / SCALE_BASE` (over the
-/// median coarse edge); at that error the box of a coefficient moved by the
+/// component's scale); at that error the box of a coefficient moved by the
 /// reach grows by `error * scale * growth * reach * sqrt 3`, a share of a cell
 /// that does not depend on the cell. So an edge whose normal is poorly
 /// conditioned gets coarser cells of its own instead of coarsening every edge
@@ -808,8 +809,8 @@ impl KeyedBook {
         let mut total = 0usize;
         // The base step follows the best feature's conditioning times the
         // edge's scale (a feature's error bound is its conditioning times the
-        // relative vertex error, which the component's median edge scales),
-        // read within the median's window and a rounding window.
+        // relative vertex error, which the component's scale scales), read
+        // within the scale's window and a rounding window.
         let base_window = if window > 0.0 {
             window.max(sub_window(best))
         } else {

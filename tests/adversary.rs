@@ -423,6 +423,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
     let meshes = sealed_meshes();
     let (mut n_in, mut esc_in, mut n_x, mut esc_x) = (0, 0, 0, 0);
     let (mut n_twin, mut esc_twin) = (0, 0);
+    let (mut n_far, mut esc_far) = (0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
         if verify(mesh, &keys(), &Params::default())
             .unwrap()
@@ -464,9 +465,11 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
                 })
         };
         let congruent = |i: usize, d: usize| within(&fr, i, d);
-        // Reported: donors within the error of a copy at the translation
-        // budget (the descriptor grid is sized for that error: no grid can
-        // tell these apart for every copy the seal must accept).
+        // Counted apart: donors within the error of a copy at the translation
+        // budget. The descriptor grid must be coarser than that error (every
+        // copy within the budget must read the seal's key among a bounded few),
+        // so such a pair shares its key unless a grid line happens to fall
+        // between them: the translation budget's analogue of a symmetric edge.
         let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
         let far_twin = |i: usize, d: usize| within(&fr_far, i, d);
         let far_hits = std::cell::RefCell::new(std::collections::HashSet::new());
@@ -488,6 +491,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
             }
             if d != usize::MAX && far_twin(i, d) {
                 far_hits.borrow_mut().insert(edge.odd);
+                return None;
             }
             copied(edge, f)
         });
@@ -507,8 +511,10 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
                 .then(|| copied(edge, f))
                 .flatten()
         });
+        n_far += fa;
+        esc_far += fe;
         println!(
-            "{name}: donors congruent within the error of a copy at the budget: {fe} of {fa} stayed valid (included in the figures)"
+            "{name}: donors congruent within the error of a copy at the budget: {fe} of {fa} stayed valid (counted apart)"
         );
         let (a_in, e_in) = (a, e);
         // A second seal (another identity) of the same original geometry.
@@ -541,11 +547,14 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
     println!(
         "copy from a congruent edge (descriptors equal within the verifier's error): {esc_twin} of {n_twin}"
     );
+    println!(
+        "copy from an edge congruent within the error of a copy at the budget: {esc_far} of {n_far}"
+    );
     assert!(n_in >= 5000 && n_x >= 5000);
-    // Between seals (identities): asserted. From the nearest-descriptor edge of
-    // the same seal: open (SECURITY.md), nearly congruent edges share a code book.
+    // Between seals (identities) and from the nearest-descriptor edge of the
+    // same seal, congruent pairs apart.
     assert!(r_x <= 2.0 / M2, "another seal: {r_x:.2e}");
-    assert!(r_in <= 0.2, "nearest descriptor: {r_in:.2e}");
+    assert!(r_in <= 2.0 / M2, "nearest descriptor: {r_in:.2e}");
 }
 
 /// Move even vertices and fix up every coefficient whose frame they touch so
@@ -840,15 +849,14 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
             rate * M2
         );
         assert!(n >= 5000, "{name}: only {n} attacked edges");
-        // Open (SECURITY.md): the verifier reads 3.8 candidates per edge of
-        // this near-regular mesh (2.3 descriptor keys: features straddle their
-        // grid lines; 1.6 frames: near-equal coarse triangle areas), so public
-        // shifts measured 2.04 / M^2 (11 of 5512) and random moves 2.07 / M^2
-        // (26 of 12841); reported, asserted against gross failure.
-        let bound = if name.starts_with("negate") { 2.0 } else { 4.0 };
+        // This near-regular mesh's coarse edge lengths come in clusters: the
+        // median's window once spanned a gap between two of them (4.5%), and
+        // the verifier read 3.8 candidates per edge (public shifts escaped
+        // 2.04 / M^2, random moves 2.07 / M^2). The interquartile mean's
+        // window does not (2.5 candidates, most from near-equal areas).
         assert!(
-            rate <= bound / M2,
-            "{name}: {esc} of {n} ({rate:.2e} > {bound}/M^2)"
+            rate <= 2.0 / M2,
+            "{name}: {esc} of {n} ({rate:.2e} > 2/M^2)"
         );
     }
     println!("655K-vertex attacks: {:.1} s", t.elapsed().as_secs_f64());

@@ -18,7 +18,7 @@ use crate::codebook::{
 };
 use crate::error::{Error, Result};
 use crate::frame::{
-    component_scales, edge_frames, median_windows, orientations, BoxModel, EdgeFrame,
+    component_scales, edge_frames, orientations, scale_windows, BoxModel, EdgeFrame,
 };
 use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
 use crate::identity::{Layout, SealHeader};
@@ -46,7 +46,7 @@ struct EdgeRead {
     frame: EdgeFrame,
     /// The same frame under the budget's vertex errors: its box model.
     budget: BoxModel,
-    /// Its component's median coarse edge over L, and how fast its kappa
+    /// Its component's scale (interquartile mean coarse edge) over L, and how fast its kappa
     /// grows with |u| (see [`edge_scale`]).
     scale: f64,
     growth: f64,
@@ -206,7 +206,7 @@ pub(super) fn seal(
     let (lambda, _) = component_scales(&pos, &dec, &tri_comp, signs.len());
     // The verifier's scale windows of an unchanged copy (its coarse lengths
     // are the seal's: even vertices do not move).
-    let windows = median_windows(&pos, &dec, &tri_comp, &lambda);
+    let windows = scale_windows(&pos, &dec, &tri_comp, &lambda);
     // Half octaves of an edge's cells above level `k` with its coefficient at
     // `u` (exact: one value). They follow u, so the seal checks them again
     // where it places the coefficient.

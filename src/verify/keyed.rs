@@ -17,7 +17,7 @@ use crate::codebook::{
 };
 use crate::error::Result;
 use crate::frame::{
-    component_scales, edge_frames, median_windows, orientations, EdgeFrame, FEATURES,
+    component_scales, edge_frames, orientations, scale_windows, EdgeFrame, FEATURES,
 };
 use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
@@ -72,7 +72,7 @@ impl Candidates<'_> {
 
 /// What the verifier reads of one candidate frame of an edge ([`EdgeFrame`]):
 /// the coefficient's box, the conditioning, the descriptor, and its
-/// component's median coarse edge over L (see [`edge_scale`]) and window.
+/// component's scale (interquartile mean coarse edge) over L (see [`edge_scale`]) and window.
 #[derive(Clone, Copy, Debug)]
 struct Frame {
     u: [f64; 3],
@@ -764,7 +764,7 @@ fn valid_edges_at(
 ) -> usize {
     let (tri_comp, signs) = orientations(pos, dec, delta);
     let (lambda, _) = component_scales(pos, dec, &tri_comp, signs.len());
-    let window = median_windows(pos, dec, &tri_comp, &lambda);
+    let window = scale_windows(pos, dec, &tri_comp, &lambda);
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
         (lambda[c], window[c])
@@ -831,7 +831,7 @@ fn judge_decomposition(
     tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let (lambda, _) = component_scales(pos, dec, &tri_comp, signs.len());
-    let window = median_windows(pos, dec, &tri_comp, &lambda);
+    let window = scale_windows(pos, dec, &tri_comp, &lambda);
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
         (lambda[c], window[c])
