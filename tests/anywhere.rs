@@ -570,3 +570,62 @@ fn copies_at_the_edge_of_the_budget_read_every_edge() {
         "copies within the budget not authentic: {failed:?}"
     );
 }
+
+/// A refusal names the edges it is refused for (the message once said "0 of
+/// 16648 coarse edges" where no edge failed at every level, only a few whose
+/// small chances added up past the seal's budget).
+#[test]
+fn a_refusal_counts_the_edges_it_is_refused_for() {
+    let cases = [
+        ("elephant_holes_butterfly_22k.off", 7),
+        ("wtt_bunny_16386.off", 6),
+        ("fandisk_remesh_51k.off", 6),
+    ];
+    for (name, digits) in cases {
+        let Some(mesh) = shared_mesh(name) else {
+            return;
+        };
+        let params = Params {
+            target_precision: Precision::Digits(digits),
+            ..Params::default()
+        };
+        match seal(&mut mesh.clone(), &key(), &params) {
+            Ok(_) => println!("{name} digits:{digits}: sealed"),
+            Err(e) => {
+                let msg = e.to_string();
+                println!("{name} digits:{digits}: {msg}");
+                // "... useful seal (N of M coarse edges ..."
+                let count: usize = msg
+                    .split_once("useful seal (")
+                    .and_then(|(_, tail)| tail.split_once(" of "))
+                    .and_then(|(n, _)| n.parse().ok())
+                    .unwrap_or_else(|| panic!("no count in: {msg}"));
+                assert!(count > 0, "{msg}");
+            }
+        }
+    }
+}
+
+/// A few edges with a poor chance of finding a decidable cell at every level
+/// (thin coarse triangles, whose normals are uncertain at the budget) do not
+/// refuse the seal by estimate alone: each level the seal may take is tried,
+/// and only a failed placement refuses. armadillo_loop_96k and
+/// bunny_remesh_70k 3 diagonals out at f32 were refused for 2 and 5 edges
+/// before; they seal, and verify authentic in place.
+#[test]
+fn a_few_hard_edges_are_placed_not_refused_by_estimate() {
+    for name in ["armadillo_loop_96k.off", "bunny_remesh_70k.off"] {
+        let Some(mesh) = shared_mesh(name) else {
+            return;
+        };
+        let mut far = moved_to(&mesh, 3.0);
+        let stats = seal(&mut far, &key(), &Params::default())
+            .unwrap_or_else(|e| panic!("{name} at 3 diagonals: {e}"));
+        let report = verify(&far, &key(), &Params::default()).unwrap();
+        println!(
+            "{name} at 3 diagonals: level {}, RMS {:.2e}, {:?}",
+            stats.step_level, stats.rms_displacement, report.verdict
+        );
+        assert_eq!(report.verdict, Verdict::Authentic, "{name}");
+    }
+}

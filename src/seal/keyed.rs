@@ -337,31 +337,43 @@ pub(super) fn seal(
         .find(|&k| failing_at(k, outliers) <= outliers)
         .unwrap_or(LEVELS - 1);
     let levels = 0..(bulk + MAX_COARSENING + 1).min(LEVELS);
-    let level = levels
-        .clone()
-        .find(|&k| level_misses(k).is_some())
-        .ok_or_else(|| {
-            // The edges that no level can place with confidence.
-            let hopeless = edges
-                .iter()
-                .filter(|r| levels.clone().all(|k| miss_at(r, k) > MISS_BUDGET))
-                .count();
-            let worst = edges
-                .iter()
-                .map(|r| r.budget.err.into_iter().fold(0.0f64, f64::max))
-                .fold(0.0f64, f64::max);
-            Error::SealFailed(format!(
-                "the storage grid of {} at this placement is too coarse for any useful seal ({} of \
-                 {} coarse edges ({:.2}%) cannot carry a decidable code word at any cell size: \
+    let too_coarse = || {
+        // The refusal: the edges that no level can place with confidence; where there
+        // are none, the many that still miss the rule at the coarsest
+        // level allowed (their small chances add up past the budget).
+        let mut hopeless = edges
+            .iter()
+            .filter(|r| levels.clone().all(|k| miss_at(r, k) > MISS_BUDGET))
+            .count();
+        if hopeless == 0 {
+            let last = levels.end - 1;
+            hopeless = edges.iter().filter(|r| miss_at(r, last) > 0.0).count();
+        }
+        let worst = edges
+            .iter()
+            .map(|r| r.budget.err.into_iter().fold(0.0f64, f64::max))
+            .fold(0.0f64, f64::max);
+        Error::SealFailed(format!(
+            "the storage grid of {} at this placement is too coarse for any useful seal ({} of \
+                 {} coarse edges ({:.2}%) cannot carry a decidable code word at any cell size \
+                 within {MAX_COARSENING} half octaves of what the other edges need: \
                  their triangles' normals are too uncertain at the budget; a coefficient's \
                  tolerance is up to {worst:.1e} of its edge length): seal at f64 or with more \
                  digits, lower the translation budget, or move the mesh near the origin first",
-                target.name(),
-                hopeless,
-                edges.len(),
-                100.0 * hopeless as f64 / edges.len().max(1) as f64,
-            ))
-        })?;
+            target.name(),
+            hopeless,
+            edges.len(),
+            100.0 * hopeless as f64 / edges.len().max(1) as f64,
+        ))
+    };
+    // The finest level whose edges' chances of finding no decidable cell add
+    // up to at most the budget; where none does (a few edges with a poor
+    // chance at every level), each allowed level is tried in turn, and the
+    // seal is refused only where no placement is found at any.
+    let (level, last_level, confident) = match levels.clone().find(|&k| level_misses(k).is_some()) {
+        Some(k) => (k, (k + LEVEL_RETRIES).min(LEVELS), true),
+        None => (bulk.min(levels.end - 1), levels.end, false),
+    };
 
     let id = match identity {
         Some(id) => id,
@@ -559,7 +571,7 @@ pub(super) fn seal(
     // placement there (its valid cells all read another scale step), the next
     // levels are tried.
     let mut attempt = None;
-    for k in level..(level + LEVEL_RETRIES).min(LEVELS) {
+    for k in level..last_level {
         if let Some(a) = seal_at(k)? {
             attempt = Some(a);
             break;
@@ -577,6 +589,9 @@ pub(super) fn seal(
         payload_edges,
     }) = attempt
     else {
+        if !confident {
+            return Err(too_coarse());
+        }
         return Err(last_failure
             .into_inner()
             .unwrap_or_else(|| Error::SealFailed("no placement decodes after rounding".into())));
