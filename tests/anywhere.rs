@@ -619,7 +619,13 @@ fn a_few_hard_edges_are_placed_not_refused_by_estimate() {
             return;
         };
         let mut far = moved_to(&mesh, 3.0);
-        let stats = seal(&mut far, &key(), &Params::default())
+        // A fixed identity: whether a hard edge finds a cell also depends on
+        // the value it carries (a seal with a fresh identity draws again).
+        let opts = SealOptions {
+            payload: vec![],
+            identity: Some(0x5eed_0017),
+        };
+        let stats = seal_with(&mut far, &key(), &Params::default(), &opts)
             .unwrap_or_else(|e| panic!("{name} at 3 diagonals: {e}"));
         let report = verify(&far, &key(), &Params::default()).unwrap();
         println!(

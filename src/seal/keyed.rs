@@ -68,6 +68,13 @@ struct Placed {
     payload_edges: usize,
 }
 
+/// Hard edges (a poor chance of a decidable cell at every level) for which
+/// every allowed level's placement is tried, at least (else one in 1024).
+const MIN_HARD_EDGES: usize = 8;
+
+/// Identities drawn before a seal with hard edges placed on trial refuses.
+const IDENTITY_DRAWS: usize = 3;
+
 /// Levels above the finest fitting one tried before the seal gives up.
 const LEVEL_RETRIES: u32 = 4;
 
@@ -337,18 +344,21 @@ pub(super) fn seal(
         .find(|&k| failing_at(k, outliers) <= outliers)
         .unwrap_or(LEVELS - 1);
     let levels = 0..(bulk + MAX_COARSENING + 1).min(LEVELS);
-    let too_coarse = || {
-        // The refusal: the edges that no level can place with confidence; where there
-        // are none, the many that still miss the rule at the coarsest
-        // level allowed (their small chances add up past the budget).
-        let mut hopeless = edges
+    // The edges that no level can place with confidence; where there are
+    // none, the many that still miss the rule at the coarsest level allowed
+    // (their small chances add up past the budget).
+    let hard_edges = || {
+        let hopeless = edges
             .iter()
             .filter(|r| levels.clone().all(|k| miss_at(r, k) > MISS_BUDGET))
             .count();
-        if hopeless == 0 {
-            let last = levels.end - 1;
-            hopeless = edges.iter().filter(|r| miss_at(r, last) > 0.0).count();
+        if hopeless > 0 {
+            return hopeless;
         }
+        let last = levels.end - 1;
+        edges.iter().filter(|r| miss_at(r, last) > 0.0).count()
+    };
+    let too_coarse = |hopeless: usize| {
         let worst = edges
             .iter()
             .map(|r| r.budget.err.into_iter().fold(0.0f64, f64::max))
@@ -370,23 +380,29 @@ pub(super) fn seal(
     // up to at most the budget; where none does (a few edges with a poor
     // chance at every level), each allowed level is tried in turn, and the
     // seal is refused only where no placement is found at any.
+    // Only a few such edges (as many as the bulk rule leaves out) are worth
+    // the placements; more refuse at once.
     let (level, last_level, confident) = match levels.clone().find(|&k| level_misses(k).is_some()) {
         Some(k) => (k, (k + LEVEL_RETRIES).min(LEVELS), true),
-        None => (bulk.min(levels.end - 1), levels.end, false),
+        None => match hard_edges() {
+            n if n > outliers.max(MIN_HARD_EDGES) => return Err(too_coarse(n)),
+            _ => (bulk.min(levels.end - 1), levels.end, false),
+        },
     };
 
-    let id = match identity {
+    let fresh_identity = || -> Result<u64> {
+        let mut b = [0u8; 8];
+        crate::keys::os_random(&mut b)?;
+        Ok(u64::from_le_bytes(b))
+    };
+    let mut id = match identity {
         Some(id) => id,
-        None => {
-            let mut b = [0u8; 8];
-            crate::keys::os_random(&mut b)?;
-            u64::from_le_bytes(b)
-        }
+        None => fresh_identity()?,
     };
     let last_failure = std::cell::RefCell::new(None);
     let first_level = level;
     tracker.phase(0.13, 1.0)?;
-    let mut seal_at = |level: u32| -> Result<Option<Placed>> {
+    let mut seal_at = |level: u32, id: u64| -> Result<Option<Placed>> {
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
         // descriptor scale (which the coefficient does not change).
         // Each edge's descriptor key and half octaves of its cells above the
@@ -570,11 +586,24 @@ pub(super) fn seal(
     // The finest level that fits every edge; should one edge still find no
     // placement there (its valid cells all read another scale step), the next
     // levels are tried.
+    // Where hard edges were placed on trial, whether they find a cell also
+    // depends on the values they carry, so a seal with a fresh identity (the
+    // caller fixed none) draws another and tries again before refusing.
+    let draws = if confident || identity.is_some() {
+        1
+    } else {
+        IDENTITY_DRAWS
+    };
     let mut attempt = None;
-    for k in level..last_level {
-        if let Some(a) = seal_at(k)? {
-            attempt = Some(a);
-            break;
+    'draws: for draw in 0..draws {
+        if draw > 0 {
+            id = fresh_identity()?;
+        }
+        for k in level..last_level {
+            if let Some(a) = seal_at(k, id)? {
+                attempt = Some(a);
+                break 'draws;
+            }
         }
     }
     let Some(Placed {
@@ -590,7 +619,7 @@ pub(super) fn seal(
     }) = attempt
     else {
         if !confident {
-            return Err(too_coarse());
+            return Err(too_coarse(hard_edges()));
         }
         return Err(last_failure
             .into_inner()
