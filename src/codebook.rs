@@ -65,7 +65,7 @@ pub const SCALE_STEPS: u32 = 48;
 /// sets the cell size of the whole mesh. Both readings within a relative
 /// `window` of a step: q is a smooth function of M1 (the seal and the verifier
 /// read it alike up to rounding), and one vertex moves the scale by little
-/// ([`crate::frame::scale_windows`]).
+/// (its window, [`crate::frame::component_scales`]).
 #[inline]
 pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
     let j = |k: f64| half_octaves(k / SCALE_BASE, SCALE_STEPS);

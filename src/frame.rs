@@ -529,26 +529,33 @@ impl PrimaryOf {
     }
 }
 
-/// How far a local edit may move each component's scale (its interquartile
-/// mean coarse edge, [`component_scales`]), relative: the verifier reads
-/// every edge's scale steps within this window, so that an edit here does not
-/// change how edges elsewhere are judged. Changing k of a component's lengths
-/// (a vertex spike changes a few, [`EDIT_RANKS`] bounds them, damaged
-/// vertices add to it) moves each order statistic l_(r) to somewhere in
-/// [l_(r-k), l_(r+k)], so the mean of ranks lo..hi moves by at most
-/// 2k (l_(hi-1+k) - l_(lo-k)) / (hi - lo): a bound that shrinks with the
+/// Each component's scale (indexed like `orientations`'s components) and its
+/// window, from one pass over the coarse edge lengths.
+///
+/// The scale is the interquartile mean of the component's coarse edge
+/// lengths, a statistic of the whole component that one vertex moves by
+/// little. The sum is exact (fixed point), so the value does not depend on
+/// the order of the edges: a reordered copy reads the same scale bit for bit.
+///
+/// The window says how far a local edit may move the scale, relative: the
+/// verifier reads every edge's scale steps within it, so that an edit here
+/// does not change how edges elsewhere are judged. Changing k of a
+/// component's lengths (a vertex spike changes a few, [`EDIT_RANKS`] bounds
+/// them, damaged vertices add to it) moves each order statistic l_(r) to
+/// somewhere in [l_(r-k), l_(r+k)], so the mean of ranks lo..hi moves by at
+/// most 2k (l_(hi-1+k) - l_(lo-k)) / (hi - lo): a bound that shrinks with the
 /// component's size whatever the distribution (a median's moves by k ranks
 /// jump across a gap between the length clusters of a regular mesh: the old
-/// window was 4.5% on a 164K-vertex icosphere). Floored at
+/// median's window was 4.5% on a 164K-vertex icosphere). Floored at
 /// `scale_window(usize::MAX)` (rounding), capped at `scale_window(1)` (0.5
 /// where the decomposition is damaged), and capped where the component is
 /// too small for the bound.
-pub fn scale_windows(
+pub fn component_scales(
     pos: &[[f64; 3]],
     dec: &Decomposition,
     tri_comp: &[u32],
-    lambda: &[f64],
-) -> Vec<f64> {
+    count: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let damaged: usize = dec.damage.iter().map(|d| d.vertices.len()).sum();
     let k = EDIT_RANKS + damaged;
     let floor = crate::codebook::scale_window(usize::MAX);
@@ -557,43 +564,21 @@ pub fn scale_windows(
     } else {
         crate::codebook::scale_window(1)
     };
-    let mut out = vec![cap; lambda.len()];
-    for (c, mut l) in component_lengths(pos, dec, tri_comp, lambda.len())
-        .into_iter()
-        .enumerate()
-    {
-        let n = l.len();
-        let (lo, hi) = quartile_ranks(n);
-        if lambda[c] <= 0.0 || lo < k || hi + k > n {
-            continue;
-        }
-        let top = *l.select_nth_unstable_by(hi - 1 + k, f64::total_cmp).1;
-        let bottom = *l[..hi - 1 + k]
-            .select_nth_unstable_by(lo - k, f64::total_cmp)
-            .1;
-        let moved = 2.0 * k as f64 * (top - bottom) / (hi - lo) as f64;
-        out[c] = (moved / lambda[c]).clamp(floor, cap);
-    }
-    out
-}
-
-/// Lengths a local edit may change, for [`scale_windows`].
-pub const EDIT_RANKS: usize = 30;
-
-/// The coarse edge lengths of each component.
-fn component_lengths(
-    pos: &[[f64; 3]],
-    dec: &Decomposition,
-    tri_comp: &[u32],
-    count: usize,
-) -> Vec<Vec<f64>> {
     let mut lens: Vec<Vec<f64>> = vec![Vec::new(); count];
     for e in &dec.edges {
         let l = (v3(pos[e.a as usize]) - v3(pos[e.b as usize])).length();
         lens[tri_comp[e.tris[0] as usize] as usize].push(l);
     }
-    lens
+    lens.into_iter()
+        .map(|mut l| {
+            let scale = interquartile_mean(&mut l);
+            (scale, window_of(&mut l, scale, k).clamp(floor, cap))
+        })
+        .unzip()
 }
+
+/// Lengths a local edit may change, for [`component_scales`]'s window.
+pub const EDIT_RANKS: usize = 30;
 
 /// The ranks lo..hi of the middle half of n sorted values (at least one).
 fn quartile_ranks(n: usize) -> (usize, usize) {
@@ -601,51 +586,48 @@ fn quartile_ranks(n: usize) -> (usize, usize) {
     (lo, (n - lo).max(lo + 1))
 }
 
-/// Each component's scale (indexed like `orientations`'s components): the
-/// interquartile mean of its coarse edge lengths, a statistic of the whole
-/// component that one vertex moves by little ([`scale_windows`]); and each
-/// component's coarse edge count. The sum is exact (fixed point), so the
-/// value does not depend on the order of the edges: a reordered copy reads
-/// the same scale bit for bit.
-pub fn component_scales(
-    pos: &[[f64; 3]],
-    dec: &Decomposition,
-    tri_comp: &[u32],
-    count: usize,
-) -> (Vec<f64>, Vec<usize>) {
-    let lens = component_lengths(pos, dec, tri_comp, count);
-    let n = lens.iter().map(|l| l.len()).collect();
-    let scale = lens
-        .into_iter()
-        .map(|mut l| {
-            if l.is_empty() {
-                return 1.0;
-            }
-            let (lo, hi) = quartile_ranks(l.len());
-            // Partition: ranks below lo, then lo..hi, then the rest.
-            l.select_nth_unstable_by(lo, f64::total_cmp);
-            let mid = &mut l[lo..];
-            if hi - lo < mid.len() {
-                mid.select_nth_unstable_by(hi - lo, f64::total_cmp);
-            }
-            let mid = &l[lo..hi];
-            let unit = mid.iter().copied().fold(0.0f64, f64::max);
-            if !(unit > 0.0 && unit.is_finite()) {
-                return if unit.is_finite() { 1.0 } else { unit };
-            }
-            // Each length in units of 2^-52 of the largest: exact in i64, the
-            // sum exact in i128 (up to 2^64 values).
-            const ONE: f64 = 4_503_599_627_370_496.0; // 2^52
-            let sum: i128 = mid.iter().map(|&x| (x / unit * ONE).round() as i128).sum();
-            let mean = sum as f64 / ONE / (hi - lo) as f64 * unit;
-            if mean > 0.0 {
-                mean
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    (scale, n)
+/// The interquartile mean of `l` (reordered), exact; 1 for no lengths.
+fn interquartile_mean(l: &mut [f64]) -> f64 {
+    if l.is_empty() {
+        return 1.0;
+    }
+    let (lo, hi) = quartile_ranks(l.len());
+    // Partition: ranks below lo, then lo..hi, then the rest.
+    l.select_nth_unstable_by(lo, f64::total_cmp);
+    let mid = &mut l[lo..];
+    if hi - lo < mid.len() {
+        mid.select_nth_unstable_by(hi - lo, f64::total_cmp);
+    }
+    let mid = &l[lo..hi];
+    let unit = mid.iter().copied().fold(0.0f64, f64::max);
+    if !(unit > 0.0 && unit.is_finite()) {
+        return if unit.is_finite() { 1.0 } else { unit };
+    }
+    // Each length in units of 2^-52 of the largest: exact in i64, the sum
+    // exact in i128 (up to 2^64 values).
+    const ONE: f64 = 4_503_599_627_370_496.0; // 2^52
+    let sum: i128 = mid.iter().map(|&x| (x / unit * ONE).round() as i128).sum();
+    let mean = sum as f64 / ONE / (hi - lo) as f64 * unit;
+    if mean > 0.0 {
+        mean
+    } else {
+        1.0
+    }
+}
+
+/// The relative bound on how far changing `k` of the lengths `l` (reordered)
+/// moves their interquartile mean `scale`; infinite where there are too few.
+fn window_of(l: &mut [f64], scale: f64, k: usize) -> f64 {
+    let n = l.len();
+    let (lo, hi) = quartile_ranks(n);
+    if scale <= 0.0 || lo < k || hi + k > n {
+        return f64::INFINITY;
+    }
+    let top = *l.select_nth_unstable_by(hi - 1 + k, f64::total_cmp).1;
+    let bottom = *l[..hi - 1 + k]
+        .select_nth_unstable_by(lo - k, f64::total_cmp)
+        .1;
+    2.0 * k as f64 * (top - bottom) / (hi - lo) as f64 / scale
 }
 
 /// Sign of each coarse-triangle component: +1, -1, or 0 where the signed volume

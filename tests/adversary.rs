@@ -108,31 +108,18 @@ fn odd_attack(
     share: f64,
     attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
 ) -> (usize, usize) {
-    odd_attack_at(mesh, seed, share, DVec3::ZERO, attack)
-}
-
-/// [`odd_attack_at`] counting every move of at least `floor` L.
-fn odd_attack_floor(
-    mesh: &Mesh,
-    seed: u64,
-    share: f64,
-    shift: DVec3,
-    floor: f64,
-    attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
-) -> (usize, usize) {
-    MOVE_FLOOR.with(|f| f.set(floor));
-    let out = odd_attack_at(mesh, seed, share, shift, attack);
-    MOVE_FLOOR.with(|f| f.set(MIN_MOVE));
-    out
+    odd_attack_at(mesh, seed, share, DVec3::ZERO, MIN_MOVE, attack)
 }
 
 /// [`odd_attack`], the attacked copy then moved by `shift` (so the verifier
-/// reads it with the larger tolerances of coordinates far out).
+/// reads it with the larger tolerances of coordinates far out), counting the
+/// moves of at least `floor` L ([`MIN_MOVE`] but in the size sweep).
 fn odd_attack_at(
     mesh: &Mesh,
     seed: u64,
     share: f64,
     shift: DVec3,
+    floor: f64,
     attack: &dyn Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3>,
 ) -> (usize, usize) {
     let (dec, fr) = frames(mesh);
@@ -149,7 +136,7 @@ fn odd_attack_at(
             // A move below the sensitivity floor (within about a cell) is no
             // edit: only moves of at least MIN_MOVE L are counted.
             let moved = (DVec3::from_array(q) - DVec3::from_array(pos[e.odd as usize])).length();
-            if moved >= MOVE_FLOOR.with(|c| c.get()) * f.l {
+            if moved >= floor * f.l {
                 pos[e.odd as usize] = q;
                 if f.flat || symmetric(f) {
                     flat.push(e.odd);
@@ -165,7 +152,7 @@ fn odd_attack_at(
         .collect();
     let report = verify(&with_positions(mesh, pos), &keys(), &Params::default()).unwrap();
     // Below the sensitivity floor (the size sweep only) a copy may be authentic.
-    assert!(!report.authentic || attacked.is_empty() || MOVE_FLOOR.with(|c| c.get()) < MIN_MOVE);
+    assert!(!report.authentic || attacked.is_empty() || floor < MIN_MOVE);
     let state_of_odd: std::collections::HashMap<u32, EdgeState> = report
         .edges
         .iter()
@@ -189,8 +176,6 @@ fn odd_attack_at(
 }
 
 thread_local! {
-    /// The smallest counted move, over L ([`MIN_MOVE`] but in the size sweep).
-    static MOVE_FLOOR: std::cell::Cell<f64> = const { std::cell::Cell::new(MIN_MOVE) };
     /// (attacked, escaped) flat-frame edges since the last `take_flat`.
     static FLAT: std::cell::RefCell<(usize, usize)> = const { std::cell::RefCell::new((0, 0)) };
 }
@@ -395,6 +380,7 @@ fn attacks_on_a_copy_moved_to_the_translation_budget_escape_at_most_2_over_m2() 
                 7000 + 1000 * ci as u64 + mi as u64,
                 0.15,
                 shift,
+                MIN_MOVE,
                 &|e, f, r| attack(mesh, e, f, r),
             );
             n += a;
@@ -588,7 +574,7 @@ fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
     for (bi, &(lo, hi)) in bands.iter().enumerate() {
         let (mut n, mut esc) = (0, 0);
         for (mi, (_, mesh)) in meshes.iter().enumerate() {
-            let (a, e) = odd_attack_floor(
+            let (a, e) = odd_attack_at(
                 mesh,
                 7000 + 100 * bi as u64 + mi as u64,
                 0.15,

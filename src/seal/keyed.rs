@@ -17,9 +17,7 @@ use crate::codebook::{
     MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
-use crate::frame::{
-    component_scales, edge_frames, orientations, scale_windows, BoxModel, EdgeFrame,
-};
+use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
 use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
 use crate::identity::{Layout, SealHeader};
 use crate::keys::KeySet;
@@ -210,10 +208,9 @@ pub(super) fn seal(
         }
     };
 
-    let (lambda, _) = component_scales(&pos, &dec, &tri_comp, signs.len());
-    // The verifier's scale windows of an unchanged copy (its coarse lengths
-    // are the seal's: even vertices do not move).
-    let windows = scale_windows(&pos, &dec, &tri_comp, &lambda);
+    // The scales, and the verifier's scale windows of an unchanged copy (its
+    // coarse lengths are the seal's: even vertices do not move).
+    let (lambda, windows) = component_scales(&pos, &dec, &tri_comp, signs.len());
     // Half octaves of an edge's cells above level `k` with its coefficient at
     // `u` (exact: one value). They follow u, so the seal checks them again
     // where it places the coefficient.
@@ -346,7 +343,8 @@ pub(super) fn seal(
     let levels = 0..(bulk + MAX_COARSENING + 1).min(LEVELS);
     // The edges that no level can place with confidence; where there are
     // none, the many that still miss the rule at the coarsest level allowed
-    // (their small chances add up past the budget).
+    // (their small chances add up past the budget). Counted only where no
+    // level is within the budget.
     let hard_edges = || {
         let hopeless = edges
             .iter()
@@ -378,15 +376,15 @@ pub(super) fn seal(
     };
     // The finest level whose edges' chances of finding no decidable cell add
     // up to at most the budget; where none does (a few edges with a poor
-    // chance at every level), each allowed level is tried in turn, and the
-    // seal is refused only where no placement is found at any.
-    // Only a few such edges (as many as the bulk rule leaves out) are worth
-    // the placements; more refuse at once.
-    let (level, last_level, confident) = match levels.clone().find(|&k| level_misses(k).is_some()) {
-        Some(k) => (k, (k + LEVEL_RETRIES).min(LEVELS), true),
+    // chance at every level: `hard`), each allowed level is tried in turn,
+    // and the seal is refused only where no placement is found at any. Only
+    // a few such edges (as many as the bulk rule leaves out) are worth the
+    // placements; more refuse at once.
+    let (level, last_level, hard) = match levels.clone().find(|&k| level_misses(k).is_some()) {
+        Some(k) => (k, (k + LEVEL_RETRIES).min(LEVELS), None),
         None => match hard_edges() {
             n if n > outliers.max(MIN_HARD_EDGES) => return Err(too_coarse(n)),
-            _ => (bulk.min(levels.end - 1), levels.end, false),
+            n => (bulk.min(levels.end - 1), levels.end, Some(n)),
         },
     };
 
@@ -585,11 +583,11 @@ pub(super) fn seal(
     };
     // The finest level that fits every edge; should one edge still find no
     // placement there (its valid cells all read another scale step), the next
-    // levels are tried.
-    // Where hard edges were placed on trial, whether they find a cell also
-    // depends on the values they carry, so a seal with a fresh identity (the
-    // caller fixed none) draws another and tries again before refusing.
-    let draws = if confident || identity.is_some() {
+    // levels are tried. Where hard edges are placed on trial, whether they
+    // find a cell also depends on the values they carry, so a seal with a
+    // fresh identity (the caller fixed none) draws another and tries again
+    // before refusing.
+    let draws = if hard.is_none() || identity.is_some() {
         1
     } else {
         IDENTITY_DRAWS
@@ -618,8 +616,8 @@ pub(super) fn seal(
         payload_edges,
     }) = attempt
     else {
-        if !confident {
-            return Err(too_coarse(hard_edges()));
+        if let Some(n) = hard {
+            return Err(too_coarse(n));
         }
         return Err(last_failure
             .into_inner()

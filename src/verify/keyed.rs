@@ -16,9 +16,7 @@ use crate::codebook::{
     SCALE_BASE,
 };
 use crate::error::Result;
-use crate::frame::{
-    component_scales, edge_frames, orientations, scale_windows, EdgeFrame, FEATURES,
-};
+use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
 use crate::identity::{decode, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
@@ -763,8 +761,7 @@ fn valid_edges_at(
     expect: &Expect,
 ) -> usize {
     let (tri_comp, signs) = orientations(pos, dec, delta);
-    let (lambda, _) = component_scales(pos, dec, &tri_comp, signs.len());
-    let window = scale_windows(pos, dec, &tri_comp, &lambda);
+    let (lambda, window) = component_scales(pos, dec, &tri_comp, signs.len());
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
         (lambda[c], window[c])
@@ -830,8 +827,7 @@ fn judge_decomposition(
     let (tri_comp, signs) = orientations(pos, dec, delta);
     tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
-    let (lambda, _) = component_scales(pos, dec, &tri_comp, signs.len());
-    let window = scale_windows(pos, dec, &tri_comp, &lambda);
+    let (lambda, window) = component_scales(pos, dec, &tri_comp, signs.len());
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
         (lambda[c], window[c])
