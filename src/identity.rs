@@ -235,11 +235,14 @@ fn bytes_of(chunks: &[u32], nbits: u32, bits: u32) -> (Vec<u8>, u32) {
     for &c in chunks {
         all.push(c as u64, bits);
     }
-    let mut out = Bits::default();
-    for i in 0..nbits {
-        out.push(Bits::get(&all.words, i, 1), 1);
+    // The first `nbits` bits, whole bytes copied (this runs once per header
+    // candidate the verifier tries: up to a few thousand per call).
+    let mut out = all.words.clone();
+    out.resize(nbits.div_ceil(8) as usize, 0);
+    if nbits % 8 != 0 {
+        *out.last_mut().unwrap() &= (1u8 << (nbits % 8)) - 1;
     }
-    (out.words, Bits::get(&all.words, nbits, MAC_BITS) as u32)
+    (out, Bits::get(&all.words, nbits, MAC_BITS) as u32)
 }
 
 fn header_chunk_count(bits: u32) -> u32 {
