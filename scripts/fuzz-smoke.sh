@@ -5,6 +5,7 @@
 #   scripts/fuzz-smoke.sh                 # each target 20 s (CI)
 #   FUZZ_SECONDS=600 scripts/fuzz-smoke.sh  # a longer session
 #   scripts/fuzz-smoke.sh seal_verify     # only the named targets
+#   FUZZ_JOBS=1 scripts/fuzz-smoke.sh     # one target at a time (default: one per core)
 #
 # cargo-fuzz passes nightly-only flags (-Zsanitizer=address, sancov passes);
 # RUSTC_BOOTSTRAP=1 lets the stable compiler accept them, so no nightly
@@ -46,18 +47,44 @@ fi
 # instead of wrapping, so it is found too).
 (cd fuzz && cargo fuzz build -a)
 
-failed=()
-for t in "${targets[@]}"; do
-    echo "=== fuzz-smoke: $t for ${seconds}s ==="
+# The targets run FUZZ_JOBS at a time (default: the machine's cores), each
+# into its own log, printed whole when it ends, so the logs do not interleave.
+jobs="${FUZZ_JOBS:-$(nproc)}"
+logs=fuzz/artifacts/smoke-logs
+rm -rf "$logs"
+mkdir -p "$logs"
+run_target() {
+    local t=$1
     mkdir -p "fuzz/corpus/$t"
     if (cd fuzz && cargo fuzz run -a "$t" -- \
         -max_total_time="$seconds" -timeout="$per_input" -seed="$seed" \
-        -rss_limit_mb=4096 -detect_leaks=1 -print_final_stats=1); then
+        -rss_limit_mb=4096 -detect_leaks=1 -print_final_stats=1) >"$logs/$t.log" 2>&1; then
+        echo ok >"$logs/$t.status"
+    else
+        echo failed >"$logs/$t.status"
+    fi
+}
+report_target() {
+    local t=$1
+    echo "=== fuzz-smoke: $t for ${seconds}s ==="
+    # The run's summary (stats and any crash report), not every new-coverage line.
+    grep -v -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse|INITED)' "$logs/$t.log" || true
+    if [ "$(cat "$logs/$t.status")" = ok ]; then
         echo "=== fuzz-smoke: $t: no crash ==="
     else
-        echo "=== fuzz-smoke: $t: FAILED (see fuzz/artifacts/$t/) ===" >&2
+        echo "=== fuzz-smoke: $t: FAILED (see fuzz/artifacts/$t/ and $logs/$t.log) ===" >&2
         failed+=("$t")
     fi
+}
+
+failed=()
+pending=("${targets[@]}")
+while [ ${#pending[@]} -gt 0 ]; do
+    batch=("${pending[@]:0:$jobs}")
+    pending=("${pending[@]:$jobs}")
+    for t in "${batch[@]}"; do run_target "$t" & done
+    wait
+    for t in "${batch[@]}"; do report_target "$t"; done
 done
 
 if [ ${#failed[@]} -ne 0 ]; then

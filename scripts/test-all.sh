@@ -42,13 +42,17 @@ if [ -x scripts/fuzz-smoke.sh ]; then
   step "fuzz smoke"
   scripts/fuzz-smoke.sh
 fi
+# The examples as `cargo test --workspace` built them: `cargo run -p` would
+# resolve the features of one package and rebuild the library (about 40 s).
+cargo build --workspace --release --examples --quiet
+examples="${CARGO_TARGET_DIR:-target}/release/examples"
 if [ -f cli/examples/evaluate.rs ]; then
   step "evaluation (small)"
-  cargo run --release -p meshseal-cli --example evaluate -- --quick --out target/evaluation-quick
+  "$examples/evaluate" --quick --out target/evaluation-quick
 fi
 if [ -f examples/bench.rs ]; then
   step "benchmark (quick)"
-  cargo run --release --example bench -- --quick
+  "$examples/bench" --quick
 fi
 echo
 echo "all test suites passed in $((SECONDS - start)) s"

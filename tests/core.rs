@@ -5,8 +5,8 @@
 mod common;
 use common::*;
 use meshseal::{
-    decompose, seal, seal_with, shapes, verify, Error, KeySet, Mesh, Params, Precision, Primitives,
-    SealOptions,
+    decompose, seal, seal_with, shapes, verify, CoarseEdge, Error, KeySet, Mesh, Params, Precision,
+    Primitives, SealOptions,
 };
 
 fn key() -> KeySet {
@@ -203,38 +203,51 @@ fn len(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 /// Single odd-vertex changes: flagged with its two ends, or escaped. Returns the
-/// escape count over `trials`.
+/// escape count over `trials`. The changes are drawn in order, then verified
+/// on two threads (each trial is independent: the count does not depend on it).
 fn odd_vertex_trials(mesh: &Mesh, p: &Params, trials: usize, rel: (f64, f64), seed: u64) -> usize {
     let mut sealed = mesh.clone();
     seal(&mut sealed, &key(), p).unwrap();
     let dec = decompose(&sealed).unwrap();
     let mut r = rng(seed);
-    let mut escaped = 0;
-    for t in 0..trials {
-        let e = dec.edges[below(&mut r, dec.edges.len())];
-        let amount = len(
-            sealed.positions()[e.a as usize],
-            sealed.positions()[e.b as usize],
-        ) * (rel.0 + (rel.1 - rel.0) * unit(&mut r));
-        let m = moved(&sealed, e.odd, amount, seed * 1_000_003 + t as u64);
-        let rep = verify(&m, &key(), p).unwrap();
-        if rep.vertex_valid[e.odd as usize] {
-            escaped += 1;
-            assert!(
-                rep.authentic,
-                "an escaped change must leave everything valid"
-            );
-        } else {
-            assert!(!rep.vertex_valid[e.a as usize] && !rep.vertex_valid[e.b as usize]);
-            assert_eq!(
-                rep.invalid_edge_count(),
-                1,
-                "one odd vertex invalidates one edge"
-            );
-            assert_eq!(rep.invalid_vertex_count(), 3);
+    let changes: Vec<(CoarseEdge, f64, u64)> = (0..trials)
+        .map(|t| {
+            let e = dec.edges[below(&mut r, dec.edges.len())];
+            let amount = len(
+                sealed.positions()[e.a as usize],
+                sealed.positions()[e.b as usize],
+            ) * (rel.0 + (rel.1 - rel.0) * unit(&mut r));
+            (e, amount, seed * 1_000_003 + t as u64)
+        })
+        .collect();
+    let escapes = |part: &[(CoarseEdge, f64, u64)]| {
+        let mut escaped = 0;
+        for &(e, amount, s) in part {
+            let m = moved(&sealed, e.odd, amount, s);
+            let rep = verify(&m, &key(), p).unwrap();
+            if rep.vertex_valid[e.odd as usize] {
+                escaped += 1;
+                assert!(
+                    rep.authentic,
+                    "an escaped change must leave everything valid"
+                );
+            } else {
+                assert!(!rep.vertex_valid[e.a as usize] && !rep.vertex_valid[e.b as usize]);
+                assert_eq!(
+                    rep.invalid_edge_count(),
+                    1,
+                    "one odd vertex invalidates one edge"
+                );
+                assert_eq!(rep.invalid_vertex_count(), 3);
+            }
         }
-    }
-    escaped
+        escaped
+    };
+    let (first, second) = changes.split_at(trials / 2);
+    std::thread::scope(|s| {
+        let other = s.spawn(|| escapes(second));
+        escapes(first) + other.join().unwrap()
+    })
 }
 
 #[test]

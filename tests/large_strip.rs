@@ -88,7 +88,13 @@ fn run() {
     let t_info = t.elapsed();
 
     let keys = KeySet::from_secret([3; 32]);
-    let params = Params::calibrated();
+    // Both cores where there are two (results do not depend on the thread
+    // count, tests/concurrency.rs): the library's workers are scoped threads
+    // with the default 2 MiB stack, so no part runs on a larger one.
+    let params = Params {
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get().min(2) as u32),
+        ..Params::calibrated()
+    };
     let mut sealed = mesh.clone();
     drop(mesh);
     let t = Instant::now();
@@ -106,8 +112,9 @@ fn run() {
     let t_verify = t.elapsed();
     eprintln!(
         "large strip: {} vertices; build {t_build:.1?}, info {t_info:.1?}, seal {t_seal:.1?} \
-         (level {}), verify {t_verify:.1?}",
+         (level {}), verify {t_verify:.1?}, {} threads",
         sealed.vertex_count(),
-        stats.step_level
+        stats.step_level,
+        params.threads
     );
 }

@@ -45,30 +45,39 @@ fn zero_false_alarms_under_random_similarities_stored_in_f32() {
             at_home.step_level, stats.step_level,
             "{name}: the verifier found another step level"
         );
-        let mut needing = 0;
-        for t in 0..trials() {
-            let (shuffled, _) = shuffle(&sealed, t);
-            let moved = random_similarity(
-                &shuffled,
-                1000 + t,
-                0.01,
-                100.0,
-                p.translation_budget,
-                Precision::F32,
-            );
-            let r = verify(&moved, &key(), &p).unwrap();
-            assert!(
-                r.authentic,
-                "{name}, transform {t}: {} vertices flagged, {} edges undecidable ({:?})",
-                r.invalid_vertex_count(),
-                r.edge_state
-                    .iter()
-                    .filter(|&&s| s == EdgeState::Undecidable)
-                    .count(),
-                r.reason
-            );
-            needing += r.edges_needing_tolerance;
-        }
+        // The copies are independent (seeded by t): half on another thread.
+        let copies = |ts: std::ops::Range<u64>| {
+            let mut needing = 0;
+            for t in ts {
+                let (shuffled, _) = shuffle(&sealed, t);
+                let moved = random_similarity(
+                    &shuffled,
+                    1000 + t,
+                    0.01,
+                    100.0,
+                    p.translation_budget,
+                    Precision::F32,
+                );
+                let r = verify(&moved, &key(), &p).unwrap();
+                assert!(
+                    r.authentic,
+                    "{name}, transform {t}: {} vertices flagged, {} edges undecidable ({:?})",
+                    r.invalid_vertex_count(),
+                    r.edge_state
+                        .iter()
+                        .filter(|&&s| s == EdgeState::Undecidable)
+                        .count(),
+                    r.reason
+                );
+                needing += r.edges_needing_tolerance;
+            }
+            needing
+        };
+        let half = trials() / 2;
+        let needing = std::thread::scope(|s| {
+            let other = s.spawn(|| copies(half..trials()));
+            copies(0..half) + other.join().unwrap()
+        });
         eprintln!(
             "{name}: {} copies silent; level {}; edges needing the tolerance: {:.2} per copy of {}",
             trials(),
