@@ -626,6 +626,8 @@ fn content_rows(
     t: &mut Tables,
 ) {
     let diag = sealed.diagonal();
+    // The default translation budget, in diagonals of the (scaled) mesh.
+    let budget = Params::default().translation_budget;
     let mut rng = Rng::new(0xC0FFEE);
     type Op<'a> = Box<dyn Fn(&mut Rng) -> Result<Mesh, String> + 'a>;
     let mut ops: Vec<(String, usize, Op)> = vec![
@@ -657,7 +659,7 @@ fn content_rows(
         (
             // The keyed seal's default translation budget (beyond it a copy
             // may be indeterminate, by design).
-            "translation up to 2 diagonals (f32)".into(),
+            format!("translation up to {budget} diagonals (f32)"),
             cfg.content_trials,
             Box::new(move |r: &mut Rng| {
                 let d = r.dir();
@@ -665,7 +667,7 @@ fn content_rows(
                     sealed,
                     IDENTITY,
                     1.0,
-                    scale(d, 2.0 * diag * r.unit()),
+                    scale(d, budget * diag * r.unit()),
                 ))
             }),
         ),
@@ -684,7 +686,8 @@ fn content_rows(
                 let s = (1e-2f64.ln() + r.unit() * (1e4f64.ln())).exp();
                 let rot = rotation(r);
                 let d = r.dir();
-                let m = similarity(sealed, rot, s, scale(d, 3.0 * diag * s * r.unit()));
+                // Within the budget too: beyond it a copy may read indeterminate.
+                let m = similarity(sealed, rot, s, scale(d, budget * diag * s * r.unit()));
                 Ok(reorder(&m, true, true, true, r))
             }),
         ),
