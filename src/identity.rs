@@ -414,9 +414,12 @@ impl Tally {
 
     /// Plurality values of chunks `range`, then up to 2^MAX_REPAIR alternatives
     /// where the plurality is weak (a tie or one vote), each tried with `accept`.
+    /// A chunk without votes takes its value from `known` where given (see
+    /// [`decode_beside`]), otherwise nothing decodes.
     fn decide<T>(
         &self,
         range: std::ops::Range<usize>,
+        known: Option<&[u32]>,
         mut accept: impl FnMut(&[u32]) -> Option<T>,
     ) -> Option<(Vec<u32>, T)> {
         const MAX_REPAIR: usize = 8;
@@ -424,7 +427,7 @@ impl Tally {
         let mut weak: Vec<(usize, u32)> = Vec::new();
         for (i, c) in self.per_chunk[range.clone()].iter().enumerate() {
             match c.as_slice() {
-                [] => return None,
+                [] => best.push(*known?.get(range.start + i)?),
                 [(v, n), rest @ ..] => {
                     best.push(*v);
                     if let Some(&(w, m)) = rest.first() {
@@ -499,6 +502,20 @@ impl Recovered {
 /// vote counts once, so that a block of congruent edges from another seal (a
 /// flat region of a collage) cannot outvote the distinct carriers of a chunk.
 pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
+    decode_beside(votes, book, None)
+}
+
+/// [`decode`] for the edges left invalid by a seal already recovered, whose
+/// header chunks are `known`: a header chunk with no vote among them takes
+/// the known seal's value. Two seals of one key share a header chunk's value
+/// about one time in fifty (20 chunks of 10 bits); that chunk's carriers are
+/// then valid under both, so none is left among the invalid edges, and the
+/// other seal's header could not decode without it (the MAC still decides).
+pub fn decode_beside(
+    votes: &[(u64, u32)],
+    book: &KeyedBook,
+    known: Option<&[u32]>,
+) -> Option<Recovered> {
     let mut distinct = votes.to_vec();
     distinct.sort_unstable();
     distinct.dedup();
@@ -516,7 +533,7 @@ pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
     };
     // The header from the quarter of the edges that carry it.
     let probe = Layout::new(0, bits);
-    let (mut chunks, header) = Tally::new(votes, &probe).decide(0..h, header_of)?;
+    let (mut chunks, header) = Tally::new(votes, &probe).decide(0..h, known, header_of)?;
     let layout = Layout::new(header.payload_len, bits);
     if header.payload_len == 0 {
         return Some(Recovered {
@@ -541,7 +558,7 @@ pub fn decode(votes: &[(u64, u32)], book: &KeyedBook) -> Option<Recovered> {
         let (bytes, mac) = bytes_of(&plain, 8 * n, bits);
         (mac == book.mac(DOMAIN_PAYLOAD, &bytes)).then_some(bytes)
     };
-    let (payload, weak) = match tally.decide(h..layout.chunks(), payload_of) {
+    let (payload, weak) = match tally.decide(h..layout.chunks(), None, payload_of) {
         Some((pc, bytes)) => {
             chunks.extend(pc);
             (Some(bytes), vec![false; layout.chunks()])
@@ -648,5 +665,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_header_chunk_shared_with_the_known_seal_is_filled_in() {
+        // Two seals of one key: b's carriers of a chunk whose value a shares
+        // are valid under a, so none is among the edges left invalid.
+        let b = book();
+        let (ha, hb) = (
+            header(0),
+            SealHeader {
+                id: 0x0bad_cafe,
+                ..header(0)
+            },
+        );
+        let (ca, cb) = (encode(&ha, &[], &b), encode(&hb, &[], &b));
+        let layout = Layout::new(0, b.bits);
+        let shared = 5;
+        let mut known = ca.clone();
+        known[shared] = cb[shared];
+        let left: Vec<(u64, u32)> = votes(&cb, &layout, hb.id, &b, 5000, 0)
+            .into_iter()
+            .filter(|&(s, _)| layout.chunk_of(s) != Some(shared) || !layout.is_header(s))
+            .collect();
+        assert!(decode(&left, &b).is_none());
+        let got = decode_beside(&left, &b, Some(&known)).expect("decodes");
+        assert_eq!(got.header, hb);
+        // A chunk the known seal does not share gives a wrong value: no header.
+        assert!(decode_beside(&left, &b, Some(&ca)).is_none() || ca[shared] == cb[shared]);
     }
 }

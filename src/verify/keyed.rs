@@ -17,7 +17,7 @@ use crate::codebook::{
 };
 use crate::error::Result;
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
-use crate::identity::{decode, Layout, Recovered, Tally};
+use crate::identity::{decode, decode_beside, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision};
@@ -522,12 +522,14 @@ fn beyond_the_level(f: &Frame, level: u32) -> bool {
 /// Another seal of this key among some edges (provenance): the cell level
 /// whose votes decode to a header naming that level and an identity not yet
 /// `seen`, and which of the edges are valid under it (one orientation).
+/// `known` holds the recovered seal's header chunks (see [`decode_beside`]).
 fn other_seal(
     frames: &EdgeFrames,
     book: &KeyedBook,
     params: &Params,
     edges: &[usize],
     seen: &dyn Fn(u64) -> bool,
+    known: &[u32],
 ) -> Option<(u64, Vec<bool>)> {
     let sub = frames.subset(edges);
     // A smaller sample and fewer tries than the main search: this runs on
@@ -546,7 +548,7 @@ fn other_seal(
     scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     for &(_, k) in scored.iter().take(3) {
         let c = candidates(&sub, book, params, k, 1, false);
-        let found = decode(&votes(&[&c], book, k, usize::MAX, 1), book)
+        let found = decode_beside(&votes(&[&c], book, k, usize::MAX, 1), book, Some(known))
             .filter(|r| r.header.level == k && !seen(r.header.id));
         if let Some(rec) = found {
             let e = Expect::Header(&rec);
@@ -1005,7 +1007,14 @@ fn judge_decomposition(
     }
     let provenance = found.as_ref().map_or_else(Vec::new, |rec| {
         let other = |edges: &[usize], seen: &dyn Fn(u64) -> bool| {
-            other_seal(&plus, book, params, edges, seen)
+            other_seal(
+                &plus,
+                book,
+                params,
+                edges,
+                seen,
+                &rec.chunks[..rec.layout.header_chunks()],
+            )
         };
         super::provenance::trace(&state, rec, &other)
     });
