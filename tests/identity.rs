@@ -95,9 +95,12 @@ struct Collage {
     authentic: bool,
     /// The pasted seal's identity is named in the provenance.
     foreign_named: bool,
-    /// Odd vertices of the pasted part, and how many of them are flagged invalid.
+    /// Odd vertices of the pasted part, how many of them are flagged invalid,
+    /// and how many are undecidable (neither is accepted: the verdict fails
+    /// closed; the map shows them in the third colour).
     odd: usize,
     flagged: usize,
+    undecidable: usize,
     /// Odd vertices of edges with no defining vertex in the pasted part (away
     /// from the seam), and how many of them are flagged invalid.
     outside_flagged: usize,
@@ -108,11 +111,12 @@ struct Collage {
 
 fn collage_figures(mesh: &Mesh, a_id: u64, b_id: u64, take: &[bool]) -> Collage {
     let r = check(mesh);
-    let (mut odd, mut flagged, mut outside, mut outside_flagged) = (0, 0, 0, 0);
+    let (mut odd, mut flagged, mut undecidable, mut outside, mut outside_flagged) = (0, 0, 0, 0, 0);
     for (e, s) in r.edges.iter().zip(&r.edge_state) {
         if take[e.odd as usize] {
             odd += 1;
             flagged += (*s == EdgeState::Invalid) as usize;
+            undecidable += (*s == EdgeState::Undecidable) as usize;
         } else if [e.a, e.b]
             .into_iter()
             .chain(e.opp.into_iter().filter(|&o| o != u32::MAX))
@@ -127,6 +131,7 @@ fn collage_figures(mesh: &Mesh, a_id: u64, b_id: u64, take: &[bool]) -> Collage 
         foreign_named: r.provenance.iter().any(|p| p.identity == b_id),
         odd,
         flagged,
+        undecidable,
         outside,
         outside_flagged,
         identity_kept: r.identity == Some(a_id),
@@ -136,13 +141,15 @@ fn collage_figures(mesh: &Mesh, a_id: u64, b_id: u64, take: &[bool]) -> Collage 
 
 fn print_collage(label: &str, c: &Collage) {
     eprintln!(
-        "{label}: authentic {}; identity of a kept {}; pasted odd vertices flagged {}/{} ({:.1}%); \
-         odd vertices away from it flagged {}/{}; identities seen {:?}",
+        "{label}: authentic {}; identity of a kept {}; pasted odd vertices flagged {}/{} ({:.1}%), \
+         undecidable {}, still valid {}; odd vertices away from it flagged {}/{}; identities seen {:?}",
         c.authentic,
         c.identity_kept,
         c.flagged,
         c.odd,
         100.0 * c.flagged as f64 / c.odd.max(1) as f64,
+        c.undecidable,
+        c.odd - c.flagged - c.undecidable,
         c.outside_flagged,
         c.outside,
         c.report
@@ -232,10 +239,11 @@ fn assert_collage(label: &str, c: &Collage, share: f64) {
         c.foreign_named,
         "{label}: the pasted seal is not in the provenance"
     );
-    let got = c.flagged as f64 / c.odd.max(1) as f64;
+    // Not accepted: flagged invalid or undecidable.
+    let got = (c.flagged + c.undecidable) as f64 / c.odd.max(1) as f64;
     assert!(
         got >= share,
-        "{label}: {:.1}% of the pasted odd vertices flagged (< {:.0}%)",
+        "{label}: {:.1}% of the pasted odd vertices flagged or undecidable (< {:.0}%)",
         100.0 * got,
         100.0 * share
     );
