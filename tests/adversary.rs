@@ -571,7 +571,8 @@ fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
         (-2.0, -1.5),
         (-1.5, -1.0),
     ];
-    for (bi, &(lo, hi)) in bands.iter().enumerate() {
+    // One band's odd moves (edits, escapes) and even edits in both directions.
+    let band = |bi: usize, lo: f64, hi: f64| {
         let (mut n, mut esc) = (0, 0);
         for (mi, (_, mesh)) in meshes.iter().enumerate() {
             let (a, e) = odd_attack_at(
@@ -590,10 +591,34 @@ fn moving_even_vertices_and_fixing_up_odd_ones_escapes_at_most_2_over_m2() {
             esc += e;
         }
         take_flat();
-        let (m, mn) = (
+        (
+            (n, esc),
             even_moves(&meshes, lo, hi, false),
             even_moves(&meshes, lo, hi, true),
-        );
+        )
+    };
+    // The bands are independent (fixed seeds): two at a time, printed in order.
+    let results = std::thread::scope(|s| {
+        let band = &band;
+        let workers: Vec<_> = (0..2)
+            .map(|w| {
+                s.spawn(move || {
+                    (w..bands.len())
+                        .step_by(2)
+                        .map(|bi| (bi, band(bi, bands[bi].0, bands[bi].1)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        let mut all: Vec<_> = workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap())
+            .collect();
+        all.sort_by_key(|r| r.0);
+        all
+    });
+    for (bi, ((n, esc), m, mn)) in results {
+        let (lo, hi) = bands[bi];
         let rate = |a: usize, b: usize| a as f64 / b as f64;
         let (odd, even, normal) = (rate(esc, n), rate(m.escv, m.nv), rate(mn.escv, mn.nv));
         println!(
@@ -846,4 +871,97 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
         );
     }
     println!("655K-vertex attacks: {:.1} s", t.elapsed().as_secs_f64());
+}
+
+/// Copy each attacked edge's frame-relative coefficient from the edge whose
+/// public descriptor is closest to its own, measured in the verifier's error
+/// bounds (the grid steps follow them): a better donor than the transplant
+/// test's neighbour in sorted order, since a keyless attacker cannot see the
+/// keyed grid offsets but can rank distances. Donors within the error bounds
+/// (congruent) or within the error of a copy at the budget are left out, as
+/// the transplant test counts them apart.
+///
+/// Open (SECURITY.md): near-regular meshes hold many nearly congruent edges
+/// that share their descriptor key, and this class escapes above the forgery
+/// issue's 2 / M^2 (measured 4.2 / M^2 over the suite, 52 / M^2 on
+/// fandisk_remesh_51k). Asserted at 6 / M^2 so that it cannot grow unseen.
+#[test]
+fn closest_descriptor_copies_stay_under_6_over_m2_an_open_gap() {
+    let meshes = sealed_meshes();
+    let (mut n, mut esc) = (0, 0);
+    for (mi, (name, mesh)) in meshes.iter().enumerate() {
+        if verify(mesh, &keys(), &Params::default())
+            .unwrap()
+            .identity
+            .is_none()
+        {
+            continue;
+        }
+        let (dec, fr) = frames(mesh);
+        let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
+        // Distance in error bounds (1 = just distinguishable), over the features.
+        let dist = |fr: &[EdgeFrame], i: usize, d: usize| {
+            let (f, g) = (&fr[i], &fr[d]);
+            let k = f.feature_count % 100;
+            if k != g.feature_count % 100 {
+                return f64::INFINITY;
+            }
+            (0..k)
+                .map(|j| {
+                    (f.features[j] - g.features[j]).abs() / (f.feature_err[j] + g.feature_err[j])
+                })
+                .fold(0.0, f64::max)
+        };
+        // Candidates: neighbours in the order of the first feature, a window each side.
+        let mut order: Vec<usize> = (0..fr.len()).collect();
+        order.sort_by(|&a, &b| fr[a].features[0].total_cmp(&fr[b].features[0]));
+        const WINDOW: usize = 400;
+        let mut donor = vec![usize::MAX; fr.len()];
+        let mut ratio = vec![f64::INFINITY; fr.len()];
+        for (pos, &i) in order.iter().enumerate() {
+            let lo = pos.saturating_sub(WINDOW);
+            let hi = (pos + WINDOW + 1).min(order.len());
+            for &d in &order[lo..hi] {
+                if d == i || dist(&fr, i, d) <= 1.0 || dist(&fr_far, i, d) <= 1.0 {
+                    continue;
+                }
+                let r = dist(&fr, i, d);
+                if r < ratio[i] {
+                    ratio[i] = r;
+                    donor[i] = d;
+                }
+            }
+        }
+        let index: std::collections::HashMap<u32, usize> = dec
+            .edges
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (e.odd, i))
+            .collect();
+        let (a, e) = odd_attack(mesh, 177 + mi as u64, 0.15, &|edge, f, _| {
+            let d = donor[index[&edge.odd]];
+            (d != usize::MAX).then(|| {
+                let odd = DVec3::from_array(mesh.positions()[dec.edges[d].odd as usize]);
+                f.position(fr[d].coords(odd))
+            })
+        });
+        let mut rs: Vec<f64> = ratio.iter().copied().filter(|r| r.is_finite()).collect();
+        rs.sort_by(f64::total_cmp);
+        println!(
+            "{name}: closest-descriptor copies {e} of {a} valid ({:.2} / M^2); donor distance in error bounds: median {:.1}, 10th percentile {:.1}",
+            e as f64 / a.max(1) as f64 * M2,
+            rs.get(rs.len() / 2).copied().unwrap_or(0.0),
+            rs.get(rs.len() / 10).copied().unwrap_or(0.0)
+        );
+        n += a;
+        esc += e;
+    }
+    let r = esc as f64 / n as f64;
+    println!(
+        "closest-descriptor copies: {esc} of {n} ({:.2} / M^2)",
+        r * M2
+    );
+    take_flat();
+    assert!(n >= 5000);
+    assert!(r <= 6.0 / M2, "closest descriptor: {r:.2e}");
 }
