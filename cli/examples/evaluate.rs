@@ -783,15 +783,15 @@ fn push_outcome(t: &mut Tables, name: &str, label: &str, o: &Outcome) {
     let share = o.flagged_modified as f64 / o.modified.max(1) as f64;
     if o.modified > 0 && (o.text_authentic == "yes" || share < 0.9) {
         let why = if label.contains("3e-6") || label.contains("1e-5") {
-            "the move is below the sensitivity floor: smaller than a code-word cell of r \
-             (D_r / M of the local coarse edge length, widened by the float32 tolerance) on most \
-             edges, so most symbols do not change"
+            "the move is below the sensitivity floor: it stays inside most edges' keyed cells, \
+             which are sized to survive float32 storage anywhere within the translation budget \
+             (the f64 seal's rows catch it)"
         } else if label.contains("pull") || label.contains("smoothing") {
             "a smooth change moves neighbouring vertices together, and a wavelet coefficient only \
              measures an odd vertex's deviation from its coarse edge's midpoint: where that barely \
              changes, the edge stays valid"
         } else {
-            "the change is small against this mesh's code-word cells"
+            "the change is small against this mesh's keyed cells"
         };
         t.shortfalls.push(format!(
             "{name}, {label}: {}, {} of the modified vertices flagged; {why}.",
@@ -1295,7 +1295,7 @@ fn report(t: &Tables, cfg: &Config, secs: f64, out_dir: &Path, root: &Path) -> S
     }
     let _ = writeln!(
         s,
-        "## Attacks: caught and located (calibrated, three primitives)\n\n\
+        "## Attacks: caught and located (calibrated: the keyed code book)\n\n\
          \"modified\" is the number of vertices whose stored position changed (noise below \
          half a float32 ulp rounds away); \"flagged mod.\" the share of them flagged invalid; \
          \"flagged untouched\" the share of the other vertices flagged, and how many of those \
