@@ -922,6 +922,25 @@ pub fn sub_steps(ratio: f64, window: f64) -> std::ops::RangeInclusive<u32> {
     j(ratio * (1.0 - window))..=j(ratio * (1.0 + window))
 }
 
+/// The relative window within which the verifier reads an edge's cell step
+/// ([`scale_steps`] of [`edge_scale`]): its component scale's `window`, or,
+/// where larger, the rounding window of its conditioning `kappa` at `level`
+/// ([`sub_window`]): kappa follows the even vertices and the coefficient, so a
+/// stored copy reads it moved by about its own relative error, and an edge
+/// whose scale sits that close to a step boundary reads both steps. (The
+/// median scale's window, a few percent, hid this; the interquartile mean's,
+/// down to 0.3%, does not: a similarity stored at f32 flagged one edge of
+/// bunny_remesh_70k in about one seal of eight.) The exact reading (window 0)
+/// reads one step.
+pub fn step_window(window: f64, kappa: f64, scale: f64, level: u32) -> f64 {
+    if window > 0.0 {
+        let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+        window.max(sub_window(error, kappa))
+    } else {
+        0.0
+    }
+}
+
 /// The relative window of a conditioning reading: rounding moves a
 /// feature's conditioning `cond` (its error bound over the relative vertex
 /// error) by about its own relative error, `cond * error`, where `error` is the

@@ -59,9 +59,12 @@ fn zero_false_alarms_under_random_similarities_stored_in_f32() {
                     Precision::F32,
                 );
                 let r = verify(&moved, &key(), &p).unwrap();
+                // The seal's identity is drawn at random: printed, so that
+                // a failure can be sealed again with it (SealOptions).
                 assert!(
                     r.authentic,
-                    "{name}, transform {t}: {} vertices flagged, {} edges undecidable ({:?})",
+                    "{name}, identity {:?}, transform {t}: {} vertices flagged, {} edges undecidable ({:?})",
+                    at_home.identity,
                     r.invalid_vertex_count(),
                     r.edge_state
                         .iter()
@@ -235,4 +238,51 @@ fn local_edits_flag_nothing_beyond_two_rings() {
         scaled.set_positions(pos, Precision::F32).unwrap();
         assert_local(&format!("{name} scaled patch"), &sealed, &scaled, &p);
     }
+}
+
+/// Seals whose identities put an edge's cell step within rounding of a step
+/// boundary (bunny_remesh_70k, found by the random identities of the test
+/// above: 5 of 40 identities flagged one edge in some of 12 similarities, each
+/// listed here with the first such copy, before the verifier read the step
+/// within its conditioning's rounding window, `codebook::step_window`).
+#[test]
+fn seals_with_a_step_at_a_boundary_stay_silent_under_similarities() {
+    use meshseal::{seal_with, SealOptions};
+    let p = Params::calibrated();
+    let Some((_, mesh)) = meshes()
+        .into_iter()
+        .find(|(n, _)| n == "bunny_remesh_70k.off")
+    else {
+        eprintln!("skipped: bunny_remesh_70k.off not found (../shared/meshes)");
+        return;
+    };
+    let cases: [(u64, u64); 5] = [(3, 3), (19, 0), (20, 3), (36, 0), (40, 3)];
+    let check = |&(id, t): &(u64, u64)| {
+        let mut sealed = mesh.clone();
+        let opts = SealOptions {
+            payload: vec![],
+            identity: Some(id),
+        };
+        seal_with(&mut sealed, &key(), &p, &opts).unwrap();
+        let (shuffled, _) = shuffle(&sealed, t);
+        let moved = random_similarity(
+            &shuffled,
+            1000 + t,
+            0.01,
+            100.0,
+            p.translation_budget,
+            Precision::F32,
+        );
+        let r = verify(&moved, &key(), &p).unwrap();
+        assert!(
+            r.authentic,
+            "identity {id}, transform {t}: {} edges invalid",
+            r.invalid_edge_count()
+        );
+    };
+    std::thread::scope(|s| {
+        let other = s.spawn(|| cases[3..].iter().for_each(check));
+        cases[..3].iter().for_each(check);
+        other.join().unwrap();
+    });
 }

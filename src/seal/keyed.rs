@@ -13,8 +13,8 @@
 
 use super::{displacement, grid_neighbours, round3, stored_input};
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS, MAX_READINGS,
-    MAX_SEARCH_RADIUS, SEAL_REACH,
+    cell_size, edge_scale, scale_steps, step_window, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS,
+    MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
@@ -169,7 +169,7 @@ fn over_read(
             return true;
         }
         let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
-        total += scale_steps(q, window).count() * keys;
+        total += scale_steps(q, step_window(window, f.kappa, scale, level)).count() * keys;
     }
     total > MAX_READINGS
 }

@@ -12,8 +12,8 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, Judgement, KeyedBook, DECIDE_SHARE, LEVELS, MAX_READINGS,
-    SCALE_BASE,
+    cell_size, edge_scale, scale_steps, step_window, Judgement, KeyedBook, DECIDE_SHARE, LEVELS,
+    MAX_READINGS, SCALE_BASE,
 };
 use crate::error::Result;
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
@@ -314,7 +314,7 @@ fn candidates_in<'a>(
                     d.1 = d.0 == x;
                 }
             }
-            for j in scale_steps(q, f.window) {
+            for j in scale_steps(q, step_window(f.window, f.kappa, f.scale, level)) {
                 for &(k, exact) in &descs {
                     list.push(Candidate {
                         desc_key: k,
@@ -1300,7 +1300,7 @@ mod reference {
                         continue;
                     }
                     let exact = f.primary.then(exact).flatten();
-                    for j in scale_steps(q, f.window) {
+                    for j in scale_steps(q, step_window(f.window, f.kappa, f.scale, level)) {
                         for &k in &keys {
                             list.push(Candidate {
                                 desc_key: k,
