@@ -870,7 +870,7 @@ fn judge_decomposition(
     } else {
         Vec::new()
     };
-    let at = |level: u32, stride: usize, central_only: bool| -> Vec<Candidates> {
+    let compute = |level: u32, stride: usize, central_only: bool| -> Vec<Candidates> {
         if crate::codebook::reference_path() {
             return frame_sets
                 .iter()
@@ -888,6 +888,26 @@ fn judge_decomposition(
                 .map(|f| candidates(f, book, params, level, 1, central_only))
                 .collect()
         }
+    };
+    // The same readings are asked for again (the anonymous search ranks the
+    // levels the header search scored, and recounts levels it tried): kept on
+    // a mesh small enough not to be sampled, where this search is most of the
+    // work (an anonymous 642-vertex seal read each set up to three times). On
+    // sampled meshes they are recomputed: keeping them would cost memory on a
+    // path (no header) that large meshes seldom take.
+    type Memo<'a> = std::collections::HashMap<(u32, bool), std::rc::Rc<Vec<Candidates<'a>>>>;
+    let memo: std::cell::RefCell<Memo> = Default::default();
+    let at = |level: u32, at_stride: usize, central_only: bool| {
+        if stride > 1 {
+            return std::rc::Rc::new(compute(level, at_stride, central_only));
+        }
+        let key = (level, central_only);
+        if let Some(c) = memo.borrow().get(&key) {
+            return c.clone();
+        }
+        let c = std::rc::Rc::new(compute(level, at_stride, central_only));
+        memo.borrow_mut().insert(key, c.clone());
+        c
     };
 
     // The level: among those under which a keyed sample of cell values agrees
@@ -913,7 +933,7 @@ fn judge_decomposition(
     // The best share over the levels tried: a wrong key's best-agreeing level
     // is a random one, often too fine to read.
     let mut best_share: f64 = 0.0;
-    let mut sets_owned: Vec<Candidates> = Vec::new();
+    let mut sets_owned = std::rc::Rc::new(Vec::new());
     tracker.phase(0.6, 0.9)?;
     for (t, &(_, k)) in scored.iter().take(LEVEL_TRIES).enumerate() {
         // Most headers decode at the first try; the others share what is left.
