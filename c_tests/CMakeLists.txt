@@ -150,10 +150,13 @@ if(MESHSEAL_OPENMESH)
   list(SORT _meshes)
   if(_meshes)
     # Saving with OpenMesh's default write_mesh (6 digits) and write_sealed() (issue 17).
-    # Every shared mesh in the plain build (about 35 s of CPU); two under the sanitizers.
+    # Every shared mesh in the plain build (about 35 s of CPU, refusals
+    # included); under the sanitizers the two smallest, which seal at every
+    # precision (wtt_bunny_16386, refused at digits:6 after trying each level,
+    # took 60 s there).
     set(_text_meshes ${_meshes})
     if(MESHSEAL_SANITIZE)
-      set(_text_meshes "${MESHSEAL_MESHES}/wtt_cut_ico_645.off" "${MESHSEAL_MESHES}/wtt_bunny_16386.off")
+      set(_text_meshes "${MESHSEAL_MESHES}/wtt_torus_192.off" "${MESHSEAL_MESHES}/wtt_cut_ico_645.off")
     endif()
     add_test(NAME openmesh_text_precisions COMMAND openmesh_harness "${_out}" --text ${_text_meshes})
     set_tests_properties(openmesh_text_precisions PROPERTIES LABELS "openmesh" ENVIRONMENT "${_san_env}" TIMEOUT 600)
