@@ -89,6 +89,15 @@ fn symmetric(f: &EdgeFrame) -> bool {
     f.feature_count >= 100
 }
 
+/// Whether the seal carries no identity (small or symmetric meshes: congruent
+/// edges share code books there, so transplants are skipped).
+fn anonymous(mesh: &Mesh) -> bool {
+    verify(mesh, &keys(), &Params::default())
+        .unwrap()
+        .identity
+        .is_none()
+}
+
 fn with_positions(mesh: &Mesh, pos: Vec<[f64; 3]>) -> Mesh {
     let mut m = mesh.clone();
     let stored = pos.iter().map(|p| p.map(|x| x as f32 as f64)).collect();
@@ -411,11 +420,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
     let (mut n_twin, mut esc_twin) = (0, 0);
     let (mut n_far, mut esc_far) = (0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
-        if verify(mesh, &keys(), &Params::default())
-            .unwrap()
-            .identity
-            .is_none()
-        {
+        if anonymous(mesh) {
             println!("{name}: anonymous seal (congruent edges share code books): skipped");
             continue;
         }
@@ -890,11 +895,7 @@ fn closest_descriptor_copies_stay_under_6_over_m2_an_open_gap() {
     let meshes = sealed_meshes();
     let (mut n, mut esc) = (0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
-        if verify(mesh, &keys(), &Params::default())
-            .unwrap()
-            .identity
-            .is_none()
-        {
+        if anonymous(mesh) {
             continue;
         }
         let (dec, fr) = frames(mesh);

@@ -247,6 +247,38 @@ fn local_edits_flag_nothing_beyond_two_rings() {
     }
 }
 
+/// bunny_remesh_70k.off, None (with a printed reason) when it is absent.
+fn bunny_70k() -> Option<Mesh> {
+    let found = meshes()
+        .into_iter()
+        .find(|(n, _)| n == "bunny_remesh_70k.off");
+    if found.is_none() {
+        eprintln!("skipped: bunny_remesh_70k.off not found (../shared/meshes)");
+    }
+    found.map(|(_, m)| m)
+}
+
+/// `mesh` sealed with identity `id`, copied through the 100-similarity
+/// test's transform `t` (shuffle, similarity, float32) and verified.
+fn identity_seal_copied(mesh: &Mesh, p: &Params, id: u64, t: u64) -> meshseal::Report {
+    let mut sealed = mesh.clone();
+    let opts = meshseal::SealOptions {
+        payload: vec![],
+        identity: Some(id),
+    };
+    meshseal::seal_with(&mut sealed, &key(), p, &opts).unwrap();
+    let (shuffled, _) = shuffle(&sealed, t);
+    let moved = random_similarity(
+        &shuffled,
+        1000 + t,
+        0.01,
+        100.0,
+        p.translation_budget,
+        Precision::F32,
+    );
+    verify(&moved, &key(), p).unwrap()
+}
+
 /// Seals whose identities put an edge's cell step within rounding of a step
 /// boundary (bunny_remesh_70k, found by the random identities of the test
 /// above: 5 of 40 identities flagged one edge in some of 12 similarities, each
@@ -254,33 +286,11 @@ fn local_edits_flag_nothing_beyond_two_rings() {
 /// within its conditioning's rounding window, `codebook::step_window`).
 #[test]
 fn seals_with_a_step_at_a_boundary_stay_silent_under_similarities() {
-    use meshseal::{seal_with, SealOptions};
     let p = Params::calibrated();
-    let Some((_, mesh)) = meshes()
-        .into_iter()
-        .find(|(n, _)| n == "bunny_remesh_70k.off")
-    else {
-        eprintln!("skipped: bunny_remesh_70k.off not found (../shared/meshes)");
-        return;
-    };
+    let Some(mesh) = bunny_70k() else { return };
     let cases: [(u64, u64); 5] = [(3, 3), (19, 0), (20, 3), (36, 0), (40, 3)];
     let check = |&(id, t): &(u64, u64)| {
-        let mut sealed = mesh.clone();
-        let opts = SealOptions {
-            payload: vec![],
-            identity: Some(id),
-        };
-        seal_with(&mut sealed, &key(), &p, &opts).unwrap();
-        let (shuffled, _) = shuffle(&sealed, t);
-        let moved = random_similarity(
-            &shuffled,
-            1000 + t,
-            0.01,
-            100.0,
-            p.translation_budget,
-            Precision::F32,
-        );
-        let r = verify(&moved, &key(), &p).unwrap();
+        let r = identity_seal_copied(&mesh, &p, id, t);
         assert!(
             r.authentic,
             "identity {id}, transform {t}: {} edges invalid",
@@ -302,32 +312,10 @@ fn seals_with_a_step_at_a_boundary_stay_silent_under_similarities() {
 #[test]
 #[ignore = "open: a false alarm not yet fixed (SECURITY.md)"]
 fn an_open_false_alarm_at_a_step_boundary() {
-    use meshseal::{seal_with, SealOptions};
     let p = Params::calibrated();
-    let Some((_, mesh)) = meshes()
-        .into_iter()
-        .find(|(n, _)| n == "bunny_remesh_70k.off")
-    else {
-        eprintln!("skipped: bunny_remesh_70k.off not found (../shared/meshes)");
-        return;
-    };
+    let Some(mesh) = bunny_70k() else { return };
     let (id, t) = (14_498_831_181_060_330_535u64, 55);
-    let mut sealed = mesh.clone();
-    let opts = SealOptions {
-        payload: vec![],
-        identity: Some(id),
-    };
-    seal_with(&mut sealed, &key(), &p, &opts).unwrap();
-    let (shuffled, _) = shuffle(&sealed, t);
-    let moved = random_similarity(
-        &shuffled,
-        1000 + t,
-        0.01,
-        100.0,
-        p.translation_budget,
-        Precision::F32,
-    );
-    let r = verify(&moved, &key(), &p).unwrap();
+    let r = identity_seal_copied(&mesh, &p, id, t);
     assert!(
         r.authentic,
         "identity {id}, transform {t}: {} edges invalid",
