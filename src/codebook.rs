@@ -924,21 +924,33 @@ pub fn sub_steps(ratio: f64, window: f64) -> std::ops::RangeInclusive<u32> {
 
 /// The relative window within which the verifier reads an edge's cell step
 /// ([`scale_steps`] of [`edge_scale`]): its component scale's `window`, or,
-/// where larger, the rounding window of its conditioning `kappa` at `level`
-/// ([`sub_window`]): kappa follows the even vertices and the coefficient, so a
-/// stored copy reads it moved by about its own relative error, and an edge
-/// whose scale sits that close to a step boundary reads both steps. (The
-/// median scale's window, a few percent, hid this; the interquartile mean's,
-/// down to 0.3%, does not: a similarity stored at f32 flagged one edge of
-/// bunny_remesh_70k in about one seal of eight.) The exact reading (window 0)
-/// reads one step.
-pub fn step_window(window: f64, kappa: f64, scale: f64, level: u32) -> f64 {
-    if window > 0.0 {
-        let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
-        window.max(sub_window(error, kappa))
-    } else {
-        0.0
+/// where larger, how far rounding may move q. Rounding moves the conditioning
+/// `kappa` and its `growth` with |u| by about their own relative error
+/// ([`sub_window`]), and q follows both through [`edge_scale`]: by no more
+/// than kappa's change, but by up to 1/room times growth's where little room
+/// is left, so q is evaluated at the corners of that range. An edge whose q
+/// sits that close to a step boundary reads both steps. (The median scale's
+/// window, a few percent, hid this; the interquartile mean's, down to 0.3%,
+/// does not: a similarity stored at f32 flagged one edge of bunny_remesh_70k
+/// in about one seal of eight, and, with kappa's change alone read, an edge
+/// whose room was 0.07 in about one seal of twelve, its q moved 0.9% by a
+/// 0.05% change of its growth.) The exact reading (window 0) reads one step.
+pub fn step_window(window: f64, kappa: f64, growth: f64, scale: f64, level: u32) -> f64 {
+    if window <= 0.0 {
+        return 0.0;
     }
+    let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+    let rel = sub_window(error, kappa);
+    let q = edge_scale(kappa, growth, scale, level);
+    let mut moved: f64 = 0.0;
+    for a in [1.0 - rel, 1.0 + rel] {
+        for b in [1.0 - rel, 1.0 + rel] {
+            let corner = edge_scale(kappa * a, growth * b, scale, level);
+            moved = moved.max((corner / q - 1.0).abs());
+        }
+    }
+    // NaN (a degenerate edge) reads as wide as allowed.
+    window.max(if moved.is_nan() { 0.5 } else { moved.min(0.5) })
 }
 
 /// The relative window of a conditioning reading: rounding moves a
@@ -1028,6 +1040,44 @@ mod tests {
             v.push((m - 0.25) * f64::powi(2.0, e));
         }
         v
+    }
+
+    #[test]
+    fn the_step_window_covers_q_moved_by_rounding_of_kappa_and_growth() {
+        // kappa and growth each moved by the relative error sub_window
+        // allows for (a quarter of it: its margin), over conditionings and
+        // levels where the room is ample, small and clamped.
+        for level in [4u32, 12, 20, 28] {
+            let scale = 1.7;
+            let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+            let full = DECIDE_SHARE / (error * SEAL_REACH * 3f64.sqrt());
+            for kappa in [2.0, 2.5, 7.4, 40.0] {
+                for g in [0.0, 0.3, 0.9, 0.93, 0.99, 1.5] {
+                    let growth = g * full;
+                    let w = step_window(1e-9, kappa, growth, scale, level);
+                    let rel = sub_window(error, kappa) / 4.0;
+                    let q = edge_scale(kappa, growth, scale, level);
+                    // Where growth has no room to take, the window is no
+                    // wider than kappa's own rounding window.
+                    if g == 0.0 {
+                        assert!(w <= sub_window(error, kappa).max(1e-9) * (1.0 + 1e-9));
+                    }
+                    for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                        let moved = edge_scale(
+                            kappa * (1.0 + a * rel),
+                            growth * (1.0 + b * rel),
+                            scale,
+                            level,
+                        );
+                        let need = (moved / q - 1.0).abs();
+                        assert!(
+                            need <= w || w >= 0.5,
+                            "level {level}, kappa {kappa}, growth {g} of full: q moved {need:.3e}, window {w:.3e}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -37,15 +37,10 @@ fn trials() -> u64 {
 fn zero_false_alarms_under_random_similarities_stored_in_f32() {
     let p = Params::calibrated();
     for (name, mesh) in meshes() {
-        // A fixed identity: the seal would draw one at random, and one
-        // identity in a few still flags an edge of bunny_remesh_70k in some
-        // copy (open: `an_open_false_alarm_at_a_step_boundary`).
+        // The identity is drawn at random, as a seal with the defaults does
+        // (the seals that flagged an edge are kept below).
         let mut sealed = mesh.clone();
-        let opts = meshseal::SealOptions {
-            payload: vec![],
-            identity: Some(0x5eed_0001),
-        };
-        let stats = meshseal::seal_with(&mut sealed, &key(), &p, &opts).unwrap();
+        let stats = seal(&mut sealed, &key(), &p).unwrap();
         let at_home = verify(&shuffle(&sealed, 99).0, &key(), &p).unwrap();
         assert!(at_home.authentic, "{name}: sealed mesh not authentic");
         assert_eq!(
@@ -281,14 +276,24 @@ fn identity_seal_copied(mesh: &Mesh, p: &Params, id: u64, t: u64) -> meshseal::R
 
 /// Seals whose identities put an edge's cell step within rounding of a step
 /// boundary (bunny_remesh_70k, found by the random identities of the test
-/// above: 5 of 40 identities flagged one edge in some of 12 similarities, each
-/// listed here with the first such copy, before the verifier read the step
-/// within its conditioning's rounding window, `codebook::step_window`).
+/// above), each listed here with the first copy that flagged one edge:
+/// the first five (5 of 40 identities, 12 similarities each) before the
+/// verifier read the step within its conditioning's rounding window, the
+/// last (one run of the test above in four) before that window followed
+/// q's gain through the room left (`codebook::step_window`): that edge's
+/// room was 0.07, and a 0.05% change of its growth moved q by 0.9%.
 #[test]
 fn seals_with_a_step_at_a_boundary_stay_silent_under_similarities() {
     let p = Params::calibrated();
     let Some(mesh) = bunny_70k() else { return };
-    let cases: [(u64, u64); 5] = [(3, 3), (19, 0), (20, 3), (36, 0), (40, 3)];
+    let cases: [(u64, u64); 6] = [
+        (3, 3),
+        (19, 0),
+        (20, 3),
+        (36, 0),
+        (40, 3),
+        (14_498_831_181_060_330_535, 55),
+    ];
     let check = |&(id, t): &(u64, u64)| {
         let r = identity_seal_copied(&mesh, &p, id, t);
         assert!(
@@ -304,21 +309,67 @@ fn seals_with_a_step_at_a_boundary_stay_silent_under_similarities() {
     });
 }
 
-/// Open: an identity whose seal of bunny_remesh_70k one similarity stored at
-/// f32 still flags (one edge). Found by the random identities of the test
-/// above before it fixed its identity (1 run in 3 failed); four times the
-/// conditioning's rounding window in `codebook::step_window` clears it but
-/// then refuses a seal of `tests/anywhere.rs` (more readings per edge).
+/// The false-alarm sweep behind SECURITY.md (hardening item 8): `SWEEP_IDS`
+/// identities (default 24) times `SWEEP_COPIES` random similarities stored
+/// at f32 (default 25) per mesh, `MESHSEAL_ONLY` to pick meshes; prints the
+/// copies that are not authentic and fails if there are any.
+/// `cargo test --release --test precision -- --ignored --nocapture false_alarm_sweep`
 #[test]
-#[ignore = "open: a false alarm not yet fixed (SECURITY.md)"]
-fn an_open_false_alarm_at_a_step_boundary() {
+#[ignore = "long: about 5 minutes on 2 cores"]
+fn false_alarm_sweep_over_identities_and_similarities() {
     let p = Params::calibrated();
-    let Some(mesh) = bunny_70k() else { return };
-    let (id, t) = (14_498_831_181_060_330_535u64, 55);
-    let r = identity_seal_copied(&mesh, &p, id, t);
-    assert!(
-        r.authentic,
-        "identity {id}, transform {t}: {} edges invalid",
-        r.invalid_edge_count()
-    );
+    let env = |k: &str, d: u64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(d)
+    };
+    let (ids, copies) = (env("SWEEP_IDS", 24), env("SWEEP_COPIES", 25));
+    let mut failed = 0;
+    for (name, mesh) in meshes() {
+        let run = |ids: &[u64]| {
+            let mut bad = vec![];
+            for &id in ids {
+                let mut sealed = mesh.clone();
+                let opts = meshseal::SealOptions {
+                    payload: vec![],
+                    identity: Some(id),
+                };
+                meshseal::seal_with(&mut sealed, &key(), &p, &opts).unwrap();
+                for t in 0..copies {
+                    let (shuffled, _) = shuffle(&sealed, t + 7 * id);
+                    let moved = random_similarity(
+                        &shuffled,
+                        5000 + t + 131 * id,
+                        0.01,
+                        100.0,
+                        p.translation_budget,
+                        Precision::F32,
+                    );
+                    let r = verify(&moved, &key(), &p).unwrap();
+                    if !r.authentic {
+                        bad.push((id, t, r.invalid_edge_count()));
+                    }
+                }
+            }
+            bad
+        };
+        let all: Vec<u64> = (1..=ids)
+            .map(|i| 0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i))
+            .collect();
+        let (a, b) = all.split_at(all.len() / 2);
+        let bad = std::thread::scope(|s| {
+            let other = s.spawn(|| run(b));
+            let mut v = run(a);
+            v.extend(other.join().unwrap());
+            v
+        });
+        eprintln!(
+            "{name}: {} of {} copies not authentic (identity, copy, invalid edges): {bad:?}",
+            bad.len(),
+            ids * copies
+        );
+        failed += bad.len();
+    }
+    assert_eq!(failed, 0, "copies not authentic");
 }

@@ -169,7 +169,12 @@ fn over_read(
             return true;
         }
         let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
-        total += scale_steps(q, step_window(window, f.kappa, scale, level)).count() * keys;
+        total += scale_steps(
+            q,
+            step_window(window, f.kappa, f.kappa_growth(), scale, level),
+        )
+        .count()
+            * keys;
     }
     total > MAX_READINGS
 }

@@ -314,7 +314,7 @@ fn candidates_in<'a>(
                     d.1 = d.0 == x;
                 }
             }
-            for j in scale_steps(q, step_window(f.window, f.kappa, f.scale, level)) {
+            for j in scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level)) {
                 for &(k, exact) in &descs {
                     list.push(Candidate {
                         desc_key: k,
@@ -1320,7 +1320,9 @@ mod reference {
                         continue;
                     }
                     let exact = f.primary.then(exact).flatten();
-                    for j in scale_steps(q, step_window(f.window, f.kappa, f.scale, level)) {
+                    for j in
+                        scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level))
+                    {
                         for &k in &keys {
                             list.push(Candidate {
                                 desc_key: k,
