@@ -635,3 +635,31 @@ fn a_few_hard_edges_are_placed_not_refused_by_estimate() {
         assert_eq!(report.verdict, Verdict::Authentic, "{name}");
     }
 }
+
+/// A seal that takes a level on trial for a few hard edges and cannot place
+/// them refuses quickly: each attempt places the hard edges first and stops
+/// at the first that finds no cell. armadillo_loop_96k 10 diagonals out at
+/// f32 (66 hard edges, tried at 3 levels with up to 3 identities) took 72 s
+/// to refuse when every attempt placed all 72K edges first, 0.6 s now; the
+/// bench's 1.1M-vertex mesh at the default budget took over 15 minutes, 8 s
+/// now. The refusal itself is unchanged, and the mesh is left as it was.
+#[test]
+fn a_seal_refused_for_hard_edges_refuses_in_seconds() {
+    let Some(mesh) = shared_mesh("armadillo_loop_96k.off") else {
+        return;
+    };
+    let far = moved_to(&mesh, 10.0);
+    let mut copy = far.clone();
+    let t = std::time::Instant::now();
+    let err = seal(&mut copy, &key(), &Params::default()).unwrap_err();
+    let took = t.elapsed().as_secs_f64();
+    println!("armadillo_loop_96k at 10 diagonals: refused in {took:.1} s: {err}");
+    assert!(err.to_string().contains("too coarse"), "{err}");
+    assert!(copy == far, "a refused seal changed the mesh");
+    // About 100 times faster than before; the bound leaves room for a slow,
+    // loaded machine.
+    assert!(
+        took < 20.0,
+        "refusal took {took:.1} s (72 s before the fix)"
+    );
+}

@@ -513,6 +513,25 @@ pub(super) fn seal(
                 target.name()
             )))
         };
+        // Where the level is taken on trial for a few hard edges (`hard`),
+        // the edges that miss the reach rule are placed first: an attempt that
+        // cannot place one of them then fails before every other edge is
+        // placed (a full placement of a million-vertex mesh takes seconds, and
+        // up to IDENTITY_DRAWS times the allowed levels are tried). Placing is
+        // a function of the edge alone, so the full pass below places them
+        // again the same way.
+        if hard.is_some() {
+            let risky: Vec<usize> = (0..dec.edges.len())
+                .filter(|&i| !fits_at(&edges[i], level))
+                .collect();
+            let first_failure = crate::parallel::map(&risky, threads, place)
+                .into_iter()
+                .find_map(|p| p.err());
+            if let Some(e) = first_failure {
+                *last_failure.borrow_mut() = Some(e);
+                return Ok(None);
+            }
+        }
         let order: Vec<usize> = (0..dec.edges.len()).collect();
         // Progress follows the first attempt (a retry at a coarser level is rare).
         let placed = if level == first_level {
