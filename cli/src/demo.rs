@@ -218,8 +218,11 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
         });
     }
 
+    // The name column fits the longest case; the result column fits
+    // "indeterminate".
+    let w = rows.iter().map(|r| r.name.len()).max().unwrap_or(0).max(4);
     outln!(
-        "{:<36} {:>9} {:>9} {:>8} {:>8} {:>17} {:>8} {:>4}",
+        "{:<w$} {:>9} {:>13} {:>8} {:>8} {:>17} {:>8} {:>4}",
         "case",
         "expected",
         "result",
@@ -240,7 +243,7 @@ pub fn run(dir: &Path, level: u32) -> Res<u8> {
             )
         };
         outln!(
-            "{:<36} {:>9} {:>9} {:>8} {:>8} {:>17} {:>8} {:>4}",
+            "{:<w$} {:>9} {:>13} {:>8} {:>8} {:>17} {:>8} {:>4}",
             r.name,
             match r.expect {
                 Expect::Authentic => "authentic",
