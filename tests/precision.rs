@@ -51,16 +51,7 @@ fn zero_false_alarms_under_random_similarities_stored_in_f32() {
         let copies = |ts: std::ops::Range<u64>| {
             let mut needing = 0;
             for t in ts {
-                let (shuffled, _) = shuffle(&sealed, t);
-                let moved = random_similarity(
-                    &shuffled,
-                    1000 + t,
-                    0.01,
-                    100.0,
-                    p.translation_budget,
-                    Precision::F32,
-                );
-                let r = verify(&moved, &key(), &p).unwrap();
+                let r = verify(&f32_copy(&sealed, &p, t, 1000 + t), &key(), &p).unwrap();
                 // The seal's identity is drawn at random: printed, so that
                 // a failure can be sealed again with it (SealOptions).
                 assert!(
@@ -253,25 +244,37 @@ fn bunny_70k() -> Option<Mesh> {
     found.map(|(_, m)| m)
 }
 
-/// `mesh` sealed with identity `id`, copied through the 100-similarity
-/// test's transform `t` (shuffle, similarity, float32) and verified.
-fn identity_seal_copied(mesh: &Mesh, p: &Params, id: u64, t: u64) -> meshseal::Report {
+/// A content-preserving copy of `sealed`: vertices and faces shuffled with
+/// seed `order`, then a random similarity (seed `motion`: scale 0.01..100,
+/// translation within the budget) stored at f32.
+fn f32_copy(sealed: &Mesh, p: &Params, order: u64, motion: u64) -> Mesh {
+    let (shuffled, _) = shuffle(sealed, order);
+    random_similarity(
+        &shuffled,
+        motion,
+        0.01,
+        100.0,
+        p.translation_budget,
+        Precision::F32,
+    )
+}
+
+/// `mesh` sealed with identity `id`.
+fn sealed_with_identity(mesh: &Mesh, p: &Params, id: u64) -> Mesh {
     let mut sealed = mesh.clone();
     let opts = meshseal::SealOptions {
         payload: vec![],
         identity: Some(id),
     };
     meshseal::seal_with(&mut sealed, &key(), p, &opts).unwrap();
-    let (shuffled, _) = shuffle(&sealed, t);
-    let moved = random_similarity(
-        &shuffled,
-        1000 + t,
-        0.01,
-        100.0,
-        p.translation_budget,
-        Precision::F32,
-    );
-    verify(&moved, &key(), p).unwrap()
+    sealed
+}
+
+/// `mesh` sealed with identity `id`, copied through the 100-similarity
+/// test's transform `t` (shuffle, similarity, float32) and verified.
+fn identity_seal_copied(mesh: &Mesh, p: &Params, id: u64, t: u64) -> meshseal::Report {
+    let sealed = sealed_with_identity(mesh, p, id);
+    verify(&f32_copy(&sealed, p, t, 1000 + t), &key(), p).unwrap()
 }
 
 /// Seals whose identities put an edge's cell step within rounding of a step
@@ -330,22 +333,9 @@ fn false_alarm_sweep_over_identities_and_similarities() {
         let run = |ids: &[u64]| {
             let mut bad = vec![];
             for &id in ids {
-                let mut sealed = mesh.clone();
-                let opts = meshseal::SealOptions {
-                    payload: vec![],
-                    identity: Some(id),
-                };
-                meshseal::seal_with(&mut sealed, &key(), &p, &opts).unwrap();
+                let sealed = sealed_with_identity(&mesh, &p, id);
                 for t in 0..copies {
-                    let (shuffled, _) = shuffle(&sealed, t + 7 * id);
-                    let moved = random_similarity(
-                        &shuffled,
-                        5000 + t + 131 * id,
-                        0.01,
-                        100.0,
-                        p.translation_budget,
-                        Precision::F32,
-                    );
+                    let moved = f32_copy(&sealed, &p, t + 7 * id, 5000 + t + 131 * id);
                     let r = verify(&moved, &key(), &p).unwrap();
                     if !r.authentic {
                         bad.push((id, t, r.invalid_edge_count()));
