@@ -641,8 +641,8 @@ fn a_few_hard_edges_are_placed_not_refused_by_estimate() {
 /// at the first that finds no cell. armadillo_loop_96k 10 diagonals out at
 /// f32 (66 hard edges, tried at 3 levels with up to 3 identities) took 72 s
 /// to refuse when every attempt placed all 72K edges first, 0.6 s now; the
-/// bench's 1.1M-vertex mesh at the default budget took over 15 minutes, 8 s
-/// now. The refusal itself is unchanged, and the mesh is left as it was.
+/// bench's 1.1M-vertex mesh at the default budget had not refused after 10
+/// minutes, 8 s now. The refusal itself is unchanged, and the mesh is left as it was.
 #[test]
 fn a_seal_refused_for_hard_edges_refuses_in_seconds() {
     let Some(mesh) = shared_mesh("armadillo_loop_96k.off") else {
