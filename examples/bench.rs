@@ -500,8 +500,18 @@ fn main() {
         let case = make_case(label);
         let mesh = Mesh::from_flat_f32(&case.xyz, &case.idx).unwrap();
         let mut sealed = mesh.clone();
-        if op == "verify" {
-            seal(&mut sealed, &keys, &params).unwrap();
+        // As the table does: the calibrated budget where the mesh can be
+        // sealed with it, else 0 (said on stderr).
+        if op == "verify" || op == "seal" {
+            if let Err(meshseal::Error::SealFailed(why)) = seal(&mut sealed, &keys, &params) {
+                eprintln!(
+                    "[{label}] cannot seal at budget {}: {why}; using budget 0",
+                    params.translation_budget
+                );
+                params.translation_budget = 0.0;
+                sealed = mesh.clone();
+                seal(&mut sealed, &keys, &params).unwrap();
+            }
         }
         let t0 = Instant::now();
         let c0 = thread_cpu_ms();
