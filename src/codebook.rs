@@ -709,27 +709,15 @@ impl KeyedBook {
         if !best.is_finite() {
             return None;
         }
-        let base = half_octaves(best * scale / SCALE_BASE, SCALE_STEPS);
-        let mut s =
-            Sip::new(self.desc.0, self.desc.1).absorb((n as i64 | (base as i64) << 8) as u64);
-        for j in 0..n {
-            let sub = half_octaves(cond[j] / best, SUB_STEPS);
-            let step = cells * cell_size(level + base + sub);
-            let limit = FEATURE_LIMIT[j];
-            let f = features[j];
-            let word = if sub >= SUB_STEPS || step > MAX_FEATURE_STEP || f < -limit || f > limit {
-                i64::MIN
-            } else if f.is_nan() {
-                // Its box would span the whole range: more than one key.
-                return None;
-            } else {
-                floor_i64(f / step + self.offsets[j])
-                    .wrapping_mul(64)
-                    .wrapping_add(sub as i64)
-            };
-            s = s.absorb(word as u64);
-        }
-        Some(s.finish())
+        // A NaN feature's box would span the whole range: more than one key.
+        let (base, words) = self.exact_words(features, cond, scale, level, cells, best)?;
+        let s = Sip::new(self.desc.0, self.desc.1).absorb((n as i64 | (base as i64) << 8) as u64);
+        Some(
+            words[..n]
+                .iter()
+                .fold(s, |s, &w| s.absorb(w as u64))
+                .finish(),
+        )
     }
 
     /// The descriptor keys the features may quantise to, given their error
@@ -788,6 +776,70 @@ impl KeyedBook {
         max: usize,
         out: &mut impl FnMut(u64),
     ) -> bool {
+        self.desc_keys_marked(
+            features,
+            err,
+            cond,
+            scale,
+            level,
+            cells,
+            window,
+            max,
+            false,
+            &mut |k, _| out(k),
+        )
+    }
+
+    /// The exact reading's words: its base step and, per feature, the word
+    /// [`KeyedBook::exact_desc_key`] hashes (None where it has no key).
+    fn exact_words(
+        &self,
+        features: &[f64],
+        cond: &[f64],
+        scale: f64,
+        level: u32,
+        cells: f64,
+        best: f64,
+    ) -> Option<(u32, [i64; FEATURES])> {
+        let base = half_octaves(best * scale / SCALE_BASE, SCALE_STEPS);
+        let mut words = [0i64; FEATURES];
+        for j in 0..features.len() {
+            let sub = half_octaves(cond[j] / best, SUB_STEPS);
+            let step = cells * cell_size(level + base + sub);
+            let limit = FEATURE_LIMIT[j];
+            let f = features[j];
+            words[j] = if sub >= SUB_STEPS || step > MAX_FEATURE_STEP || f < -limit || f > limit {
+                i64::MIN
+            } else if f.is_nan() {
+                return None;
+            } else {
+                floor_i64(f / step + self.offsets[j])
+                    .wrapping_mul(64)
+                    .wrapping_add(sub as i64)
+            };
+        }
+        Some((base, words))
+    }
+
+    /// [`KeyedBook::desc_keys_to`], each key handed with whether it is the
+    /// exact reading's ([`KeyedBook::exact_desc_key`]; only when `mark`):
+    /// the exact features lie in their boxes, so that reading is one of the
+    /// enumerated ones, found by its words instead of hashed again.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn desc_keys_marked(
+        &self,
+        features: &[f64],
+        err: &[f64],
+        cond: &[f64],
+        scale: f64,
+        level: u32,
+        cells: f64,
+        window: f64,
+        max: usize,
+        mark: bool,
+        out: &mut impl FnMut(u64, bool),
+    ) -> bool {
         let n = features.len();
         let best = cond
             .iter()
@@ -797,6 +849,11 @@ impl KeyedBook {
         if !best.is_finite() {
             return false;
         }
+        let exact = if mark {
+            self.exact_words(features, cond, scale, level, cells, best)
+        } else {
+            None
+        };
         // The exact reading (window 0, the seal's) reads no sub-step window either.
         let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
         let sub_window = |c: f64| {
@@ -874,6 +931,8 @@ impl KeyedBook {
             }
             total += combos;
             let mut cur = [0usize; 8];
+            // The exact words, where this is the exact base step.
+            let exact_here = exact.filter(|e| e.0 == base).map(|e| e.1);
             // Tag the feature count (boundary and inner edges never share
             // keys) and the base step.
             loop {
@@ -882,7 +941,8 @@ impl KeyedBook {
                 for j in 0..n {
                     w[1 + j] = words[j][cur[j]];
                 }
-                out(self.desc_key(&w[..=n]));
+                let is_exact = exact_here.is_some_and(|e| e[..n] == w[1..=n]);
+                out(self.desc_key(&w[..=n]), is_exact);
                 let mut j = 0;
                 loop {
                     if j == n {

@@ -292,9 +292,10 @@ fn candidates_in<'a>(
                 }
                 continue;
             }
-            // The descriptor keys do not depend on the coefficient's step.
+            // The descriptor keys do not depend on the coefficient's step;
+            // the exact frame's exact reading is marked.
             descs.clear();
-            if !book.desc_keys_to(
+            if !book.desc_keys_marked(
                 &f.features[..nf],
                 &f.feature_err[..nf],
                 &f.feature_cond[..nf],
@@ -303,16 +304,11 @@ fn candidates_in<'a>(
                 params.descriptor_cells,
                 f.window,
                 MAX_READINGS,
-                &mut |k| descs.push((k, false)),
+                f.primary,
+                &mut |k, exact| descs.push((k, exact)),
             ) {
                 overflow[o] = true;
                 continue;
-            }
-            // The exact reading's key, when this is the exact frame.
-            if let Some(x) = f.primary.then(exact).flatten() {
-                for d in descs.iter_mut() {
-                    d.1 = d.0 == x;
-                }
             }
             for j in scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level)) {
                 for &(k, exact) in &descs {
