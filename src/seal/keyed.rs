@@ -385,8 +385,15 @@ pub(super) fn seal(
     // and the seal is refused only where no placement is found at any. Only
     // a few such edges (as many as the bulk rule leaves out) are worth the
     // placements; more refuse at once.
-    let (level, last_level, hard) = match levels.clone().find(|&k| level_misses(k).is_some()) {
-        Some(k) => (k, (k + LEVEL_RETRIES).min(LEVELS), None),
+    // Where the bulk's level is finer than the first within the budget, it
+    // is tried first, on trial (its few edges beyond the rule placed first,
+    // so that an attempt that fails fails at once): the chances are an
+    // estimate, and a placement found there is a finer seal (a lower RMS and
+    // a finer sensitivity).
+    let within_budget = levels.clone().find(|&k| level_misses(k).is_some());
+    let on_trial_below = within_budget.unwrap_or(LEVELS);
+    let (level, last_level, hard) = match within_budget {
+        Some(k) => (bulk.min(k), (k + LEVEL_RETRIES).min(LEVELS), None),
         None => match hard_edges() {
             n if n > outliers.max(MIN_HARD_EDGES) => return Err(too_coarse(n)),
             n => (bulk.min(levels.end - 1), levels.end, Some(n)),
@@ -403,7 +410,8 @@ pub(super) fn seal(
         None => fresh_identity()?,
     };
     let last_failure = std::cell::RefCell::new(None);
-    let first_level = level;
+    // Progress follows the first full placement (a retry at a coarser level is rare).
+    let tracked = std::cell::Cell::new(false);
     tracker.phase(0.13, 1.0)?;
     let mut seal_at = |level: u32, id: u64| -> Result<Option<Placed>> {
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
@@ -513,32 +521,32 @@ pub(super) fn seal(
                 target.name()
             )))
         };
-        // Where the level is taken on trial for a few hard edges (`hard`),
-        // the edges that miss the reach rule are placed first: an attempt that
+        // Where the level is taken on trial (for a few hard edges, `hard`, or
+        // below the level within the miss budget), the edges that miss the
+        // reach rule are placed first: an attempt that
         // cannot place one of them then fails before every other edge is
         // placed (a full placement of a million-vertex mesh takes seconds, and
         // up to IDENTITY_DRAWS times the allowed levels are tried). Placing is
         // a function of the edge alone, so the full pass below places them
         // again the same way.
-        if hard.is_some() {
+        if hard.is_some() || level < on_trial_below {
             let risky: Vec<usize> = (0..dec.edges.len())
                 .filter(|&i| !fits_at(&edges[i], level))
                 .collect();
-            let first_failure = crate::parallel::map(&risky, threads, place)
-                .into_iter()
-                .find_map(|p| p.err());
-            if let Some(e) = first_failure {
-                *last_failure.borrow_mut() = Some(e);
+            let results = crate::parallel::map(&risky, threads, place);
+            let unplaced = results.iter().filter(|p| p.is_err()).count();
+            if let Some(e) = results.into_iter().find_map(|p| p.err()) {
+                *last_failure.borrow_mut() = Some((unplaced, e));
                 return Ok(None);
             }
         }
         let order: Vec<usize> = (0..dec.edges.len()).collect();
-        // Progress follows the first attempt (a retry at a coarser level is rare).
-        let placed = if level == first_level {
+        let placed = if !tracked.replace(true) {
             crate::parallel::map_tracked(&order, threads, place, tracker)?
         } else {
             crate::parallel::map(&order, threads, place)
         };
+        let unplaced = placed.iter().filter(|p| p.is_err()).count();
         let mut out = pos.clone();
         let mut failed = None;
         let (mut resealed, mut symmetric) = (0, 0);
@@ -557,7 +565,7 @@ pub(super) fn seal(
             cell_abs.push(crate::frame::local_length(&pos, e, &|_| 0.0).0 * cell_size(level + j));
         }
         if let Some(e) = failed {
-            *last_failure.borrow_mut() = Some(e);
+            *last_failure.borrow_mut() = Some((unplaced, e));
             return Ok(None);
         }
         // The verifier tries every frame, descriptor key and scale step a
@@ -582,12 +590,15 @@ pub(super) fn seal(
         });
         if let Some(i) = over.into_iter().flatten().next() {
             let e = &dec.edges[i];
-            *last_failure.borrow_mut() = Some(Error::SealFailed(format!(
-                "coarse edge {}-{} (odd vertex {}) reads more descriptor keys at the \
+            *last_failure.borrow_mut() = Some((
+                0,
+                Error::SealFailed(format!(
+                    "coarse edge {}-{} (odd vertex {}) reads more descriptor keys at the \
                  translation budget than the verifier tries, at every level tried: seal with a \
                  lower translation budget or at a higher precision",
-                e.a, e.b, e.odd
-            )));
+                    e.a, e.b, e.odd
+                )),
+            ));
             return Ok(None);
         }
         let count_if = |f: &dyn Fn(u64) -> bool| {
@@ -643,9 +654,23 @@ pub(super) fn seal(
         if let Some(n) = hard {
             return Err(too_coarse(n));
         }
-        return Err(last_failure
-            .into_inner()
-            .unwrap_or_else(|| Error::SealFailed("no placement decodes after rounding".into())));
+        return Err(match last_failure.into_inner() {
+            // Placements that found no decidable cell: the storage grid is
+            // too coarse for these edges at the budget, and the refusal says
+            // how many (at the last level tried) and what to do.
+            Some((n, Error::SealFailed(first))) if n > 0 => Error::SealFailed(format!(
+                "the storage grid of {} at this placement is too coarse for any useful seal \
+                 ({n} of {} coarse edges ({:.2}%) find no cell that stays decidable within the \
+                 translation budget at the last level tried; the first: {first}): seal at f64 \
+                 or with more digits, lower the translation budget, or move the mesh near the \
+                 origin first",
+                target.name(),
+                dec.edges.len(),
+                100.0 * n as f64 / dec.edges.len().max(1) as f64,
+            )),
+            Some((_, e)) => e,
+            None => Error::SealFailed("no placement decodes after rounding".into()),
+        });
     };
     let (max, rms, mean) = displacement(input, &out, diagonal);
     // A typical coefficient leaves its cell when noise moves it by about a cell.
