@@ -161,6 +161,88 @@ pub fn edge_scale(kappa: f64, growth: f64, scale: f64, level: u32) -> f64 {
     kappa / room * scale
 }
 
+/// The normal's direction error (radians) at a level's vertex error beyond
+/// which an edge in [`crate::frame::FLAT_BAND`] is read flat. The seal's box
+/// of a full frame grows with |u| times that error, and the coefficients
+/// whose box fits a cell span fewer than about ten cells about the origin
+/// once it passes about 0.025: too few to hold one of the 1/M^2 valid cells
+/// reliably, whatever the cell size (such edges refused the seal of meshes
+/// far from the origin). A flat frame's box grows with the edge's direction
+/// error alone.
+pub const FLAT_TURN: f64 = 0.02;
+
+/// Which readings of an edge the verifier makes at `level`: its full frame,
+/// its flat frame, and which one the seal took (`seal_flat`, from the
+/// values as they are; within the relative `window` of the component scale
+/// and the conditioning's rounding about a threshold both are read). Flat
+/// where the frame's normal conditioning `n_cond` passes
+/// [`crate::frame::FLAT_CONDITION`], or, in the band above
+/// [`crate::frame::FLAT_BAND`], where the normal's error at the level's
+/// relative vertex error ([`edge_scale`]) passes [`FLAT_TURN`]: a function
+/// of M1 and the level alone, read alike by both sides up to rounding.
+pub fn flat_readings(n_cond: f64, scale: f64, window: f64, level: u32) -> FlatReadings {
+    use crate::frame::{FLAT_BAND, FLAT_CONDITION};
+    let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+    let turn = n_cond * error / FLAT_TURN;
+    // Rounding moves a conditioning by about itself times the level's error
+    // (a quarter of `sub_window`): each threshold is read both ways within
+    // half that window (capped where the frames stop), the normal's turn
+    // within the scale's window and the conditioning's.
+    let gate = |t: f64| 1.0 + (0.5 * sub_window(error, t)).min(MAX_GATE);
+    let (w, gate_c, gate_b) = (
+        window + sub_window(error, n_cond),
+        gate(FLAT_CONDITION),
+        gate(FLAT_BAND),
+    );
+    // NaN (never from finite positions) reads both: both frames of such an
+    // edge are made.
+    if n_cond.is_nan() || turn.is_nan() {
+        return FlatReadings {
+            full: true,
+            flat: true,
+            seal_flat: false,
+        };
+    }
+    let seal_flat = n_cond > FLAT_CONDITION || (n_cond > FLAT_BAND && turn > 1.0);
+    if window <= 0.0 {
+        // The exact reading: the seal's alone.
+        return FlatReadings {
+            full: !seal_flat,
+            flat: seal_flat,
+            seal_flat,
+        };
+    }
+    FlatReadings {
+        full: n_cond < FLAT_CONDITION * gate_c && (n_cond < FLAT_BAND * gate_b || turn < 1.0 + w),
+        flat: n_cond > FLAT_CONDITION / gate_c || (n_cond > FLAT_BAND / gate_b && turn > 1.0 - w),
+        seal_flat,
+    }
+}
+
+/// The widest relative window about a flat threshold (see [`flat_readings`];
+/// the frames are made within [`crate::frame::FLAT_FRAMES`] of each).
+pub const MAX_GATE: f64 = 0.2;
+
+/// See [`flat_readings`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FlatReadings {
+    pub full: bool,
+    pub flat: bool,
+    pub seal_flat: bool,
+}
+
+impl FlatReadings {
+    /// Whether a frame (flat or not) is read.
+    #[inline]
+    pub fn reads(&self, flat: bool) -> bool {
+        if flat {
+            self.flat
+        } else {
+            self.full
+        }
+    }
+}
+
 /// The relative window of [`scale_steps`] for a component of `edges` coarse edges.
 pub fn scale_window(edges: usize) -> f64 {
     (30.0 / edges.max(1) as f64).clamp(3e-3, 0.2)
@@ -1138,6 +1220,48 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_copy_reads_the_frame_the_seal_took_and_one_only_away_from_the_thresholds() {
+        use crate::frame::{FLAT_BAND, FLAT_CONDITION};
+        let (mut both, mut total) = (0, 0);
+        for level in 0..LEVELS {
+            for scale in [0.4, 1.0, 1.9, 6.0] {
+                let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
+                for window in [3e-3, 0.05] {
+                    for i in 0..400 {
+                        let n_cond = 1.5 * 1.02f64.powi(i);
+                        let seal = flat_readings(n_cond, scale, 0.0, level);
+                        // Never flat below the band, always flat above the threshold.
+                        assert!(n_cond > FLAT_BAND || !seal.seal_flat);
+                        assert!(n_cond <= FLAT_CONDITION || seal.seal_flat);
+                        // The exact reading is the seal's alone.
+                        assert!(seal.reads(seal.seal_flat) && seal.full != seal.flat);
+                        // A copy: the conditioning moved by a quarter of its
+                        // rounding window (the margin sub_window keeps), the
+                        // scale within its window.
+                        let rel = sub_window(error, n_cond) / 4.0;
+                        for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                            let copy = flat_readings(
+                                n_cond * (1.0 + a * rel),
+                                scale * (1.0 + b * 0.99 * window),
+                                window,
+                                level,
+                            );
+                            assert!(
+                                copy.reads(seal.seal_flat),
+                                "level {level} scale {scale} n_cond {n_cond}: {seal:?} vs {copy:?}"
+                            );
+                            total += 1;
+                            both += (copy.full && copy.flat) as usize;
+                        }
+                    }
+                }
+            }
+        }
+        // Both readings only near a threshold.
+        assert!(both * 10 < total, "{both} of {total} read both");
     }
 
     #[test]

@@ -91,9 +91,16 @@ pub struct EdgeFrame {
     /// direction of c's part orthogonal to e; u = (c.e, |c_perp|, FLAT_Z).
     /// Turning c about e is not seen on such an edge (counted in reports).
     pub flat: bool,
-    /// The reading the seal makes at these exact positions (the strictly larger
-    /// triangle, or the first on an exact tie; the flat reading when both are
-    /// possible): the one whose cell value votes for the header.
+    /// The normal conditioning of the frame's triangle: its normal's direction
+    /// error over the relative vertex error (similarity-invariant). It says,
+    /// with the level, whether the edge is read flat
+    /// ([`crate::codebook::flat_readings`]).
+    pub n_cond: f64,
+    /// A frame on the triangle the seal takes at these exact positions (the
+    /// strictly larger one, or the first on an exact tie). Of its readings
+    /// (full and flat, in the band where both exist) the seal takes the one
+    /// [`crate::codebook::flat_readings`] names at the level: the one whose
+    /// cell value votes for the header.
     pub primary: bool,
 }
 
@@ -102,6 +109,16 @@ pub const FLAT_Z: f64 = 3.3;
 /// A triangle whose normal direction error exceeds this many times the relative
 /// vertex error has no usable normal: its edges get a flat frame.
 pub const FLAT_CONDITION: f64 = 100.0;
+/// Below this normal conditioning an edge is never read flat; between it and
+/// [`FLAT_CONDITION`] it is read flat at the levels whose vertex error turns
+/// its normal too far ([`crate::codebook::flat_readings`]).
+pub const FLAT_BAND: f64 = 20.0;
+/// Both frames of an edge are made within this ratio of [`FLAT_BAND`] and
+/// of [`FLAT_CONDITION`]: the verifier reads both within a window about
+/// either threshold that follows the level's vertex error (rounding moves a
+/// conditioning by about itself times that error), up to
+/// [`crate::codebook::MAX_GATE`] (less than this).
+pub const FLAT_FRAMES: f64 = 1.25;
 
 impl EdgeFrame {
     /// The position of the odd vertex whose coordinates are `u`.
@@ -466,17 +483,18 @@ pub fn edge_frames(
             feature_err,
             feature_count: count,
             flat,
+            n_cond: main_u.n_err / KAPPA_PROBE,
             primary: false,
         });
     };
     // Flat when the normal of the frame's triangle is ill-conditioned (its
-    // direction error over the relative vertex error): both readings near the
-    // threshold.
+    // direction error over the relative vertex error); both readings near the
+    // threshold and in the band where the level decides.
     let flats_of = |u: &Tri| -> &'static [bool] {
         let cond = u.n_err / KAPPA_PROBE;
-        if cond > FLAT_CONDITION * 1.01 {
+        if cond > FLAT_CONDITION * FLAT_FRAMES {
             &[true]
-        } else if cond < FLAT_CONDITION / 1.01 {
+        } else if cond < FLAT_BAND / FLAT_FRAMES {
             &[false]
         } else {
             &[false, true]
@@ -494,14 +512,14 @@ pub fn edge_frames(
                 let flats = flats_of(&u0);
                 for &flat in flats {
                     push(&t0, Some((t1, u1)), &u0, flat, out);
-                    primary_of.push(main_is_t0 && (flat || flats.len() == 1));
+                    primary_of.push(main_is_t0);
                 }
             }
             if tie || t1.area > t0.area {
                 let flats = flats_of(u1);
                 for &flat in flats {
                     push(t1, Some((&t0, &u0)), u1, flat, out);
-                    primary_of.push(!main_is_t0 && (flat || flats.len() == 1));
+                    primary_of.push(!main_is_t0);
                 }
             }
         }
@@ -509,7 +527,7 @@ pub fn edge_frames(
             let flats = flats_of(&u0);
             for &flat in flats {
                 push(&t0, None, &u0, flat, out);
-                primary_of.push(flat || flats.len() == 1);
+                primary_of.push(true);
             }
         }
     }
@@ -517,6 +535,14 @@ pub fn edge_frames(
         f.primary = p;
         f.kappa = f.kappa_at(f.u);
     }
+}
+
+/// Whether an edge is read in two frames whatever the level: on two coarse
+/// triangles of equal area within the error bound. (Where its normal's
+/// conditioning sits near a flat threshold, the level decides:
+/// [`crate::codebook::flat_readings`].)
+pub fn read_twice(frames: &[EdgeFrame]) -> bool {
+    frames.iter().any(|f| !f.primary)
 }
 
 /// Which of an edge's frames is the seal's reading, in push order (no heap).

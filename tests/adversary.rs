@@ -58,30 +58,69 @@ fn frames_far(mesh: &Mesh, far: f64) -> (Decomposition, Vec<EdgeFrame>) {
     // frames (two coarse triangles of equal area), the edge is "symmetric".
     let tol = Params::default().tolerance_factor * Precision::F32.unit_roundoff();
     let delta = |v: u32| tol * (DVec3::from_array(pos[v as usize]).length() + far);
+    // In the flat band the level says which frame is read (public: the
+    // verifier reports it).
+    let level = sealed_level(mesh);
+    let (lambda, window) = meshseal::frame::component_scales(pos, &dec, &comp, sign.len());
     let f = dec
         .edges
         .iter()
         .map(|e| {
-            let s = if sign[comp[e.tris[0] as usize] as usize] < 0 {
-                -1.0
-            } else {
-                1.0
-            };
+            let c = comp[e.tris[0] as usize] as usize;
+            let s = if sign[c] < 0 { -1.0 } else { 1.0 };
             let mut v = Vec::new();
             edge_frames(pos, e, s, &|_| 0.0, &mut v);
             let mut w = Vec::new();
             edge_frames(pos, e, s, &delta, &mut w);
-            let mut f = v[0];
+            // The frame the seal placed in: on its triangle, of the kind the
+            // level names.
+            let read = |f: &EdgeFrame| {
+                meshseal::codebook::flat_readings(f.n_cond, lambda[c] / f.l, 0.0, level).seal_flat
+                    == f.flat
+            };
+            let mut f = *v.iter().find(|f| f.primary && read(f)).unwrap_or(&v[0]);
             // The features' error bounds at this placement, as the verifier reads them.
-            f.feature_err = w[0].feature_err;
+            f.feature_err = w
+                .iter()
+                .find(|g| g.flat == f.flat)
+                .unwrap_or(&w[0])
+                .feature_err;
             // Marked through `flat` = false and a second frame: see `symmetric`.
-            if w.len() > 1 {
+            let read_at_level = w
+                .iter()
+                .filter(|g| {
+                    meshseal::codebook::flat_readings(g.n_cond, lambda[c] / g.l, window[c], level)
+                        .reads(g.flat)
+                })
+                .count();
+            if read_at_level > 1 {
                 f.feature_count += 100;
             }
             f
         })
         .collect();
     (dec, f)
+}
+
+/// The cell level of a sealed mesh, as the verifier reads it (cached per mesh).
+fn sealed_level(mesh: &Mesh) -> u32 {
+    thread_local! {
+        static LEVELS: std::cell::RefCell<std::collections::HashMap<(usize, u64), u32>> =
+            Default::default();
+    }
+    let p = mesh.positions();
+    let key = (
+        p.len(),
+        p.iter()
+            .fold(0u64, |h, q| h.rotate_left(7) ^ q[0].to_bits()),
+    );
+    LEVELS.with(|l| {
+        *l.borrow_mut().entry(key).or_insert_with(|| {
+            verify(mesh, &keys(), &Params::default())
+                .unwrap()
+                .step_level
+        })
+    })
 }
 
 /// Whether the verifier reads this edge in two frames (see `frames`).

@@ -11,7 +11,7 @@
 //! distances x five precisions) to docs/PRECISION.md.
 
 mod common;
-use common::anywhere::{centre, moved_to, run_case, Figures, Outcome};
+use common::anywhere::{centre, content_copy, moved_to, run_case, Figures, Outcome};
 use common::*;
 use meshseal::params::round_digits;
 use meshseal::{
@@ -662,4 +662,64 @@ fn a_seal_refused_for_hard_edges_refuses_in_seconds() {
         took < 20.0,
         "refusal took {took:.1} s (72 s before the fix)"
     );
+}
+
+/// Seals far from the origin, where the flat band reads thin triangles
+/// flat (`codebook::flat_readings`), under content-preserving copies (random
+/// similarities within the budget, shuffles, f32): none may be flagged.
+/// Ignored (a few minutes); FAR_IDS identities (default 4) times FAR_COPIES
+/// copies (default 25) per case.
+#[test]
+#[ignore]
+fn far_seals_stay_silent_under_content_preserving_copies() {
+    let env = |k: &str, d: u64| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let (ids, copies) = (env("FAR_IDS", 4), env("FAR_COPIES", 25));
+    let cases = [
+        ("fandisk_remesh_51k.off", 3.0),
+        ("bunny_remesh_70k.off", 3.0),
+        ("armadillo_loop_96k.off", 3.0),
+        ("elephant_holes_butterfly_22k.off", 10.0),
+        ("wtt_dragon_32000.off", 10.0),
+    ];
+    let params = Params::default();
+    let mut failed = Vec::new();
+    for (name, d) in cases {
+        let Some(mesh) = shared_mesh(name) else {
+            return;
+        };
+        let (mut sealed_n, mut checked) = (0, 0);
+        for id in 0..ids {
+            let mut sealed = moved_to(&mesh, d);
+            let opts = SealOptions {
+                payload: vec![],
+                identity: Some(0xfa55 + id),
+            };
+            if let Err(e) = seal_with(&mut sealed, &key(), &params, &opts) {
+                println!("{name} at {d}, identity {id}: refused: {e}");
+                continue;
+            }
+            sealed_n += 1;
+            for c in 0..copies {
+                let copy = content_copy(
+                    &sealed,
+                    31 * id + c,
+                    params.translation_budget,
+                    Precision::F32,
+                );
+                let r = verify(&copy, &key(), &params).unwrap();
+                checked += 1;
+                if !r.authentic {
+                    failed.push((name, id, c, r.verdict, r.undecidable_edges));
+                }
+            }
+        }
+        println!("{name} at {d} diagonals: {sealed_n} of {ids} identities sealed, {checked} copies checked");
+    }
+    println!("not authentic: {failed:?}");
+    assert!(failed.is_empty(), "{failed:?}");
 }

@@ -13,8 +13,8 @@
 
 use super::{displacement, grid_neighbours, round3, stored_input};
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, step_window, EdgeBook, KeyedBook, DECIDE_SHARE, LEVELS,
-    MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
+    cell_size, edge_scale, flat_readings, scale_steps, step_window, EdgeBook, KeyedBook,
+    DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
@@ -37,7 +37,7 @@ const ROUNDED_MARGIN: f64 = 0.35;
 /// The verifier's box at the budget may use this share of a cell
 /// ([`DECIDE_SHARE`], part of the code book: the rounded margin times 0.85).
 const LIMIT: f64 = DECIDE_SHARE;
-/// What the seal reads of one edge before placing it.
+/// What the seal reads of one edge before placing it, in one of its frames.
 #[derive(Clone)]
 struct EdgeRead {
     /// The exact frame it is placed in.
@@ -50,6 +50,26 @@ struct EdgeRead {
     growth: f64,
     /// It has two candidate frames.
     symmetric: bool,
+}
+
+/// The seal's readings of one edge on its triangle: its full frame (or its
+/// flat one above [`crate::frame::FLAT_CONDITION`]) and, in the flat band,
+/// the flat one too (boxed: a few edges in a hundred); the level says which
+/// it is placed in ([`flat_readings`]).
+struct EdgeReads {
+    main: EdgeRead,
+    flat: Option<Box<EdgeRead>>,
+    n_cond: f64,
+}
+
+impl EdgeReads {
+    /// The reading the seal places in at `level`.
+    fn at(&self, level: u32) -> &EdgeRead {
+        match &self.flat {
+            Some(f) if flat_readings(self.n_cond, self.main.scale, 0.0, level).seal_flat => f,
+            _ => &self.main,
+        }
+    }
 }
 
 /// One complete placement at a level.
@@ -154,6 +174,9 @@ fn over_read(
     for f in frames {
         let n = f.feature_count;
         let scale = lambda / f.l;
+        if !flat_readings(f.n_cond, scale, window, level).reads(f.flat) {
+            continue;
+        }
         let mut keys = 0usize;
         if !book.desc_keys_to(
             &f.features[..n],
@@ -227,26 +250,39 @@ pub(super) fn seal(
     let factor = target.tolerance(params.tolerance_factor);
     let budget_delta = |v: u32| factor * (v3(pos[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
-    // Each edge's exact frame (the one it is placed in) and descriptor key.
-    let read = |e: &CoarseEdge| -> EdgeRead {
+    // Each edge's exact frames on its triangle (the one it is placed in
+    // depends on the level) and their boxes at the budget.
+    let read = |e: &CoarseEdge| -> EdgeReads {
         let mut frames = Vec::with_capacity(2);
         edge_frames(&pos, e, sigma(e), &|_| 0.0, &mut frames);
-        let f = *placeable(&frames).next().expect("every edge has a frame");
         let mut at_budget = Vec::with_capacity(2);
         edge_frames(&pos, e, sigma(e), &budget_delta, &mut at_budget);
-        // The budget frame of the same triangle and kind (worst box when unsure).
-        let budget = at_budget
-            .iter()
-            .filter(|b| b.flat == f.flat && b.axes[0].dot(f.axes[0]) > 0.5)
-            .max_by(|a, b| a.err_base.total_cmp(&b.err_base))
-            .unwrap_or(&f)
-            .box_model();
-        EdgeRead {
-            frame: f,
-            budget,
-            scale: lambda[tri_comp[e.tris[0] as usize] as usize] / f.l,
-            growth: f.kappa_growth(),
-            symmetric: frames.len() > 1,
+        let symmetric = crate::frame::read_twice(&frames);
+        let lambda = lambda[tri_comp[e.tris[0] as usize] as usize];
+        let make = |f: &EdgeFrame| {
+            // The budget frame of the same triangle and kind (worst box when unsure).
+            let budget = at_budget
+                .iter()
+                .filter(|b| b.flat == f.flat && b.axes[0].dot(f.axes[0]) > 0.5)
+                .max_by(|a, b| a.err_base.total_cmp(&b.err_base))
+                .unwrap_or(f)
+                .box_model();
+            EdgeRead {
+                frame: *f,
+                budget,
+                scale: lambda / f.l,
+                growth: f.kappa_growth(),
+                symmetric,
+            }
+        };
+        let seals = || frames.iter().filter(|f| f.primary);
+        let full = seals().find(|f| !f.flat);
+        let flat = seals().find(|f| f.flat);
+        let main = full.or(flat).expect("every edge has a frame");
+        EdgeReads {
+            main: make(main),
+            flat: full.and(flat).map(|f| Box::new(make(f))),
+            n_cond: main.n_cond,
         }
     };
     tracker.phase(0.06, 0.12)?;
@@ -254,7 +290,7 @@ pub(super) fn seal(
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
     // further out).
-    let fits_at = |r: &EdgeRead, k: u32| {
+    let fits_read = |r: &EdgeRead, k: u32| {
         let cell = cell_size(k + steps_at(r, k, r.frame.u));
         let u = r.frame.u;
         let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt().max(1e-300);
@@ -279,8 +315,10 @@ pub(super) fn seal(
     // The verifier judges them like any other edge (same cells, same valid
     // density): the relaxation is the seal's search only.
     let density = f64::powi(2.0, -(book.bits as i32));
-    let miss_at = |r: &EdgeRead, k: u32| -> f64 {
-        if fits_at(r, k) {
+    let fits_at = |r: &EdgeReads, k: u32| fits_read(r.at(k), k);
+    let miss_at = |r: &EdgeReads, k: u32| -> f64 {
+        let r = r.at(k);
+        if fits_read(r, k) {
             0.0
         } else {
             miss_chance(r, cell_size(k + steps_at(r, k, r.frame.u)), density)
@@ -364,7 +402,13 @@ pub(super) fn seal(
     let too_coarse = |hopeless: usize| {
         let worst = edges
             .iter()
-            .map(|r| r.budget.err.into_iter().fold(0.0f64, f64::max))
+            .map(|r| {
+                r.at(levels.end - 1)
+                    .budget
+                    .err
+                    .into_iter()
+                    .fold(0.0f64, f64::max)
+            })
             .fold(0.0f64, f64::max);
         Error::SealFailed(format!(
             "the storage grid of {} at this placement is too coarse for any useful seal ({} of \
@@ -421,6 +465,7 @@ pub(super) fn seal(
         let key_range = |range: std::ops::Range<usize>| -> Result<Vec<(u64, u32)>> {
             let mut keyed = Vec::with_capacity(range.len());
             for (r, e) in edges[range.clone()].iter().zip(&dec.edges[range]) {
+                let r = r.at(level);
                 let steps = steps_at(r, level, r.frame.u);
                 let f = &r.frame;
                 let n = f.feature_count;
@@ -494,7 +539,7 @@ pub(super) fn seal(
         // the nearest valid cells all cross to the next step (a coefficient whose
         // scale sits just at a step), the neighbouring steps' code books are tried.
         let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
-            let (e, r, (desc, steps)) = (&dec.edges[*i], &edges[*i], keyed[*i]);
+            let (e, r, (desc, steps)) = (&dec.edges[*i], edges[*i].at(level), keyed[*i]);
             let tries = [
                 Some(steps),
                 Some(steps + 1),
@@ -561,7 +606,7 @@ pub(super) fn seal(
             };
             out[e.odd as usize] = p;
             resealed += retried as usize;
-            symmetric += r.symmetric as usize;
+            symmetric += r.at(level).symmetric as usize;
             cell_abs.push(crate::frame::local_length(&pos, e, &|_| 0.0).0 * cell_size(level + j));
         }
         if let Some(e) = failed {
@@ -712,13 +757,6 @@ pub(super) fn seal(
     let _ = NONE;
     mesh.set_positions(out, target)?;
     Ok(stats)
-}
-
-/// The frames the seal places in: the flat reading where an edge may be read
-/// flat (it is the one that stays decidable), else every candidate.
-fn placeable(frames: &[EdgeFrame]) -> impl Iterator<Item = &EdgeFrame> {
-    let any_flat = frames.iter().any(|f| f.flat);
-    frames.iter().filter(move |f| f.flat || !any_flat)
 }
 
 /// Whether a stored odd-vertex position decodes to `cell` with the rounded margin.

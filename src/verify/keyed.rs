@@ -12,8 +12,8 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, edge_scale, scale_steps, step_window, Judgement, KeyedBook, DECIDE_SHARE, LEVELS,
-    MAX_READINGS, SCALE_BASE,
+    cell_size, edge_scale, flat_readings, scale_steps, step_window, Judgement, KeyedBook,
+    DECIDE_SHARE, LEVELS, MAX_READINGS, SCALE_BASE,
 };
 use crate::error::Result;
 use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
@@ -85,6 +85,8 @@ struct Frame {
     feature_cond: [f64; FEATURES],
     feature_count: u8,
     flat: bool,
+    /// [`EdgeFrame::n_cond`].
+    n_cond: f64,
     primary: bool,
 }
 
@@ -102,6 +104,7 @@ impl Frame {
             feature_cond: f.feature_cond,
             feature_count: f.feature_count as u8,
             flat: f.flat,
+            n_cond: f.n_cond,
             primary: f.primary,
         }
     }
@@ -166,7 +169,7 @@ fn edge_frame_lists(
             frames.clear();
             edge_frames(pos, e, sigma(e), delta, &mut frames);
             let (lambda, window) = scale(e);
-            acc.symmetric += (frames.len() > 1) as usize;
+            acc.symmetric += crate::frame::read_twice(&frames) as usize;
             acc.list
                 .extend(frames.iter().map(|f| Frame::of(f, lambda, window)));
             acc.start.push(acc.list.len() as u32);
@@ -268,6 +271,12 @@ fn candidates_in<'a>(
         let first_frame = frames.start[i];
         for (fi, f) in frames.of(i).iter().enumerate() {
             let frame = first_frame + fi as u32;
+            // Only the readings made at this level; the seal's is marked.
+            let reads = flat_readings(f.n_cond, f.scale, f.window, level);
+            if !reads.reads(f.flat) {
+                continue;
+            }
+            let seals = f.primary && f.flat == reads.seal_flat;
             let q = edge_scale(f.kappa, f.growth, f.scale, level);
             let j0 = *scale_steps(q, 0.0).start();
             let nf = f.feature_count as usize;
@@ -281,7 +290,7 @@ fn candidates_in<'a>(
                 )
             };
             if central_only {
-                if let Some(k) = f.primary.then(exact).flatten() {
+                if let Some(k) = seals.then(exact).flatten() {
                     list.push(Candidate {
                         desc_key: k,
                         frame,
@@ -304,7 +313,7 @@ fn candidates_in<'a>(
                 params.descriptor_cells,
                 f.window,
                 MAX_READINGS,
-                f.primary,
+                seals,
                 &mut |k, exact| descs.push((k, exact)),
             ) {
                 overflow[o] = true;
@@ -1230,14 +1239,17 @@ mod reference {
         delta: &(impl Fn(u32) -> f64 + Sync),
         tracker: &mut Tracker,
     ) -> Result<EdgeFrames> {
-        let per_edge = |e: &CoarseEdge| -> Vec<Frame> {
+        let per_edge = |e: &CoarseEdge| -> (bool, Vec<Frame>) {
             let mut frames = Vec::with_capacity(2);
             edge_frames(pos, e, sigma(e), delta, &mut frames);
             let (lambda, window) = scale(e);
-            frames
-                .iter()
-                .map(|f| Frame::of(f, lambda, window))
-                .collect()
+            (
+                crate::frame::read_twice(&frames),
+                frames
+                    .iter()
+                    .map(|f| Frame::of(f, lambda, window))
+                    .collect(),
+            )
         };
         let threads = crate::parallel::thread_count(params.threads);
         let all = crate::parallel::map_tracked(edges, threads, per_edge, tracker)?;
@@ -1246,8 +1258,8 @@ mod reference {
             list: Vec::new(),
             symmetric: 0,
         };
-        for f in all {
-            out.symmetric += (f.len() > 1) as usize;
+        for (twice, f) in all {
+            out.symmetric += twice as usize;
             out.list.extend(f);
             out.start.push(out.list.len() as u32);
         }
@@ -1276,6 +1288,11 @@ mod reference {
                 let a = frames.start[i];
                 for (fi, f) in frames.of(i).iter().enumerate() {
                     let frame = a + fi as u32;
+                    let reads = flat_readings(f.n_cond, f.scale, f.window, level);
+                    if !reads.reads(f.flat) {
+                        continue;
+                    }
+                    let seals = f.primary && f.flat == reads.seal_flat;
                     let q = edge_scale(f.kappa, f.growth, f.scale, level);
                     let j0 = *scale_steps(q, 0.0).start();
                     let nf = f.feature_count as usize;
@@ -1290,7 +1307,7 @@ mod reference {
                         )
                     };
                     if central_only {
-                        if let Some(k) = f.primary.then(exact).flatten() {
+                        if let Some(k) = seals.then(exact).flatten() {
                             list.push(Candidate {
                                 desc_key: k,
                                 frame,
@@ -1315,7 +1332,7 @@ mod reference {
                         overflow[o] = true;
                         continue;
                     }
-                    let exact = f.primary.then(exact).flatten();
+                    let exact = seals.then(exact).flatten();
                     for j in
                         scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level))
                     {
