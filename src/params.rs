@@ -49,6 +49,25 @@ impl Precision {
         }
     }
 
+    /// The norm below which a vertex's error bound stops shrinking with |p|
+    /// (in the coordinates' own units): a text precision's digits may be
+    /// written as that many fixed decimals (OpenMesh's OBJ writer), which is
+    /// as many significant digits from 0.1 to 1 and fewer below, so a vertex
+    /// nearer the origin than 0.1 is bounded as if it sat at 0.1. Binary: 0.
+    pub fn error_floor(self) -> f64 {
+        match self {
+            Precision::Digits(_) => 0.1,
+            _ => 0.0,
+        }
+    }
+
+    /// The error bound of a vertex at norm `norm` (relative bound `tolerance`
+    /// from [`Precision::tolerance`]), [`Precision::error_floor`] applied.
+    #[inline]
+    pub fn vertex_error(self, tolerance: f64, norm: f64) -> f64 {
+        tolerance * norm.max(self.error_floor())
+    }
+
     /// Round a coordinate to this precision.
     #[inline]
     pub fn round(self, x: f64) -> f64 {

@@ -723,3 +723,78 @@ fn far_seals_stay_silent_under_content_preserving_copies() {
     println!("not authentic: {failed:?}");
     assert!(failed.is_empty(), "{failed:?}");
 }
+
+/// OpenMesh's OBJ writer prints `digits` fixed decimals: as many significant
+/// digits from 0.1 to 1, fewer nearer the origin. A text seal's error bound
+/// is floored there (`Precision::error_floor`) and its placements decode
+/// under that rounding too, so a 6-digit copy, read back into float32 as
+/// OpenMesh does, verifies authentic: fandisk_remesh_51k
+/// (1692 vertices within 0.1 of the origin; its OBJ at 6 decimals read 3
+/// invalid edges in the C++ harness before the floor) and an icosphere
+/// scaled to lie wholly within 0.1.
+#[test]
+fn text_seals_survive_fixed_decimals_near_the_origin() {
+    let small = {
+        let m = shapes::icosphere(4, 0.05, 3);
+        let pos = m
+            .positions()
+            .iter()
+            .map(|p| p.map(|x| x * 0.08 / m.diagonal()))
+            .collect();
+        let mut out = m.clone();
+        out.set_positions(pos, Precision::F64).unwrap();
+        out
+    };
+    let mut meshes = vec![("icosphere within 0.1".to_string(), small)];
+    meshes.extend(shared_mesh("fandisk_remesh_51k.off").map(|m| ("fandisk".into(), m)));
+    let mut checked = 0;
+    for (name, mesh) in meshes {
+        for n in [6u8, 7] {
+            for budget in [2.0, 0.0] {
+                let p = Params {
+                    target_precision: Precision::Digits(n),
+                    translation_budget: budget,
+                    ..Params::calibrated()
+                };
+                let mut sealed = mesh.clone();
+                if let Err(e) = seal(&mut sealed, &key(), &p) {
+                    let e = e.to_string();
+                    println!("{name} digits:{n} budget {budget}: refused: {e}");
+                    assert!(e.contains("seal at f64"), "{e}");
+                    continue;
+                }
+                let scale = 10f64.powi(n as i32);
+                let pos = sealed
+                    .positions()
+                    .iter()
+                    .map(|q| q.map(|x| ((x * scale).round() / scale) as f32 as f64))
+                    .collect();
+                let mut copy = sealed.clone();
+                copy.set_positions(pos, Precision::F32).unwrap();
+                let r = verify(&copy, &key(), &p).unwrap();
+                println!(
+                    "{name} digits:{n} budget {budget}: {n} fixed decimals read {:?} (as {:?}, {} invalid)",
+                    r.verdict,
+                    r.precision,
+                    r.edge_state.iter().filter(|s| **s == meshseal::EdgeState::Invalid).count()
+                );
+                // OpenMesh's default (6 digits) must read authentic. 7 fixed
+                // decimals are printed only (open, docs/PRECISION.md): a mesh
+                // wholly within 0.1 then looks like 6 digits (indeterminate,
+                // with that hint), and fandisk's read back into float32 looks
+                // like float32, whose bound has no floor (one edge of its
+                // budget-0 seal flagged). The C++ harness writes 7 digits
+                // through write_sealed().
+                if n == 6 {
+                    assert!(
+                        r.authentic,
+                        "{name} digits:{n} budget {budget}: {:?} {:?}",
+                        r.verdict, r.reason
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 0, "no seal to check");
+}

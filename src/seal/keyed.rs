@@ -248,7 +248,7 @@ pub(super) fn seal(
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
     let factor = target.tolerance(params.tolerance_factor);
-    let budget_delta = |v: u32| factor * (v3(pos[v as usize]).length() + far);
+    let budget_delta = |v: u32| target.vertex_error(factor, v3(pos[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
     // Each edge's exact frames on its triangle (the one it is placed in
     // depends on the level) and their boxes at the budget.
@@ -772,6 +772,28 @@ fn decodes(f: &EdgeFrame, eb: &EdgeBook, p: [f64; 3], cell: [i64; 3]) -> bool {
         })
 }
 
+/// Whether a stored odd-vertex position decodes to `cell` as stored and as
+/// a text copy may hold it: a text precision's digits written as that many
+/// fixed decimals (OpenMesh's OBJ writer: fewer significant digits below 0.1,
+/// see [`Precision::error_floor`]) and read back into float32 or float64.
+fn decodes_stored(
+    f: &EdgeFrame,
+    eb: &EdgeBook,
+    p: [f64; 3],
+    cell: [i64; 3],
+    target: crate::params::Precision,
+) -> bool {
+    if !decodes(f, eb, p, cell) {
+        return false;
+    }
+    let crate::params::Precision::Digits(n) = target else {
+        return true;
+    };
+    let scale = 10f64.powi(n as i32);
+    let fixed = p.map(|x| (x * scale).round() / scale);
+    decodes(f, eb, fixed, cell) && decodes(f, eb, fixed.map(|x| x as f32 as f64), cell)
+}
+
 /// The new odd-vertex position, and whether it needed more than the first try.
 fn place_edge(
     f: &EdgeFrame,
@@ -784,10 +806,12 @@ fn place_edge(
     for attempt in 0..MAX_CELL_TRIES {
         let (u, cell) = eb.nearest_valid(f.u, expected, SEAL_MARGIN, &skip, f.flat, fits)?;
         let p = round3(f.position(u).to_array(), target);
-        if decodes(f, eb, p, cell) {
+        if decodes_stored(f, eb, p, cell, target) {
             return Some((p, attempt > 0));
         }
-        if let Some(q) = grid_neighbours(p, target).find(|&q| decodes(f, eb, q, cell)) {
+        if let Some(q) =
+            grid_neighbours(p, target).find(|&q| decodes_stored(f, eb, q, cell, target))
+        {
             return Some((q, true));
         }
         skip.push(cell);

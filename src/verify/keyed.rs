@@ -583,14 +583,18 @@ pub(super) fn verify(
     let pos = mesh.positions();
     let factor = precision.tolerance(params.tolerance_factor);
     // Each vertex's error bound, once (the frames read it about 15 times per edge).
-    let deltas: Vec<f64> = pos.iter().map(|&p| factor * v3(p).length()).collect();
+    let deltas: Vec<f64> = pos
+        .iter()
+        .map(|&p| precision.vertex_error(factor, v3(p).length()))
+        .collect();
     let delta = |v: u32| deltas[v as usize];
     let book = KeyedBook::new(keys, params);
 
     let mut judge =
         |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta, &mut *tracker);
     let base = judge(&dec)?;
-    let (dec, best) = tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, factor)?;
+    let err = (precision, factor);
+    let (dec, best) = tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, err)?;
     let structure = best.recovered.as_ref().map_or_else(Vec::new, |rec| {
         super::structure::changes(mesh, &dec, &best.state, &rec.header, &book)
     });
@@ -615,7 +619,7 @@ fn tie_by_component(
     judge: &mut dyn FnMut(&Decomposition) -> Result<Outcome>,
     book: &KeyedBook,
     params: &Params,
-    factor: f64,
+    err: (Precision, f64),
 ) -> Result<(Decomposition, Outcome)> {
     if dec.alternatives.is_empty() {
         return Ok((dec, base));
@@ -623,7 +627,7 @@ fn tie_by_component(
     let (pos, tris) = (mesh.positions(), mesh.triangles());
     let local = |dec: &Decomposition, state: &[EdgeState], choice: &mut [usize], level, expect| {
         local_choice(
-            dec, pos, tris, state, choice, book, params, factor, level, expect,
+            dec, pos, tris, state, choice, book, params, err, level, expect,
         )
     };
     let mut choice = vec![0usize; dec.alternatives.len()];
@@ -717,7 +721,7 @@ fn local_choice(
     choice: &mut [usize],
     book: &KeyedBook,
     params: &Params,
-    factor: f64,
+    err: (Precision, f64),
     level: u32,
     expect: &Expect,
 ) {
@@ -743,7 +747,7 @@ fn local_choice(
         let Some((sub_pos, _, options)) = dec.component_options(pos, tris, i) else {
             continue;
         };
-        let delta = |v: u32| factor * v3(sub_pos[v as usize]).length();
+        let delta = |v: u32| err.0.vertex_error(err.1, v3(sub_pos[v as usize]).length());
         let mut best: Option<(usize, usize)> = None;
         for (o, d) in options.iter().enumerate() {
             let Some(d) = d else { continue };
