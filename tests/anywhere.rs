@@ -756,13 +756,33 @@ fn text_seals_survive_fixed_decimals_near_the_origin() {
                     translation_budget: budget,
                     ..Params::calibrated()
                 };
-                let mut sealed = mesh.clone();
-                if let Err(e) = seal(&mut sealed, &key(), &p) {
-                    let e = e.to_string();
-                    println!("{name} digits:{n} budget {budget}: refused: {e}");
-                    assert!(e.contains("seal at f64"), "{e}");
-                    continue;
+                // Whether a seal this close to its limits places every edge
+                // depends on the values they carry: up to three fixed
+                // identities are tried.
+                let mut sealed = None;
+                for id in 0..3u64 {
+                    let mut m = mesh.clone();
+                    let opts = SealOptions {
+                        payload: vec![],
+                        identity: Some(0xf1de + 16 * id + n as u64),
+                    };
+                    match seal_with(&mut m, &key(), &p, &opts) {
+                        Ok(_) => {
+                            sealed = Some(m);
+                            break;
+                        }
+                        Err(e) => {
+                            let e = e.to_string();
+                            println!(
+                                "{name} digits:{n} budget {budget} identity {id}: refused: {e}"
+                            );
+                            assert!(e.contains("seal at f64"), "{e}");
+                        }
+                    }
                 }
+                let Some(sealed) = sealed else {
+                    continue;
+                };
                 let scale = 10f64.powi(n as i32);
                 let pos = sealed
                     .positions()

@@ -639,8 +639,8 @@ pub(super) fn seal(
                 0,
                 Error::SealFailed(format!(
                     "coarse edge {}-{} (odd vertex {}) reads more descriptor keys at the \
-                 translation budget than the verifier tries, at every level tried: seal with a \
-                 lower translation budget or at a higher precision",
+                 translation budget than the verifier tries, at every level tried: seal at f64 \
+                 or with more digits, or lower the translation budget",
                     e.a, e.b, e.odd
                 )),
             ));
