@@ -573,7 +573,9 @@ fn copies_at_the_edge_of_the_budget_read_every_edge() {
 
 /// A refusal names the edges it is refused for (the message once said "0 of
 /// 16648 coarse edges" where no edge failed at every level, only a few whose
-/// small chances added up past the seal's budget).
+/// small chances added up past the seal's budget): a count of them, or the
+/// one edge that reads more keys than the verifier tries. Each case seals
+/// with a few fixed identities (the outcome depends on the values carried).
 #[test]
 fn a_refusal_counts_the_edges_it_is_refused_for() {
     let cases = [
@@ -589,18 +591,30 @@ fn a_refusal_counts_the_edges_it_is_refused_for() {
             target_precision: Precision::Digits(digits),
             ..Params::default()
         };
-        match seal(&mut mesh.clone(), &key(), &params) {
-            Ok(_) => println!("{name} digits:{digits}: sealed"),
-            Err(e) => {
-                let msg = e.to_string();
-                println!("{name} digits:{digits}: {msg}");
-                // "... useful seal (N of M coarse edges ..."
-                let count: usize = msg
-                    .split_once("useful seal (")
-                    .and_then(|(_, tail)| tail.split_once(" of "))
-                    .and_then(|(n, _)| n.parse().ok())
-                    .unwrap_or_else(|| panic!("no count in: {msg}"));
-                assert!(count > 0, "{msg}");
+        for id in 0..3u64 {
+            let opts = SealOptions {
+                payload: vec![],
+                identity: Some(0x7e5 + id),
+            };
+            match seal_with(&mut mesh.clone(), &key(), &params, &opts) {
+                Ok(_) => println!("{name} digits:{digits} identity {id}: sealed"),
+                Err(e) => {
+                    let msg = e.to_string();
+                    println!("{name} digits:{digits} identity {id}: {msg}");
+                    assert!(msg.contains("seal at f64"), "{msg}");
+                    if msg.contains("reads more descriptor keys") {
+                        // "coarse edge a-b (odd vertex v) reads more ..."
+                        assert!(msg.contains("(odd vertex "), "{msg}");
+                        continue;
+                    }
+                    // "... useful seal (N of M coarse edges ..."
+                    let count: usize = msg
+                        .split_once("useful seal (")
+                        .and_then(|(_, tail)| tail.split_once(" of "))
+                        .and_then(|(n, _)| n.parse().ok())
+                        .unwrap_or_else(|| panic!("no count in: {msg}"));
+                    assert!(count > 0, "{msg}");
+                }
             }
         }
     }

@@ -789,9 +789,18 @@ fn decodes_stored(
     let crate::params::Precision::Digits(n) = target else {
         return true;
     };
-    let scale = 10f64.powi(n as i32);
-    let fixed = p.map(|x| (x * scale).round() / scale);
+    let fixed = fixed_decimals(p, n);
     decodes(f, eb, fixed, cell) && decodes(f, eb, fixed.map(|x| x as f32 as f64), cell)
+}
+
+/// `p` printed with `n` fixed decimals. Not inlined: where the target is
+/// binary there is no `n`, and an inlined `powi` was computed ahead of the
+/// check on the enum's unset payload (valgrind: a jump on an uninitialised
+/// value, result unused).
+#[inline(never)]
+fn fixed_decimals(p: [f64; 3], n: u8) -> [f64; 3] {
+    let scale = 10f64.powi(n as i32);
+    p.map(|x| (x * scale).round() / scale)
 }
 
 /// The new odd-vertex position, and whether it needed more than the first try.
