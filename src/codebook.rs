@@ -830,34 +830,6 @@ impl KeyedBook {
         max: usize,
         out: &mut Vec<u64>,
     ) -> bool {
-        self.desc_keys_to(
-            features,
-            err,
-            cond,
-            scale,
-            level,
-            cells,
-            window,
-            max,
-            &mut |k| out.push(k),
-        )
-    }
-
-    /// [`KeyedBook::desc_keys`], each key handed to `out` in the same order.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    pub fn desc_keys_to(
-        &self,
-        features: &[f64],
-        err: &[f64],
-        cond: &[f64],
-        scale: f64,
-        level: u32,
-        cells: f64,
-        window: f64,
-        max: usize,
-        out: &mut impl FnMut(u64),
-    ) -> bool {
         self.desc_keys_marked(
             features,
             err,
@@ -868,7 +840,7 @@ impl KeyedBook {
             window,
             max,
             false,
-            &mut |k, _| out(k),
+            &mut |k, _| out.push(k),
         )
     }
 
@@ -903,8 +875,9 @@ impl KeyedBook {
         Some((base, words))
     }
 
-    /// [`KeyedBook::desc_keys_to`], each key handed with whether it is the
-    /// exact reading's ([`KeyedBook::exact_desc_key`]; only when `mark`):
+    /// [`KeyedBook::desc_keys`], each key handed to `out` in the same order
+    /// with whether it is the exact reading's
+    /// ([`KeyedBook::exact_desc_key`]; only when `mark`):
     /// the exact features lie in their boxes, so that reading is one of the
     /// enumerated ones, found by its words instead of hashed again.
     #[allow(clippy::too_many_arguments)]

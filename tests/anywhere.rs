@@ -686,13 +686,7 @@ fn a_seal_refused_for_hard_edges_refuses_in_seconds() {
 #[test]
 #[ignore]
 fn far_seals_stay_silent_under_content_preserving_copies() {
-    let env = |k: &str, d: u64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
-    let (ids, copies) = (env("FAR_IDS", 4), env("FAR_COPIES", 25));
+    let (ids, copies) = (env_u64("FAR_IDS", 4), env_u64("FAR_COPIES", 25));
     let cases = [
         ("fandisk_remesh_51k.off", 3.0),
         ("bunny_remesh_70k.off", 3.0),

@@ -321,13 +321,7 @@ fn seals_with_a_step_at_a_boundary_stay_silent_under_similarities() {
 #[ignore = "long: about 5 minutes on 2 cores"]
 fn false_alarm_sweep_over_identities_and_similarities() {
     let p = Params::calibrated();
-    let env = |k: &str, d: u64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(d)
-    };
-    let (ids, copies) = (env("SWEEP_IDS", 24), env("SWEEP_COPIES", 25));
+    let (ids, copies) = (env_u64("SWEEP_IDS", 24), env_u64("SWEEP_COPIES", 25));
     let mut failed = 0;
     for (name, mesh) in meshes() {
         let run = |ids: &[u64]| {

@@ -178,7 +178,7 @@ fn over_read(
             continue;
         }
         let mut keys = 0usize;
-        if !book.desc_keys_to(
+        if !book.desc_keys_marked(
             &f.features[..n],
             &f.feature_err[..n],
             &f.feature_cond[..n],
@@ -187,7 +187,8 @@ fn over_read(
             params.descriptor_cells,
             window,
             MAX_READINGS,
-            &mut |_| keys += 1,
+            false,
+            &mut |_, _| keys += 1,
         ) {
             return true;
         }

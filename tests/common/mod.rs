@@ -242,3 +242,11 @@ pub fn flagged_share(report: &meshseal::Report, verts: &[u32]) -> f64 {
         .count() as f64
         / verts.len().max(1) as f64
 }
+
+/// A number from the environment (an ignored sweep's size), or `default`.
+pub fn env_u64(key: &str, default: u64) -> u64 {
+    std::env::var(key)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
