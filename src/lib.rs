@@ -45,6 +45,7 @@ pub mod report;
 pub mod seal;
 pub mod shapes;
 pub mod siphash;
+mod stored;
 pub mod subdivision;
 pub mod topology;
 pub mod verify;
@@ -53,7 +54,7 @@ pub mod wavelet;
 pub use error::{Error, ErrorCode, Result};
 pub use keys::KeySet;
 pub use mesh::Mesh;
-pub use params::{Normalization, Params, Precision, Primitives, Scheme};
+pub use params::{Normalization, Params, Precision, Primitives, Scheme, VertexError};
 pub use report::{
     EdgeState, Provenance, Region, Report, SealStats, SealedMode, SettingsMismatch, Steps,
     StructureChange, Verdict,

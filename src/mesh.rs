@@ -5,9 +5,6 @@
 use crate::error::{Error, Result};
 use crate::params::Precision;
 
-/// Coordinates examined to recognise a text precision.
-const DIGITS_SAMPLE: usize = 4096;
-
 /// Largest coordinate magnitude accepted.
 pub const MAX_COORDINATE: f64 = 1e30;
 
@@ -155,36 +152,28 @@ impl Mesh {
     /// float32 nearest to a 6-significant-digit decimal and at least one is not
     /// that decimal exactly (small integers and halves, exact in both, stay
     /// F32): a file written with 6 digits (OpenMesh's default `write_mesh`, a
-    /// C++ stream's default) and read into float32. 7-digit text (vcglib's and
-    /// MeshLab's default) is within the float32 tolerance (`tolerance_factor`
-    /// 8 x 2^-24 > 5e-7) and stays F32; 6 digits are ten times coarser.
+    /// C++ stream's default) and read into float32. It reads like 7-digit
+    /// text (vcglib's and MeshLab's default, whose rounding of up to 5e-7 is
+    /// twice the float32 bound at the default `tolerance_factor` 4) when every
+    /// sampled coordinate is the float32 nearest to a 7-digit decimal and at
+    /// least 16 of them could have shown otherwise (their float32 spacing a
+    /// quarter of the decimal's or finer, and needing all 7 digits): unrelated
+    /// float32 data passes by chance with probability below 4^-16.
     ///
     /// Assuming a coarser precision than the data has only widens the
     /// verifier's tolerance boxes, which can make edges undecidable but never
     /// valid, so a crafted mix of coordinates buys an attacker nothing.
     pub fn effective_precision(&self) -> Precision {
-        let n = 3 * self.positions.len();
-        let step = (n / DIGITS_SAMPLE).max(1);
-        let sample = || self.positions.iter().flatten().step_by(step).copied();
-        let round = crate::params::round_digits;
-        if self.precision == Precision::F32
-            || self
-                .positions
-                .iter()
-                .flatten()
-                .all(|&c| c as f32 as f64 == c)
-        {
-            let six = sample().all(|x| round(x, 6) as f32 as f64 == x)
-                && sample().any(|x| round(x, 6) != x);
-            return if six {
-                Precision::Digits(6)
-            } else {
-                Precision::F32
-            };
-        }
-        (6..=15u8)
-            .find(|&d| sample().all(|x| round(x, d) == x))
-            .map_or(Precision::F64, Precision::Digits)
+        crate::stored::effective_precision(&self.positions, self.precision)
+    }
+
+    /// The precision verification reads this copy at, and its bound on each
+    /// vertex's error for `tolerance_factor` `factor`: the effective
+    /// precision's ([`Precision::error_model`]), with the rounding of fixed
+    /// decimals where the coordinates read as such (OpenMesh's OBJ writer:
+    /// half a unit of the last decimal on each coordinate, whatever |p|).
+    pub fn stored_error(&self, factor: f64) -> (Precision, crate::params::VertexError) {
+        crate::stored::copy_error(&self.positions, self.precision, factor)
     }
 
     /// Replace all positions (same count), keeping the connectivity.

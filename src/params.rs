@@ -10,6 +10,9 @@
 
 use crate::error::{Error, Result};
 
+/// sqrt(3): a vertex's Euclidean bound when each coordinate is off by at most 1.
+const SQRT_3: f64 = 1.732_050_807_568_877_2;
+
 /// Storage precision of positions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Precision {
@@ -49,23 +52,42 @@ impl Precision {
         }
     }
 
-    /// The norm below which a vertex's error bound stops shrinking with |p|
-    /// (in the coordinates' own units): a text precision's digits may be
-    /// written as that many fixed decimals (OpenMesh's OBJ writer), which is
-    /// as many significant digits from 0.1 to 1 and fewer below, so a vertex
-    /// nearer the origin than 0.1 is bounded as if it sat at 0.1. Binary: 0.
+    /// The norm below which a text precision's vertex bound stops shrinking
+    /// with |p| (in the coordinates' own units): its digits may be written as
+    /// that many fixed decimals (OpenMesh's OBJ writer), as many significant
+    /// digits from 0.1 to 1 and fewer below. n fixed decimals put each
+    /// coordinate within half a unit of the n-th decimal, a vertex within
+    /// sqrt(3)/2 of it (Euclidean), which is the relative bound of n digits at
+    /// |p| = sqrt(3)/10. (The floor was 0.1, which bounded the worst vertex
+    /// near the origin, every coordinate off by half a unit, a factor sqrt(3)
+    /// too tight.) Binary: 0.
     pub fn error_floor(self) -> f64 {
         match self {
-            Precision::Digits(_) => 0.1,
+            Precision::Digits(_) => 0.1 * SQRT_3,
             _ => 0.0,
         }
     }
 
-    /// The error bound of a vertex at norm `norm` (relative bound `tolerance`
-    /// from [`Precision::tolerance`]), [`Precision::error_floor`] applied.
-    #[inline]
-    pub fn vertex_error(self, tolerance: f64, norm: f64) -> f64 {
-        tolerance * norm.max(self.error_floor())
+    /// The error bound of one vertex of a copy stored at this precision
+    /// ([`VertexError`]): for text coarser than float32, the arithmetic's
+    /// part of [`Precision::tolerance`] and the rounding to its digits,
+    /// significant or fixed ([`Precision::error_floor`]); otherwise the whole
+    /// tolerance, relative, floored the same way for text.
+    pub fn error_model(self, factor: f64) -> VertexError {
+        let (u, u32) = (self.unit_roundoff(), Precision::F32.unit_roundoff());
+        let tol = self.tolerance(factor);
+        match self {
+            Precision::Digits(_) if u > u32 => VertexError {
+                arith: tol - u,
+                relative: u,
+                absolute: u * self.error_floor(),
+            },
+            _ => VertexError {
+                arith: 0.0,
+                relative: tol,
+                absolute: tol * self.error_floor(),
+            },
+        }
     }
 
     /// Round a coordinate to this precision.
@@ -85,6 +107,30 @@ impl Precision {
             Precision::F64 => "f64".into(),
             Precision::Digits(n) => format!("digits:{n}"),
         }
+    }
+}
+
+/// A bound on how far one stored vertex may be from where the transform put
+/// it (Euclidean, in the coordinates' units), as a function of its norm:
+/// `arith |p| + max(relative |p|, absolute)`. `arith` covers the roundings of
+/// the transform's arithmetic; the writer's rounding is relative (significant
+/// digits, or binary) or absolute (fixed decimals), and where either writer
+/// could have produced the copy the larger bound is taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexError {
+    /// Relative bound of the arithmetic before the copy was written.
+    pub arith: f64,
+    /// Relative bound of the writer's rounding (significant digits).
+    pub relative: f64,
+    /// Absolute bound of the writer's rounding (fixed decimals).
+    pub absolute: f64,
+}
+
+impl VertexError {
+    /// The bound at norm `norm`.
+    #[inline]
+    pub fn at(&self, norm: f64) -> f64 {
+        self.arith * norm + (self.relative * norm).max(self.absolute)
     }
 }
 

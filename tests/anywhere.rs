@@ -735,8 +735,9 @@ fn far_seals_stay_silent_under_content_preserving_copies() {
 /// OpenMesh's OBJ writer prints `digits` fixed decimals: as many significant
 /// digits from 0.1 to 1, fewer nearer the origin. A text seal's error bound
 /// is floored there (`Precision::error_floor`) and its placements decode
-/// under that rounding too, so a 6-digit copy, read back into float32 as
-/// OpenMesh does, verifies authentic: fandisk_remesh_51k
+/// under that rounding too, and the verifier recognises fixed decimals in
+/// the data, so a 6- or 7-decimal copy, read back into float32 as OpenMesh
+/// does, verifies authentic: fandisk_remesh_51k
 /// (1692 vertices within 0.1 of the origin; its OBJ at 6 decimals read 3
 /// invalid edges in the C++ harness before the floor) and an icosphere
 /// scaled to lie wholly within 0.1.
@@ -806,14 +807,11 @@ fn text_seals_survive_fixed_decimals_near_the_origin() {
                     r.precision,
                     r.edge_state.iter().filter(|s| **s == meshseal::EdgeState::Invalid).count()
                 );
-                // OpenMesh's default (6 digits) must read authentic. 7 fixed
-                // decimals are printed only (open, docs/PRECISION.md): a mesh
-                // wholly within 0.1 then looks like 6 digits (indeterminate,
-                // with that hint), and fandisk's read back into float32 looks
-                // like float32, whose bound has no floor (one edge of its
-                // budget-0 seal flagged). The C++ harness writes 7 digits
-                // through write_sealed().
-                if n == 6 {
+                // OpenMesh's OBJ at 6 and 7 decimals: authentic, 7 included
+                // (read into float32 they look like float32, whose bound had
+                // no floor: one edge of fandisk's budget-0 seal read invalid
+                // before fixed decimals were recognised).
+                {
                     assert!(
                         r.authentic,
                         "{name} digits:{n} budget {budget}: {:?} {:?}",

@@ -248,8 +248,8 @@ pub(super) fn seal(
     };
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
-    let factor = target.tolerance(params.tolerance_factor);
-    let budget_delta = |v: u32| target.vertex_error(factor, v3(pos[v as usize]).length() + far);
+    let err = target.error_model(params.tolerance_factor);
+    let budget_delta = |v: u32| err.at(v3(pos[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
     // Each edge's exact frames on its triangle (the one it is placed in
     // depends on the level) and their boxes at the budget.

@@ -20,7 +20,7 @@ use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATU
 use crate::identity::{decode, decode_beside, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
-use crate::params::{Params, Precision};
+use crate::params::{Params, Precision, VertexError};
 use crate::progress::Tracker;
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
 use crate::subdivision::{decompose_partial_threads, CoarseEdge, Decomposition};
@@ -579,21 +579,16 @@ pub(super) fn verify(
     // Where the 1-to-4 structure is broken the damage is located, the rest judged.
     let dec = decompose_partial_threads(mesh.positions(), mesh.triangles(), &topo, threads);
     tracker.phase(0.16, 0.17)?;
-    let precision = mesh.effective_precision();
+    let (precision, err) = mesh.stored_error(params.tolerance_factor);
     let pos = mesh.positions();
-    let factor = precision.tolerance(params.tolerance_factor);
     // Each vertex's error bound, once (the frames read it about 15 times per edge).
-    let deltas: Vec<f64> = pos
-        .iter()
-        .map(|&p| precision.vertex_error(factor, v3(p).length()))
-        .collect();
+    let deltas: Vec<f64> = pos.iter().map(|&p| err.at(v3(p).length())).collect();
     let delta = |v: u32| deltas[v as usize];
     let book = KeyedBook::new(keys, params);
 
     let mut judge =
         |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta, &mut *tracker);
     let base = judge(&dec)?;
-    let err = (precision, factor);
     let (dec, best) = tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, err)?;
     let structure = best.recovered.as_ref().map_or_else(Vec::new, |rec| {
         super::structure::changes(mesh, &dec, &best.state, &rec.header, &book)
@@ -619,7 +614,7 @@ fn tie_by_component(
     judge: &mut dyn FnMut(&Decomposition) -> Result<Outcome>,
     book: &KeyedBook,
     params: &Params,
-    err: (Precision, f64),
+    err: VertexError,
 ) -> Result<(Decomposition, Outcome)> {
     if dec.alternatives.is_empty() {
         return Ok((dec, base));
@@ -721,7 +716,7 @@ fn local_choice(
     choice: &mut [usize],
     book: &KeyedBook,
     params: &Params,
-    err: (Precision, f64),
+    err: VertexError,
     level: u32,
     expect: &Expect,
 ) {
@@ -747,7 +742,7 @@ fn local_choice(
         let Some((sub_pos, _, options)) = dec.component_options(pos, tris, i) else {
             continue;
         };
-        let delta = |v: u32| err.0.vertex_error(err.1, v3(sub_pos[v as usize]).length());
+        let delta = |v: u32| err.at(v3(sub_pos[v as usize]).length());
         let mut best: Option<(usize, usize)> = None;
         for (o, d) in options.iter().enumerate() {
             let Some(d) = d else { continue };
