@@ -247,6 +247,16 @@ pub fn local_length(
     edge: &CoarseEdge,
     delta: &impl Fn(u32) -> f64,
 ) -> (f64, f64) {
+    let (l, dl, _) = local_length_of(pos, edge, delta);
+    (l, dl)
+}
+
+/// [`local_length`] and how many lengths it averages (3 or 5).
+fn local_length_of(
+    pos: &[[f64; 3]],
+    edge: &CoarseEdge,
+    delta: &impl Fn(u32) -> f64,
+) -> (f64, f64, usize) {
     let (pa, pb) = (v3(pos[edge.a as usize]), v3(pos[edge.b as usize]));
     let (da, db) = (delta(edge.a), delta(edge.b));
     let mut lens = [0.0f64; 5];
@@ -270,6 +280,7 @@ pub fn local_length(
     (
         ls.iter().sum::<f64>() / n as f64,
         es.iter().sum::<f64>() / n as f64,
+        n,
     )
 }
 
@@ -348,10 +359,14 @@ pub fn edge_frames(
     delta: &impl Fn(u32) -> f64,
     out: &mut Vec<EdgeFrame>,
 ) {
-    let (l, dl) = local_length(pos, edge, delta);
-    let l0 = local_length(pos, edge, &|_| 0.0).0;
+    // The lengths do not depend on the error bounds, and under the probe's
+    // equal bounds every averaged error is twice the probe: the same sums
+    // as three calls of `local_length`, bit for bit, from one.
+    let (l, dl, n) = local_length_of(pos, edge, delta);
+    let l0 = l;
     let unit = |_: u32| KAPPA_PROBE * l0;
-    let unit_dl = local_length(pos, edge, &unit).1;
+    let probe = KAPPA_PROBE * l0;
+    let unit_dl = [probe + probe; 5][..n].iter().sum::<f64>() / n as f64;
     let t0 = triangle(pos, edge, 0, sigma, delta);
     let t1 = (edge.tris[1] != NONE).then(|| triangle(pos, edge, 1, sigma, delta));
     let u0 = triangle(pos, edge, 0, sigma, &unit);
@@ -737,4 +752,29 @@ pub fn orientations(
         })
         .collect();
     (comp, sign)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `edge_frames` reads one `local_length` for three: the lengths do not
+    /// depend on the bounds, and equal bounds average to themselves.
+    #[test]
+    fn one_local_length_gives_the_three_it_replaces() {
+        let mesh = crate::shapes::icosphere(3, 0.05, 7);
+        let dec = crate::decompose(&mesh).unwrap();
+        let pos = mesh.positions();
+        let delta = |v: u32| 1e-7 * (1.0 + v as f64 % 7.0);
+        for e in &dec.edges {
+            let (l, _, n) = local_length_of(pos, e, &delta);
+            assert_eq!(l.to_bits(), local_length(pos, e, &|_| 0.0).0.to_bits());
+            let probe = KAPPA_PROBE * l;
+            let unit_dl = [probe + probe; 5][..n].iter().sum::<f64>() / n as f64;
+            assert_eq!(
+                unit_dl.to_bits(),
+                local_length(pos, e, &|_| probe).1.to_bits()
+            );
+        }
+    }
 }
