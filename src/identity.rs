@@ -24,8 +24,12 @@ use crate::params::Precision;
 
 /// Largest payload in bytes.
 pub const MAX_PAYLOAD: usize = 256;
-/// Version of the header format.
-pub const HEADER_VERSION: u64 = 2;
+/// Version of the header format the seal writes: 3 records the parts' area
+/// shares in [`SealHeader::parts`] ([`parts_digest`]).
+pub const HEADER_VERSION: u64 = 3;
+/// The oldest header format read: 2 recorded the parts' coarse-edge counts
+/// alone ([`parts_digest_of_counts`]).
+pub const OLDEST_HEADER_VERSION: u64 = 2;
 const HEADER_FIELD_BITS: u32 = 4 + 6 + 6 + 6 + 16 + 32 + 16 + 16 + 64;
 const MAC_BITS: u32 = 32;
 const DOMAIN_HEADER: u64 = 0x6d73_6864; // "mshd"
@@ -47,10 +51,13 @@ pub struct SealHeader {
     /// Connected components and coarse edges of the sealed mesh (saturated).
     pub components: u32,
     pub coarse_edges: u32,
-    /// Keyed 16-bit digest of the components' coarse-edge counts ([`parts_digest`]).
+    /// Keyed 16-bit digest of the parts ([`parts_digest`]; in a version 2
+    /// header, [`parts_digest_of_counts`]).
     pub parts: u32,
     /// Payload length in bytes.
     pub payload_len: u32,
+    /// Header format ([`HEADER_VERSION`] when sealed by this library).
+    pub version: u32,
 }
 
 fn precision_code(p: Precision) -> u64 {
@@ -103,7 +110,7 @@ impl Bits {
 impl SealHeader {
     fn field_bytes(&self) -> Vec<u8> {
         let mut b = Bits::default();
-        b.push(HEADER_VERSION, 4);
+        b.push(self.version as u64, 4);
         b.push(precision_code(self.precision), 6);
         b.push(self.budget_diagonals.min(63) as u64, 6);
         b.push(self.level.min(63) as u64, 6);
@@ -122,7 +129,8 @@ impl SealHeader {
             at += n;
             v
         };
-        if take(4) != HEADER_VERSION {
+        let version = take(4);
+        if !(OLDEST_HEADER_VERSION..=HEADER_VERSION).contains(&version) {
             return None;
         }
         let precision = precision_of_code(take(6))?;
@@ -145,25 +153,9 @@ impl SealHeader {
             coarse_edges,
             parts,
             payload_len,
+            version: version as u32,
         })
     }
-}
-
-/// Coarse edges per connected component (components in any order; those
-/// without coarse edges are not counted). `component_of_vertex` labels the
-/// fine vertices, `odd` lists each coarse edge's odd vertex.
-pub fn component_edge_counts(component_of_vertex: &[u32], odd: &[u32]) -> Vec<u32> {
-    let n = component_of_vertex
-        .iter()
-        .map(|&c| c + 1)
-        .max()
-        .unwrap_or(0) as usize;
-    let mut counts = vec![0u32; n];
-    for &v in odd {
-        counts[component_of_vertex[v as usize] as usize] += 1;
-    }
-    counts.retain(|&c| c > 0);
-    counts
 }
 
 /// Connected components of a triangle mesh: a label per vertex (0..count, in
@@ -200,14 +192,98 @@ pub fn vertex_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u3
     (out, count as usize)
 }
 
-/// Keyed 16-bit digest of the multiset of per-component coarse-edge counts:
-/// deleting one part and duplicating another of another size changes it even
-/// when the totals agree.
-pub fn parts_digest(counts: &[u32], book: &KeyedBook) -> u32 {
-    let mut sorted = counts.to_vec();
+/// Keyed 16-bit digest of the multiset of the parts' (coarse-edge count,
+/// area bin) pairs ([`component_parts`]): deleting one part and duplicating
+/// another changes it even when the totals agree, whether the two parts
+/// differ in size or only in shape.
+pub fn parts_digest(parts: &[(u32, u32)], book: &KeyedBook) -> u32 {
+    let mut sorted = parts.to_vec();
+    sorted.sort_unstable();
+    let bytes: Vec<u8> = sorted
+        .iter()
+        .flat_map(|&(c, a)| c.to_le_bytes().into_iter().chain(a.to_le_bytes()))
+        .collect();
+    book.mac(DOMAIN_PARTS, &bytes) & 0xffff
+}
+
+/// The parts digest of a version 2 header: the multiset of the parts'
+/// coarse-edge counts alone (a part deleted and another of the same size
+/// duplicated keeps it).
+pub fn parts_digest_of_counts(parts: &[Part], book: &KeyedBook) -> u32 {
+    let mut sorted: Vec<u32> = parts.iter().map(|p| p.edges).collect();
     sorted.sort_unstable();
     let bytes: Vec<u8> = sorted.iter().flat_map(|c| c.to_le_bytes()).collect();
     book.mac(DOMAIN_PARTS, &bytes) & 0xffff
+}
+
+/// Bins per unit of a part's share of the coarse area ([`component_parts`]).
+pub const AREA_BINS: f64 = 4096.0;
+
+/// One part (connected component) of a mesh, as the parts digest sees it:
+/// its coarse-edge count and the bins its share of the whole coarse (M1)
+/// area may fall in, `lo..=hi` (one bin where its error bound allows).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Part {
+    pub edges: u32,
+    pub lo: u32,
+    pub hi: u32,
+}
+
+/// The parts of a mesh with components `component_of_vertex`
+/// ([`vertex_components`]), odd vertices `odd` and coarse triangles
+/// `coarse`, each vertex within `delta(v)` of where the seal put it (the
+/// seal's own reading: 0). The coarse area is M1's (even vertices alone), so
+/// sealing does not change it, and a part's share of it is a similarity
+/// invariant. Parts without coarse edges are left out, as they carry nothing.
+pub fn component_parts(
+    component_of_vertex: &[u32],
+    odd: &[u32],
+    coarse: &[[u32; 3]],
+    pos: &[[f64; 3]],
+    delta: &dyn Fn(u32) -> f64,
+) -> Vec<Part> {
+    let n = component_of_vertex
+        .iter()
+        .map(|&c| c + 1)
+        .max()
+        .unwrap_or(0) as usize;
+    let mut edges = vec![0u32; n];
+    for &v in odd {
+        edges[component_of_vertex[v as usize] as usize] += 1;
+    }
+    let mut area = vec![(0.0f64, 0.0f64); n];
+    for t in coarse {
+        let [p, q, r] = t.map(|v| crate::wavelet::v3(pos[v as usize]));
+        let a = 0.5 * (q - p).cross(r - p).length();
+        let d = t.iter().map(|&v| delta(v)).fold(0.0, f64::max);
+        let perimeter = (q - p).length() + (r - q).length() + (p - r).length();
+        // Each vertex within d: the area moves by at most d times the
+        // perimeter, and d^2 times a constant.
+        let da = d * perimeter + 2.0 * d * d;
+        let c = &mut area[component_of_vertex[t[0] as usize] as usize];
+        c.0 += a;
+        c.1 += da;
+    }
+    let (total, total_err) = area.iter().fold((0.0, 0.0), |s, a| (s.0 + a.0, s.1 + a.1));
+    let bin = |x: f64| (x.clamp(0.0, 1.0) * AREA_BINS).floor() as u32;
+    (0..n)
+        .filter(|&c| edges[c] > 0)
+        .map(|c| {
+            let (a, da) = area[c];
+            let lo = (a - da).max(0.0) / (total + total_err);
+            let hi = if total > total_err {
+                (a + da) / (total - total_err)
+            } else {
+                1.0
+            };
+            let share = if total > 0.0 { a / total } else { 0.0 };
+            Part {
+                edges: edges[c],
+                lo: bin(lo.min(share)),
+                hi: bin(hi.max(share)),
+            }
+        })
+        .collect()
 }
 
 /// The mask that binds an edge (by its slot hash) to a seal's identity.
@@ -601,6 +677,7 @@ mod tests {
             coarse_edges: 12345,
             parts: 0xbeef,
             payload_len: len,
+            version: HEADER_VERSION as u32,
         }
     }
 
@@ -626,6 +703,46 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    /// Version 2 headers (the parts' counts alone) are still read, and say
+    /// so; unknown versions are not.
+    #[test]
+    fn header_versions_two_and_three_are_read() {
+        for v in [2u32, 3] {
+            let h = SealHeader {
+                version: v,
+                ..header(0)
+            };
+            let back = SealHeader::from_field_bytes(&h.field_bytes()).expect("read");
+            assert_eq!(back, h);
+        }
+        for v in [1u32, 4] {
+            let h = SealHeader {
+                version: v,
+                ..header(0)
+            };
+            assert!(SealHeader::from_field_bytes(&h.field_bytes()).is_none());
+        }
+        // The version 2 digest: the sorted counts' MAC, whatever the areas.
+        let parts = [
+            Part {
+                edges: 30,
+                lo: 7,
+                hi: 8,
+            },
+            Part {
+                edges: 12,
+                lo: 1,
+                hi: 1,
+            },
+        ];
+        let bytes: Vec<u8> = [12u32, 30].iter().flat_map(|c| c.to_le_bytes()).collect();
+        let b = book();
+        assert_eq!(
+            parts_digest_of_counts(&parts, &b),
+            b.mac(DOMAIN_PARTS, &bytes) & 0xffff
+        );
     }
 
     #[test]

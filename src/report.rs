@@ -39,8 +39,10 @@ pub enum StructureChange {
     /// As many components, but another number of coarse edges (faces deleted
     /// or added, or a part deleted and another of another size duplicated).
     EdgesChanged,
-    /// As many components and coarse edges, but other component sizes than
-    /// sealed (coarse edges moved from one part to another).
+    /// As many components and coarse edges, but other parts than sealed:
+    /// another multiset of (coarse-edge count, share of the coarse area) per
+    /// part (coarse edges moved from one part to another, or a part deleted
+    /// and another of the same size duplicated).
     ComponentsReplaced,
 }
 

@@ -357,6 +357,22 @@ fn deleted_duplicated_and_added_parts_are_named() {
     let r = check(&sealed);
     assert!(r.authentic, "the sealed three-part mesh verifies");
     assert_eq!(r.sealed.unwrap().components, 3);
+    // The parts' area shares survive content-preserving copies (reordered,
+    // rotated, scaled, moved within the budget, stored as float32).
+    for seed in 0..8 {
+        let copy = common::anywhere::content_copy(
+            &sealed,
+            seed,
+            Params::default().translation_budget,
+            Precision::F32,
+        );
+        let r = check(&copy);
+        assert!(
+            r.authentic,
+            "copy {seed} of the three-part mesh: {:?} {:?}",
+            r.verdict, r.structure_changes
+        );
+    }
     let (na, nb, nc) = (
         a.vertex_count() as u32,
         b.vertex_count() as u32,
@@ -442,8 +458,10 @@ fn deleted_duplicated_and_added_parts_are_named() {
             r.structure_changes
         );
     }
-    // Open (SECURITY.md): deleting a part and duplicating another of the same
-    // size keeps the counts the seal recorded; printed, not asserted.
+    // Deleting a part and duplicating another of the same size keeps the
+    // counts; the parts' shares of the coarse area tell them apart (the two
+    // small spheres differ only in their noise).
+    assert_eq!(nb, nc, "the case needs two parts of one size");
     let m = with_copy(
         &without(&sealed, &|v| v >= na + nb),
         na,
@@ -452,8 +470,15 @@ fn deleted_duplicated_and_added_parts_are_named() {
     );
     let r = check(&m);
     eprintln!(
-        "open: delete the third part, duplicate the second (same size): verdict {:?}, changes {:?}",
+        "delete the third part, duplicate the second (same size): verdict {:?}, changes {:?}",
         r.verdict, r.structure_changes
+    );
+    assert!(!r.authentic, "same-size replacement authentic");
+    assert!(
+        r.structure_changes
+            .contains(&StructureChange::ComponentsReplaced),
+        "same-size replacement: {:?}",
+        r.structure_changes
     );
     let _ = nc;
     eprintln!("parts: {:.1} s", t.elapsed().as_secs_f64());

@@ -18,8 +18,8 @@ use crate::codebook::{
 };
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
-use crate::identity::{component_edge_counts, encode, parts_digest, vertex_components};
-use crate::identity::{Layout, SealHeader};
+use crate::identity::{component_parts, encode, parts_digest, vertex_components};
+use crate::identity::{Layout, SealHeader, HEADER_VERSION};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
@@ -509,9 +509,12 @@ pub(super) fn seal(
             parts: {
                 let (comp, _) = vertex_components(pos.len(), tris);
                 let odd: Vec<u32> = dec.edges.iter().map(|e| e.odd).collect();
-                parts_digest(&component_edge_counts(&comp, &odd), &book)
+                let parts = component_parts(&comp, &odd, &dec.coarse_triangles, &pos, &|_| 0.0);
+                let exact: Vec<(u32, u32)> = parts.iter().map(|p| (p.edges, p.lo)).collect();
+                parts_digest(&exact, &book)
             },
             payload_len: payload.len() as u32,
+            version: HEADER_VERSION as u32,
         };
         let layout = Layout::new(header.payload_len, book.bits);
         // The header needs enough independent carriers per chunk; a mesh too small

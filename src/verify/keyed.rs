@@ -591,7 +591,7 @@ pub(super) fn verify(
     let base = judge(&dec)?;
     let (dec, best) = tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, err)?;
     let structure = best.recovered.as_ref().map_or_else(Vec::new, |rec| {
-        super::structure::changes(mesh, &dec, &best.state, &rec.header, &book)
+        super::structure::changes(mesh, &dec, &best.state, &rec.header, &book, &delta)
     });
     Ok(report(mesh, dec, best, structure, precision, params))
 }

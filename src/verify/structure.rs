@@ -2,7 +2,9 @@
 //! coarse edges against what the seal recorded in its header.
 
 use crate::codebook::KeyedBook;
-use crate::identity::{component_edge_counts, parts_digest, vertex_components, SealHeader};
+use crate::identity::{
+    component_parts, parts_digest, parts_digest_of_counts, vertex_components, Part, SealHeader,
+};
 use crate::mesh::Mesh;
 use crate::report::{EdgeState, StructureChange};
 use crate::subdivision::Decomposition;
@@ -16,6 +18,7 @@ pub(crate) fn changes(
     state: &[EdgeState],
     h: &SealHeader,
     book: &KeyedBook,
+    delta: &dyn Fn(u32) -> f64,
 ) -> Vec<StructureChange> {
     let (comp, count) = vertex_components(mesh.vertex_count(), mesh.triangles());
     let mut per = vec![(0usize, 0usize); count];
@@ -42,12 +45,45 @@ pub(crate) fn changes(
             out.push(StructureChange::EdgesChanged);
         } else {
             let odd: Vec<u32> = dec.edges.iter().map(|e| e.odd).collect();
-            if parts_digest(&component_edge_counts(&comp, &odd), book) != h.parts {
+            let parts =
+                component_parts(&comp, &odd, &dec.coarse_triangles, mesh.positions(), delta);
+            let replaced = if h.version < 3 {
+                parts_digest_of_counts(&parts, book) != h.parts
+            } else {
+                replaced(&parts, h.parts, book)
+            };
+            if replaced {
                 out.push(StructureChange::ComponentsReplaced);
             }
         }
     }
     out
+}
+
+/// Parts whose area bin is ambiguous (their share's error bound meets a bin
+/// edge) read both bins; past this many, or a share across more than two
+/// bins, the parts are not judged (no change is claimed that cannot be
+/// shown: the edges are judged on their own).
+const AMBIGUOUS_PARTS: usize = 8;
+
+/// Whether no reading of the parts gives the digest the seal recorded.
+fn replaced(parts: &[Part], recorded: u32, book: &crate::codebook::KeyedBook) -> bool {
+    let ambiguous: Vec<usize> = (0..parts.len())
+        .filter(|&i| parts[i].hi > parts[i].lo)
+        .collect();
+    if ambiguous.len() > AMBIGUOUS_PARTS || parts.iter().any(|p| p.hi > p.lo + 1) {
+        return false;
+    }
+    let mut read: Vec<(u32, u32)> = parts.iter().map(|p| (p.edges, p.lo)).collect();
+    for mask in 0..1u32 << ambiguous.len() {
+        for (b, &i) in ambiguous.iter().enumerate() {
+            read[i].1 = parts[i].lo + (mask >> b & 1);
+        }
+        if parts_digest(&read, book) == recorded {
+            return false;
+        }
+    }
+    true
 }
 
 /// The changes in words, for a report's reason.
@@ -61,7 +97,9 @@ pub(crate) fn describe(changes: &[StructureChange]) -> String {
             StructureChange::EdgesChanged => {
                 "coarse edges deleted or added (faces, or a part replaced by a copy of another)"
             }
-            StructureChange::ComponentsReplaced => "a part replaced by another of another size",
+            StructureChange::ComponentsReplaced => {
+                "a part replaced by another of another size or shape"
+            }
         })
         .collect();
     words.join(", ")
