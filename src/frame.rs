@@ -307,46 +307,58 @@ struct Tri {
     area_err: f64,
 }
 
-fn triangle(
+/// Coarse triangle `k` of `edge` under two error bounds (the copy's, and
+/// the conditioning probe's): the geometry once, each bound on it (the same
+/// values as two separate readings, bit for bit).
+fn triangles(
     pos: &[[f64; 3]],
     edge: &CoarseEdge,
     k: usize,
     sigma: f64,
     delta: &impl Fn(u32) -> f64,
-) -> Tri {
+    probe: &impl Fn(u32) -> f64,
+) -> (Tri, Tri) {
     let (a, b, o) = (edge.a, edge.b, edge.opp[k]);
     // Mesh winding: tris[0] traverses a -> b, tris[1] traverses b -> a.
     let (u, w) = if k == 0 { (a, b) } else { (b, a) };
-    let pu = (v3(pos[u as usize]), delta(u));
-    let pw = (v3(pos[w as usize]), delta(w));
-    let po = (v3(pos[o as usize]), delta(o));
-    let nm = (pw.0 - pu.0).cross(po.0 - pu.0);
+    let (pu, pw, po) = (
+        v3(pos[u as usize]),
+        v3(pos[w as usize]),
+        v3(pos[o as usize]),
+    );
+    let nm = (pw - pu).cross(po - pu);
     let len = nm.length();
-    // The bound of |dN| over the three ways to write N = (p - b) x (q - b):
-    // the largest, so that it does not depend on which corner comes first
-    // (re-winding the faces changes that, and kappa must not change).
-    let bound = |b: (DVec3, f64), p: (DVec3, f64), q: (DVec3, f64)| {
-        (b.1 + p.1) * (q.0 - b.0).length()
-            + (p.0 - b.0).length() * (q.1 + b.1)
-            + (b.1 + p.1) * (q.1 + b.1)
+    // Side lengths (a difference and its negation have one length).
+    let (l_uw, l_uo, l_wo) = ((pw - pu).length(), (po - pu).length(), (po - pw).length());
+    let one = |delta: &dyn Fn(u32) -> f64| {
+        let (du, dw, d_o) = (delta(u), delta(w), delta(o));
+        // The bound of |dN| over the three ways to write N = (p - b) x (q - b):
+        // the largest, so that it does not depend on which corner comes first
+        // (re-winding the faces changes that, and kappa must not change).
+        // Corner b, then p and q: (db + dp) |q - b| + |p - b| (dq + db) + (db + dp)(dq + db).
+        let bound = |db: f64, dp: f64, dq: f64, l_bq: f64, l_bp: f64| {
+            (db + dp) * l_bq + l_bp * (dq + db) + (db + dp) * (dq + db)
+        };
+        let dn = bound(du, dw, d_o, l_uo, l_uw)
+            .max(bound(dw, d_o, du, l_uw, l_wo))
+            .max(bound(d_o, du, dw, l_wo, l_uo));
+        let (pu, pw, po) = ((pu, du), (pw, dw), (po, d_o));
+        let (s0, s1) = if sigma > 0.0 { (pu, pw) } else { (pw, pu) };
+        Tri {
+            s0,
+            s1,
+            o: po,
+            n: if len > 0.0 {
+                nm * (sigma / len)
+            } else {
+                DVec3::ZERO
+            },
+            n_err: dir_err(len, dn),
+            area: 0.5 * len,
+            area_err: 0.5 * dn,
+        }
     };
-    let dn = bound(pu, pw, po)
-        .max(bound(pw, po, pu))
-        .max(bound(po, pu, pw));
-    let (s0, s1) = if sigma > 0.0 { (pu, pw) } else { (pw, pu) };
-    Tri {
-        s0,
-        s1,
-        o: po,
-        n: if len > 0.0 {
-            nm * (sigma / len)
-        } else {
-            DVec3::ZERO
-        },
-        n_err: dir_err(len, dn),
-        area: 0.5 * len,
-        area_err: 0.5 * dn,
-    }
+    (one(delta), one(probe))
 }
 
 /// The candidate frames of `edge` in a component of sign `sigma` (+1 or -1),
@@ -367,10 +379,12 @@ pub fn edge_frames(
     let unit = |_: u32| KAPPA_PROBE * l0;
     let probe = KAPPA_PROBE * l0;
     let unit_dl = [probe + probe; 5][..n].iter().sum::<f64>() / n as f64;
-    let t0 = triangle(pos, edge, 0, sigma, delta);
-    let t1 = (edge.tris[1] != NONE).then(|| triangle(pos, edge, 1, sigma, delta));
-    let u0 = triangle(pos, edge, 0, sigma, &unit);
-    let u1 = (edge.tris[1] != NONE).then(|| triangle(pos, edge, 1, sigma, &unit));
+    let (t0, u0) = triangles(pos, edge, 0, sigma, delta, &unit);
+    let (t1, u1) =
+        match (edge.tris[1] != NONE).then(|| triangles(pos, edge, 1, sigma, delta, &unit)) {
+            Some((t, u)) => (Some(t), Some(u)),
+            None => (None, None),
+        };
     let (pa, pb) = (v3(pos[edge.a as usize]), v3(pos[edge.b as usize]));
     let mid = (pa + pb) * 0.5;
     let c = v3(pos[edge.odd as usize]) - mid;
@@ -757,6 +771,81 @@ pub fn orientations(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The triangle as it was read before `triangles` shared its geometry
+    /// between the two bounds.
+    fn triangle_as_was(
+        pos: &[[f64; 3]],
+        edge: &CoarseEdge,
+        k: usize,
+        sigma: f64,
+        delta: &impl Fn(u32) -> f64,
+    ) -> Tri {
+        let (a, b, o) = (edge.a, edge.b, edge.opp[k]);
+        let (u, w) = if k == 0 { (a, b) } else { (b, a) };
+        let pu = (v3(pos[u as usize]), delta(u));
+        let pw = (v3(pos[w as usize]), delta(w));
+        let po = (v3(pos[o as usize]), delta(o));
+        let nm = (pw.0 - pu.0).cross(po.0 - pu.0);
+        let len = nm.length();
+        let bound = |b: (DVec3, f64), p: (DVec3, f64), q: (DVec3, f64)| {
+            (b.1 + p.1) * (q.0 - b.0).length()
+                + (p.0 - b.0).length() * (q.1 + b.1)
+                + (b.1 + p.1) * (q.1 + b.1)
+        };
+        let dn = bound(pu, pw, po)
+            .max(bound(pw, po, pu))
+            .max(bound(po, pu, pw));
+        let (s0, s1) = if sigma > 0.0 { (pu, pw) } else { (pw, pu) };
+        Tri {
+            s0,
+            s1,
+            o: po,
+            n: if len > 0.0 {
+                nm * (sigma / len)
+            } else {
+                DVec3::ZERO
+            },
+            n_err: dir_err(len, dn),
+            area: 0.5 * len,
+            area_err: 0.5 * dn,
+        }
+    }
+
+    fn bits(t: &Tri) -> Vec<u64> {
+        let v = |x: DVec3| [x.x, x.y, x.z];
+        let mut out: Vec<f64> = Vec::new();
+        for p in [t.s0, t.s1, t.o] {
+            out.extend(v(p.0));
+            out.push(p.1);
+        }
+        out.extend(v(t.n));
+        out.extend([t.n_err, t.area, t.area_err]);
+        out.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// `triangles` reads each coarse triangle's geometry once for both
+    /// bounds: the same triangles as two readings, bit for bit.
+    #[test]
+    fn one_geometry_gives_both_bounds_bit_for_bit() {
+        let mesh = crate::shapes::icosphere(3, 0.05, 7);
+        let dec = crate::decompose(&mesh).unwrap();
+        let pos = mesh.positions();
+        let delta = |v: u32| 1e-7 * (1.0 + v as f64 % 7.0);
+        let probe = |v: u32| 1e-3 * (2.0 + v as f64 % 3.0);
+        for e in &dec.edges {
+            for k in 0..2 {
+                if e.tris[k] == NONE {
+                    continue;
+                }
+                for sigma in [1.0, -1.0] {
+                    let (t, u) = triangles(pos, e, k, sigma, &delta, &probe);
+                    assert_eq!(bits(&t), bits(&triangle_as_was(pos, e, k, sigma, &delta)));
+                    assert_eq!(bits(&u), bits(&triangle_as_was(pos, e, k, sigma, &probe)));
+                }
+            }
+        }
+    }
 
     /// `edge_frames` reads one `local_length` for three: the lengths do not
     /// depend on the bounds, and equal bounds average to themselves.
