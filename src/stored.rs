@@ -31,6 +31,14 @@ const MAX_DECIMALS: i32 = 15;
 /// Half a unit of the last decimal on each coordinate, as a vertex bound.
 const HALF_UNIT_VERTEX: f64 = 0.5 * 1.732_050_807_568_877_2;
 
+/// `x` printed with `d` fixed decimals and read back (as f64): the rounding
+/// the seal's placements must survive and the verifier recognises.
+#[inline]
+pub(crate) fn fixed_decimal(x: f64, d: i32) -> f64 {
+    let s = 10f64.powi(d);
+    (x * s).round() / s
+}
+
 /// The sampled coordinates, and whether they are float32 values.
 struct Sample {
     xs: Vec<f64>,
@@ -63,8 +71,7 @@ impl Sample {
     /// x as a writer printing `d` fixed decimals and a reader into the stored
     /// type give it back.
     fn fixed(&self, x: f64, d: i32) -> f64 {
-        let s = 10f64.powi(d);
-        let y = (x * s).round() / s;
+        let y = fixed_decimal(x, d);
         if self.f32 {
             y as f32 as f64
         } else {

@@ -425,11 +425,7 @@ fn text_precision_seals_survive_their_digits_and_stay_fragile() {
     for (name, mesh) in meshes {
         for n in [6u8, 7] {
             for budget in [2.0, 0.0] {
-                let p = Params {
-                    target_precision: Precision::Digits(n),
-                    translation_budget: budget,
-                    ..Params::calibrated()
-                };
+                let p = text_params(n, budget);
                 let mut sealed = moved_to(&mesh, 0.0);
                 let stats = match seal(&mut sealed, &key(), &p) {
                     Ok(s) => s,
@@ -732,6 +728,16 @@ fn far_seals_stay_silent_under_content_preserving_copies() {
     assert!(failed.is_empty(), "{failed:?}");
 }
 
+/// The calibrated parameters sealing for `digits` significant digits
+/// within `budget` diagonals.
+fn text_params(digits: u8, budget: f64) -> Params {
+    Params {
+        target_precision: Precision::Digits(digits),
+        translation_budget: budget,
+        ..Params::calibrated()
+    }
+}
+
 /// OpenMesh's OBJ writer prints `digits` fixed decimals: as many significant
 /// digits from 0.1 to 1, fewer nearer the origin. A text seal's error bound
 /// is floored there (`Precision::error_floor`) and its placements decode
@@ -760,11 +766,7 @@ fn text_seals_survive_fixed_decimals_near_the_origin() {
     for (name, mesh) in meshes {
         for n in [6u8, 7] {
             for budget in [2.0, 0.0] {
-                let p = Params {
-                    target_precision: Precision::Digits(n),
-                    translation_budget: budget,
-                    ..Params::calibrated()
-                };
+                let p = text_params(n, budget);
                 // Whether a seal this close to its limits places every edge
                 // depends on the values they carry: up to three fixed
                 // identities are tried.

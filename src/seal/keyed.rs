@@ -803,8 +803,7 @@ fn decodes_stored(
 /// value, result unused).
 #[inline(never)]
 fn fixed_decimals(p: [f64; 3], n: u8) -> [f64; 3] {
-    let scale = 10f64.powi(n as i32);
-    p.map(|x| (x * scale).round() / scale)
+    p.map(|x| crate::stored::fixed_decimal(x, n as i32))
 }
 
 /// The new odd-vertex position, and whether it needed more than the first try.

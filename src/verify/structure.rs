@@ -104,3 +104,36 @@ pub(crate) fn describe(changes: &[StructureChange]) -> String {
         .collect();
     words.join(", ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{KeySet, Params};
+
+    /// The parts' doubt rule, as a keyless attacker would use it: an
+    /// ambiguous part reads both of its bins and no more, an unrelated digest
+    /// is a change, and past the bound on ambiguous parts nothing is claimed
+    /// (the edges are still judged on their own).
+    #[test]
+    fn ambiguous_area_bins_read_both_and_no_more() {
+        let book = KeyedBook::new(&KeySet::from_secret([3; 32]), &Params::default());
+        let part = |edges, lo, hi| Part { edges, lo, hi };
+        let parts = [part(40, 100, 101), part(20, 7, 7)];
+        for bin in [100, 101] {
+            let sealed = parts_digest(&[(40, bin), (20, 7)], &book);
+            assert!(!replaced(&parts, sealed, &book), "bin {bin}");
+        }
+        for other in [(40, 102), (40, 99), (41, 100)] {
+            let sealed = parts_digest(&[other, (20, 7)], &book);
+            assert!(replaced(&parts, sealed, &book), "{other:?}");
+        }
+        // A share across three bins, or more ambiguous parts than the bound:
+        // not judged.
+        let wide = [part(40, 100, 102), part(20, 7, 7)];
+        assert!(!replaced(&wide, parts_digest(&[(1, 1)], &book), &book));
+        let many: Vec<Part> = (0..=AMBIGUOUS_PARTS as u32)
+            .map(|i| part(i + 1, i, i + 1))
+            .collect();
+        assert!(!replaced(&many, parts_digest(&[(1, 1)], &book), &book));
+    }
+}
