@@ -157,8 +157,10 @@ impl Mesh {
     /// twice the float32 bound at the default `tolerance_factor` 4) when every
     /// sampled coordinate is the float32 nearest to a 7-digit decimal and at
     /// least 16 of them could have shown otherwise (their float32 spacing a
-    /// quarter of the decimal's or finer, and needing all 7 digits): unrelated
-    /// float32 data passes by chance with probability below 4^-16.
+    /// quarter of the decimal's or finer, and needing all 7 digits): each of
+    /// those fits by chance with probability at most 1/4, so unrelated float32
+    /// data with independent coordinates passes with at most about 4^-16 (an
+    /// argument, not a measurement).
     ///
     /// Assuming a coarser precision than the data has only widens the
     /// verifier's tolerance boxes, which can make edges undecidable but never

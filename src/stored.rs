@@ -21,8 +21,9 @@ const SAMPLE: usize = 4096;
 
 /// A reading is taken only when at least this many sampled coordinates could
 /// each have contradicted it with probability at least 3/4 (their storage
-/// resolves the writer's grid four times over): unrelated binary data fits
-/// it by chance with probability at most 4^-16.
+/// resolves the writer's grid four times over): unrelated binary data with
+/// independent coordinates fits it by chance with probability at most about
+/// 4^-16 (an argument from those chances, not a measurement).
 const EVIDENCE: usize = 16;
 
 /// Most fixed decimals examined.
