@@ -802,6 +802,26 @@ impl KeyedBook {
         )
     }
 
+    /// The grid step (radians) of the best-conditioned descriptor feature in
+    /// the exact reading ([`KeyedBook::exact_desc_key`]): the finest grid of
+    /// the descriptor, so a change of several of these in some feature gives
+    /// another key. None where no feature has a finite conditioning or the
+    /// finest grid is coarser than [`MAX_FEATURE_STEP`] (every feature is
+    /// then left out of the key, and no move of the vertices changes it).
+    pub fn finest_feature_step(cond: &[f64], scale: f64, level: u32, cells: f64) -> Option<f64> {
+        let best = cond
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        if !best.is_finite() {
+            return None;
+        }
+        let base = half_octaves(best * scale / SCALE_BASE, SCALE_STEPS);
+        let step = cells * cell_size(level + base);
+        (step <= MAX_FEATURE_STEP).then_some(step)
+    }
+
     /// The descriptor keys the features may quantise to, given their error
     /// bounds `err`: one when every feature is clear of its grid lines, more
     /// near them. Appends to `out`; false when there would be more than `max`.

@@ -8,7 +8,10 @@
 //! wavelet coefficient c_i per coarse edge e_i. Two similarity-invariant
 //! primitives per edge, the acute angle theta_i between c_i and e_i and the
 //! ratio r_i = |c_i| / L_i, are quantized with key-dependent scalar Costa
-//! schemes so that both encode the same symbol. Only odd vertices move.
+//! schemes so that both encode the same symbol. Only odd vertices move (in the
+//! paper's scheme; the default keyed scheme replaces the code book, see the
+//! README, and also moves apart the coarse vertices of edges whose shapes
+//! would read one code book).
 //! Verification is blind: an edge is valid when its primitives still agree.
 //!
 //! ```

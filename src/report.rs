@@ -305,4 +305,11 @@ pub struct SealStats {
     pub steps: Steps,
     /// Components whose decomposition came from the tie rule.
     pub tie_broken_components: usize,
+    /// Keyed scheme: twin edges (whose descriptor read another edge's code
+    /// book, so that a copy of one's coefficient would be valid in the other)
+    /// whose coarse vertices the seal moved apart, summed over its rounds,
+    /// and those left in the sealed mesh (at the level first tried): see
+    /// `src/seal/twins.rs`.
+    pub twin_edges_separated: usize,
+    pub twin_edges_left: usize,
 }

@@ -929,64 +929,77 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
 /// that share their descriptor key, and this class escapes above the forgery
 /// issue's 2 / M^2 (measured 4.2 / M^2 over the suite, 52 / M^2 on
 /// fandisk_remesh_51k). Asserted at 6 / M^2 so that it cannot grow unseen.
+/// Copy into about 15% of the edges of a sealed `mesh` the sealed
+/// coefficient of the edge whose public descriptor is closest in the
+/// verifier's error bounds (the largest feature difference over the sum of
+/// the two bounds; donors within one bound, in place or at the budget, are
+/// left out: they are the same shape as far as any verifier can tell).
+/// Returns (attacked, still valid, each edge's donor distance).
+fn closest_descriptor_copies(mesh: &Mesh, seed: u64) -> (usize, usize, Vec<f64>) {
+    let (dec, fr) = frames(mesh);
+    let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
+    // Distance in error bounds (1 = just distinguishable), over the features.
+    let dist = |fr: &[EdgeFrame], i: usize, d: usize| {
+        let (f, g) = (&fr[i], &fr[d]);
+        let k = f.feature_count % 100;
+        if k != g.feature_count % 100 {
+            return f64::INFINITY;
+        }
+        (0..k)
+            .map(|j| (f.features[j] - g.features[j]).abs() / (f.feature_err[j] + g.feature_err[j]))
+            .fold(0.0, f64::max)
+    };
+    // Candidates: neighbours in the order of the first feature, a window each side.
+    let mut order: Vec<usize> = (0..fr.len()).collect();
+    order.sort_by(|&a, &b| fr[a].features[0].total_cmp(&fr[b].features[0]));
+    const WINDOW: usize = 400;
+    let mut donor = vec![usize::MAX; fr.len()];
+    let mut ratio = vec![f64::INFINITY; fr.len()];
+    for (pos, &i) in order.iter().enumerate() {
+        let lo = pos.saturating_sub(WINDOW);
+        let hi = (pos + WINDOW + 1).min(order.len());
+        for &d in &order[lo..hi] {
+            if d == i || dist(&fr, i, d) <= 1.0 || dist(&fr_far, i, d) <= 1.0 {
+                continue;
+            }
+            let r = dist(&fr, i, d);
+            if r < ratio[i] {
+                ratio[i] = r;
+                donor[i] = d;
+            }
+        }
+    }
+    let index: std::collections::HashMap<u32, usize> = dec
+        .edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (e.odd, i))
+        .collect();
+    let (a, e) = odd_attack(mesh, seed, 0.15, &|edge, f, _| {
+        let d = donor[index[&edge.odd]];
+        (d != usize::MAX).then(|| {
+            let odd = DVec3::from_array(mesh.positions()[dec.edges[d].odd as usize]);
+            f.position(fr[d].coords(odd))
+        })
+    });
+    let mut rs: Vec<f64> = ratio.into_iter().filter(|r| r.is_finite()).collect();
+    rs.sort_by(f64::total_cmp);
+    (a, e, rs)
+}
+
+/// The attacker ranks donors by public features alone (only the grid
+/// offsets are keyed). Before the seal moved twins apart (src/seal/twins.rs)
+/// this escaped 4.09 / M^2 (fandisk_remesh_51k 52.6: a regular remesh of flat
+/// CAD faces holds many edges a fraction of a descriptor step apart).
 #[test]
-fn closest_descriptor_copies_stay_under_6_over_m2_an_open_gap() {
+fn closest_descriptor_copies_escape_at_most_2_over_m2() {
     let meshes = sealed_meshes();
     let (mut n, mut esc) = (0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
         if anonymous(mesh) {
             continue;
         }
-        let (dec, fr) = frames(mesh);
-        let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
-        // Distance in error bounds (1 = just distinguishable), over the features.
-        let dist = |fr: &[EdgeFrame], i: usize, d: usize| {
-            let (f, g) = (&fr[i], &fr[d]);
-            let k = f.feature_count % 100;
-            if k != g.feature_count % 100 {
-                return f64::INFINITY;
-            }
-            (0..k)
-                .map(|j| {
-                    (f.features[j] - g.features[j]).abs() / (f.feature_err[j] + g.feature_err[j])
-                })
-                .fold(0.0, f64::max)
-        };
-        // Candidates: neighbours in the order of the first feature, a window each side.
-        let mut order: Vec<usize> = (0..fr.len()).collect();
-        order.sort_by(|&a, &b| fr[a].features[0].total_cmp(&fr[b].features[0]));
-        const WINDOW: usize = 400;
-        let mut donor = vec![usize::MAX; fr.len()];
-        let mut ratio = vec![f64::INFINITY; fr.len()];
-        for (pos, &i) in order.iter().enumerate() {
-            let lo = pos.saturating_sub(WINDOW);
-            let hi = (pos + WINDOW + 1).min(order.len());
-            for &d in &order[lo..hi] {
-                if d == i || dist(&fr, i, d) <= 1.0 || dist(&fr_far, i, d) <= 1.0 {
-                    continue;
-                }
-                let r = dist(&fr, i, d);
-                if r < ratio[i] {
-                    ratio[i] = r;
-                    donor[i] = d;
-                }
-            }
-        }
-        let index: std::collections::HashMap<u32, usize> = dec
-            .edges
-            .iter()
-            .enumerate()
-            .map(|(i, e)| (e.odd, i))
-            .collect();
-        let (a, e) = odd_attack(mesh, 177 + mi as u64, 0.15, &|edge, f, _| {
-            let d = donor[index[&edge.odd]];
-            (d != usize::MAX).then(|| {
-                let odd = DVec3::from_array(mesh.positions()[dec.edges[d].odd as usize]);
-                f.position(fr[d].coords(odd))
-            })
-        });
-        let mut rs: Vec<f64> = ratio.iter().copied().filter(|r| r.is_finite()).collect();
-        rs.sort_by(f64::total_cmp);
+        let (a, e, rs) = closest_descriptor_copies(mesh, 177 + mi as u64);
         println!(
             "{name}: closest-descriptor copies {e} of {a} valid ({:.2} / M^2); donor distance in error bounds: median {:.1}, 10th percentile {:.1}",
             e as f64 / a.max(1) as f64 * M2,
@@ -1003,5 +1016,40 @@ fn closest_descriptor_copies_stay_under_6_over_m2_an_open_gap() {
     );
     take_flat();
     assert!(n >= 5000);
-    assert!(r <= 6.0 / M2, "closest descriptor: {r:.2e}");
+    assert!(r <= 2.0 / M2, "closest descriptor: {r:.2e}");
+}
+
+/// The extreme case of twins: a nearly flat regular grid, whose coarse
+/// triangles are all one of a few shapes up to bumps of 1e-3, so that the
+/// descriptors of its 7008 coarse edges crowd a few grid steps. Where twins
+/// have equal coefficients the seal places them in one cell (a copy is no
+/// edit, so no attack counts); where the seal's moves leave twins with
+/// unequal ones, their copies pass. A first version of the separation that
+/// moved every twin (and not the odd vertices with them) let 3 of 113
+/// copies pass here. Few attacks count (about 120), so the bound is checked
+/// as at most one escape (2 / M^2 of them is 0.24), and most twins must be
+/// apart.
+#[test]
+fn copies_between_the_edges_of_a_regular_grid_escape_at_most_2_over_m2() {
+    let mesh = shapes::patch(48, 1, 1e-3, 5);
+    let mut sealed = mesh.clone();
+    let opts = SealOptions {
+        payload: vec![],
+        identity: Some(0xadc0_ffee),
+    };
+    let stats = seal_with(&mut sealed, &keys(), &Params::default(), &opts).unwrap();
+    let (a, e, rs) = closest_descriptor_copies(&sealed, 5);
+    take_flat();
+    println!(
+        "regular grid ({} coarse edges, {} twins moved apart, {} left): closest-descriptor copies {e} of {a} valid ({:.2} / M^2); donor distance median {:.1}; rms {:.2e} of the diagonal",
+        stats.edges_sealed,
+        stats.twin_edges_separated,
+        stats.twin_edges_left,
+        e as f64 / a.max(1) as f64 * M2,
+        rs.get(rs.len() / 2).copied().unwrap_or(0.0),
+        stats.rms_displacement,
+    );
+    assert!(a >= 100, "too few attacked edges: {a}");
+    assert!(e <= 1, "{e} of {a} copies valid");
+    assert!(stats.twin_edges_left * 5 <= stats.edges_sealed);
 }

@@ -1,5 +1,8 @@
 //! Keyed scheme embedding.
 //!
+//! 0. Twins ([`super::twins`]): where an edge's reading at the budget includes
+//!    another edge's key, or reads more than the verifier tries, its coarse
+//!    vertices are moved and the moved mesh is sealed instead.
 //! 1. Round the input to the target precision; decompose; orient each component.
 //! 2. The cell level: the finest at which every edge's tolerance box, for a copy
 //!    stored at the target precision anywhere within the translation budget,
@@ -11,6 +14,7 @@
 //!    plane), becomes the coefficient; the odd vertex is rounded and decoded
 //!    again; on failure a neighbouring grid point, then the next cell.
 
+use super::twins;
 use super::{displacement, grid_neighbours, round3, stored_input};
 use crate::codebook::{
     cell_size, edge_scale, flat_readings, scale_steps, step_window, EdgeBook, KeyedBook,
@@ -26,7 +30,7 @@ use crate::params::{Params, Primitives, Scheme};
 use crate::progress::Tracker;
 use crate::report::{SealStats, Steps};
 use crate::subdivision::{decompose_parts_threads, CoarseEdge};
-use crate::topology::{Topology, NONE};
+use crate::topology::Topology;
 use crate::wavelet::v3;
 use glam::DVec3;
 
@@ -158,17 +162,19 @@ fn miss_chance(r: &EdgeRead, cell: f64, density: f64) -> f64 {
     (-usable.max(0.0) * density).exp()
 }
 
-/// Whether the verifier, reading the frames `frames` of one edge (every
-/// frame a copy within the budget may take, with the budget's error bounds),
-/// would find more readings than it tries ([`MAX_READINGS`]), and so call
-/// the edge undecidable.
-fn over_read(
+/// Every descriptor key the verifier may read of one edge in the frames
+/// `frames` (every frame a copy within the budget may take, with the
+/// budget's error bounds), handed to `on_key`; false where it would find
+/// more readings than it tries ([`MAX_READINGS`]) and so call the edge
+/// undecidable.
+fn budget_readings(
     frames: &[EdgeFrame],
     book: &KeyedBook,
     params: &Params,
     level: u32,
     lambda: f64,
     window: f64,
+    on_key: &mut dyn FnMut(u64),
 ) -> bool {
     let mut total = 0;
     for f in frames {
@@ -188,9 +194,12 @@ fn over_read(
             window,
             MAX_READINGS,
             false,
-            &mut |_, _| keys += 1,
+            &mut |k, _| {
+                keys += 1;
+                on_key(k)
+            },
         ) {
-            return true;
+            return false;
         }
         let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
         total += scale_steps(
@@ -200,13 +209,16 @@ fn over_read(
         .count()
             * keys;
     }
-    total > MAX_READINGS
+    total <= MAX_READINGS
 }
 
 /// Cells tried per edge before giving up.
 const MAX_CELL_TRIES: usize = 6;
 
-/// Seal with the keyed code book (parameters already checked).
+/// Seal with the keyed code book (parameters already checked). Where some
+/// edges read each other's code book ([`twins`]), their coarse vertices are
+/// moved apart and the moved mesh is sealed instead, up to [`twins::ROUNDS`]
+/// times.
 pub(super) fn seal(
     mesh: &mut Mesh,
     keys: &KeySet,
@@ -216,8 +228,87 @@ pub(super) fn seal(
     tracker: &mut Tracker,
 ) -> Result<SealStats> {
     let target = params.target_precision;
+    let stored = stored_input(mesh, target)?;
+    let mut pos = stored.clone();
+    let jitter_key = {
+        let w = keys.stream_words(TWIN_STREAM, 2);
+        (w[0], w[1])
+    };
+    let mut separated = 0;
+    for round in 0.. {
+        // Twins are separated in the first rounds, edges over-read at the
+        // budget in a few more.
+        let separate = (round < twins::ROUNDS + twins::OVER_READ_ROUNDS).then_some((
+            jitter_key,
+            round,
+            round < twins::ROUNDS,
+        ));
+        let pass = seal_positions(
+            mesh, pos, keys, params, payload, identity, separate, tracker,
+        );
+        // Moved twins may leave a mesh near the limits of its storage grid
+        // (a thin triangle made thinner) that no level can seal: the
+        // unmoved mesh is sealed then, as it would have been without them.
+        let pass = match pass {
+            Err(Error::SealFailed(_)) if separated > 0 => {
+                separated = 0;
+                seal_positions(
+                    mesh,
+                    stored.clone(),
+                    keys,
+                    params,
+                    payload,
+                    identity,
+                    None,
+                    tracker,
+                )
+            }
+            other => other,
+        };
+        match pass? {
+            Sealing::Done(mut stats, out) => {
+                stats.twin_edges_separated = separated;
+                mesh.set_positions(out, target)?;
+                return Ok(stats);
+            }
+            Sealing::Moved(moved, edges) => {
+                separated += edges;
+                pos = moved;
+            }
+        }
+    }
+    unreachable!("the last round seals")
+}
+
+/// Key stream of the twins' keyed directions (see [`crate::keys`]).
+const TWIN_STREAM: u64 = 17;
+
+/// What one sealing pass ends with.
+enum Sealing {
+    /// The sealed positions, and their figures.
+    Done(SealStats, Vec<[f64; 3]>),
+    /// The stored positions with the twins' coarse vertices moved apart, and
+    /// the number of twin edges: to be sealed again.
+    Moved(Vec<[f64; 3]>, usize),
+}
+
+/// Seal the stored positions `pos` of `mesh`'s triangles; with `separate`
+/// (the direction key, the round and whether twins are still separated),
+/// move the twins apart instead where there are any, and the edges the
+/// placed mesh over-reads at the budget where it would coarsen the seal.
+#[allow(clippy::too_many_arguments)]
+fn seal_positions(
+    mesh: &Mesh,
+    pos: Vec<[f64; 3]>,
+    keys: &KeySet,
+    params: &Params,
+    payload: &[u8],
+    identity: Option<u64>,
+    separate: Option<((u64, u64), u32, bool)>,
+    tracker: &mut Tracker,
+) -> Result<Sealing> {
+    let target = params.target_precision;
     let input = mesh.positions();
-    let pos = stored_input(mesh, target)?;
     let tris = mesh.triangles();
     tracker.phase(0.0, 0.02)?;
     let threads = crate::parallel::thread_count(params.threads);
@@ -238,7 +329,7 @@ pub(super) fn seal(
     };
 
     // The scales, and the verifier's scale windows of an unchanged copy (its
-    // coarse lengths are the seal's: even vertices do not move).
+    // coarse lengths are the seal's: no even vertex moves within one pass).
     let (lambda, windows) = component_scales(&pos, &dec, &tri_comp, signs.len());
     // Half octaves of an edge's cells above level `k` with its coefficient at
     // `u` (exact: one value). They follow u, so the seal checks them again
@@ -445,6 +536,39 @@ pub(super) fn seal(
         },
     };
 
+    // How far a twin's coarse vertices move at `level`: JITTER_STEPS finest
+    // descriptor steps over the best feature's conditioning, times L, at
+    // most MAX_CELLS of the edge's own cells (the distortion of the seal's
+    // own move is a fraction of one). None where no move changes its key.
+    let reach = |i: usize, level: u32| -> Option<(usize, f64)> {
+        let r = edges[i].at(level);
+        let f = &r.frame;
+        let cond = &f.feature_cond[..f.feature_count];
+        let best = cond
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        let step = KeyedBook::finest_feature_step(cond, r.scale, level, params.descriptor_cells)?;
+        let cell = cell_size(level + steps_at(r, level, f.u));
+        let reach = (twins::JITTER_STEPS * step / best).min(twins::MAX_CELLS * cell) * f.l;
+        (reach > 0.0 && reach.is_finite()).then_some((i, reach))
+    };
+    let moves_of = |edges: &[usize], level: u32| -> Vec<(usize, f64)> {
+        edges.iter().filter_map(|&i| reach(i, level)).collect()
+    };
+    let moved = |moves: Vec<(usize, f64)>, (key, round, _): ((u64, u64), u32, bool)| {
+        let mut moved = pos.clone();
+        twins::separate(&mut moved, &dec.edges, &moves, key, round, target);
+        Sealing::Moved(moved, moves.len())
+    };
+    // Edges that the placed mesh finds over-read at the budget (their
+    // features near grid lines): moved off them like twins where rounds are
+    // left, instead of coarsening the whole seal. And the twins of the
+    // placement found.
+    let over_read_edges = std::cell::RefCell::new(Vec::new());
+    let twin_edges = std::cell::RefCell::new(Vec::new());
+
     let fresh_identity = || -> Result<u64> {
         let mut b = [0u8; 8];
         crate::keys::os_random(&mut b)?;
@@ -624,20 +748,31 @@ pub(super) fn seal(
         // feature of an edge near a grid line: 8 of 3.4M edges of a
         // 4.5M-vertex mesh at budget 0), this level cannot give a decidable
         // seal, and the next is tried.
-        let over = crate::parallel::map_ranges(dec.edges.len(), threads, |range| {
+        // The same reading finds the twins: edges whose reading includes
+        // another edge's exact key (the descriptors are the unmoved mesh's:
+        // only odd vertices moved in this pass).
+        let exact: Vec<Option<u64>> = keyed.iter().map(|k| Some(k.0)).collect();
+        let readings = |i: usize, on_key: &mut dyn FnMut(u64)| {
+            let e = &dec.edges[i];
             let mut frames = Vec::with_capacity(4);
-            for i in range {
-                let e = &dec.edges[i];
-                frames.clear();
-                edge_frames(&out, e, sigma(e), &budget_delta, &mut frames);
-                let c = tri_comp[e.tris[0] as usize] as usize;
-                if over_read(&frames, &book, params, level, lambda[c], windows[c]) {
-                    return Some(i);
-                }
-            }
-            None
-        });
-        if let Some(i) = over.into_iter().flatten().next() {
+            edge_frames(&out, e, sigma(e), &budget_delta, &mut frames);
+            let c = tri_comp[e.tris[0] as usize] as usize;
+            budget_readings(&frames, &book, params, level, lambda[c], windows[c], on_key)
+        };
+        // A pair matters where a copy of one's coefficient into the other
+        // moves it by a cell or more (in the frames the seal placed them in).
+        let sealed_u = |i: usize| {
+            let f = &edges[i].at(level).frame;
+            f.coords(DVec3::from_array(out[dec.edges[i].odd as usize]))
+        };
+        let differ = |i: usize, j: usize| {
+            let (a, b) = (sealed_u(i), sealed_u(j));
+            let cell = cell_size(level + keyed[i].1);
+            (0..3).any(|k| (a[k] - b[k]).abs() >= cell)
+        };
+        let (twins, over) = twins::find(&exact, threads, &readings, &differ);
+        *twin_edges.borrow_mut() = twins;
+        if let Some(&i) = over.first() {
             let e = &dec.edges[i];
             *last_failure.borrow_mut() = Some((
                 0,
@@ -648,6 +783,7 @@ pub(super) fn seal(
                     e.a, e.b, e.odd
                 )),
             ));
+            *over_read_edges.borrow_mut() = over;
             return Ok(None);
         }
         let count_if = |f: &dyn Fn(u64) -> bool| {
@@ -686,6 +822,20 @@ pub(super) fn seal(
                 attempt = Some(a);
                 break 'draws;
             }
+            let over = std::mem::take(&mut *over_read_edges.borrow_mut());
+            if let Some(sep) = separate {
+                let moves = moves_of(&over, k);
+                if !moves.is_empty() {
+                    return Ok(moved(moves, sep));
+                }
+            }
+        }
+    }
+    let twin_edges = twin_edges.into_inner();
+    if let (Some(sep @ (_, _, true)), Some(placed)) = (separate, &attempt) {
+        let moves = moves_of(&twin_edges, placed.level);
+        if !moves.is_empty() {
+            return Ok(moved(moves, sep));
         }
     }
     let Some(Placed {
@@ -757,10 +907,10 @@ pub(super) fn seal(
             phi_deg: 0.0,
         },
         tie_broken_components: dec.tie_broken_components,
+        twin_edges_separated: 0,
+        twin_edges_left: twin_edges.len(),
     };
-    let _ = NONE;
-    mesh.set_positions(out, target)?;
-    Ok(stats)
+    Ok(Sealing::Done(stats, out))
 }
 
 /// Whether a stored odd-vertex position decodes to `cell` with the rounded margin.

@@ -1,9 +1,12 @@
-//! Embedding. Only odd vertices move; every position is rounded to the target
-//! precision and decoded again exactly as [`crate::verify`] would, so the seal
-//! verifies from the store it was made for. On error the mesh is unchanged.
+//! Embedding. Odd vertices carry the seal; the keyed scheme also moves the
+//! coarse vertices of twin edges apart first ([`twins`]); every position is
+//! rounded to the target precision and decoded again exactly as
+//! [`crate::verify`] would, so the seal verifies from the store it was made
+//! for. On error the mesh is unchanged.
 
 mod keyed;
 mod paper;
+mod twins;
 
 use crate::error::{Error, Result};
 use crate::keys::KeySet;

@@ -107,6 +107,8 @@ pub(super) fn seal(
         step_level,
         steps: Steps::of(params),
         tie_broken_components: dec.tie_broken_components,
+        twin_edges_separated: 0,
+        twin_edges_left: 0,
     };
     mesh.set_positions(out, target)?;
     Ok(stats)

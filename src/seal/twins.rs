@@ -1,0 +1,301 @@
+//! Twins: coarse edges whose descriptors read each other's code book.
+//!
+//! An edge's code book, and the value it carries, are keyed functions of its
+//! descriptor key: the shape of its two coarse triangles on a grid about as
+//! fine as a copy's error at the translation budget allows. Where two edges'
+//! shapes agree within a grid step (regular remeshes of flat CAD faces,
+//! symmetric meshes), one edge's reading includes the other's key, and a
+//! keyless forger who copies one sealed coefficient into the other edge
+//! finds it valid there. The attacker can rank donors by the public features
+//! alone (only the grid offsets are keyed), so such pairs are found.
+//!
+//! The seal takes the pairs away before it places anything: it moves the
+//! coarse (even) vertices of one edge of each pair by several of that edge's
+//! finest descriptor steps, in a keyed direction, and seals the moved mesh.
+//! The features of the moved edges then differ by several steps, their keys
+//! by construction, and the code books are unrelated. A forger who moves the
+//! vertices back changes the descriptors of every edge around them, which
+//! then read other code books (the even-vertex moves of the adversary suite).
+//! The verifier is unchanged: it reads descriptors as before.
+
+use crate::params::Precision;
+use crate::siphash::Sip;
+use crate::subdivision::CoarseEdge;
+use crate::topology::NONE;
+
+/// A twin's coarse vertices move this many of its finest descriptor steps,
+/// over that feature's conditioning (a feature's worst-case change per unit
+/// of relative vertex move): a random direction changes each feature by a
+/// fraction of its bound, so the bound times this is several steps.
+pub(super) const JITTER_STEPS: f64 = 10.0;
+
+/// Nor more than this many of the edge's coefficient cells (the seal's own
+/// move of an odd vertex is a fraction of one; a twin's grid steps are a few
+/// cells where the best feature is well conditioned).
+pub(super) const MAX_CELLS: f64 = 6.0;
+
+/// Rounds of separation (each seals the moved mesh again and looks anew);
+/// what is left after the last is sealed as it is, and counted.
+pub(super) const ROUNDS: u32 = 3;
+
+/// Rounds after those in which edges that the placed mesh over-reads at the
+/// budget (every feature near a grid line) are moved off their grid lines
+/// instead of sealing the whole mesh at a coarser level.
+pub(super) const OVER_READ_ROUNDS: u32 = 2;
+
+/// Every key the verifier may read of edge `i`, handed to the sink; false
+/// where that is more than it tries.
+pub(super) type Readings<'a> = dyn Fn(usize, &mut dyn FnMut(u64)) -> bool + Sync + 'a;
+
+/// The twins and the over-read edges of one placement. Twins: for every
+/// pair of distinct edges where one's reading at the budget includes the
+/// other's exact key and whose sealed coefficients `differ`, the later one
+/// of the two (where they agree, a copy of one into the other is no edit:
+/// exactly congruent edges with equal coefficients, as on a regular grid). Over-read: every edge with
+/// more readings than the verifier tries (every feature near a grid line:
+/// moved off them, it reads a few). `exact[i]` is edge i's key where it has
+/// one; `readings(i, out)` hands every key the verifier may read for edge i
+/// to `out`, and says whether that is all. Both lists sorted.
+pub(super) fn find(
+    exact: &[Option<u64>],
+    threads: usize,
+    readings: &Readings,
+    differ: &(dyn Fn(usize, usize) -> bool + Sync),
+) -> (Vec<usize>, Vec<usize>) {
+    let owners = Owners::new(exact);
+    let owners = &owners;
+    let parts = crate::parallel::map_ranges(exact.len(), threads, |range| {
+        let (mut found, mut over) = (Vec::new(), Vec::new());
+        for i in range {
+            // Of a pair the later moves. Every owner of a key but the first
+            // reads that key itself, and so moves on its own reading: a
+            // reader needs only the first owner other than itself, O(1) per
+            // key read however many edges share it.
+            let complete = readings(i, &mut |k| match owners.first_other(k, i as u32) {
+                Some(j) if differ(i, j as usize) => found.push(i.max(j as usize)),
+                _ => {}
+            });
+            if !complete {
+                over.push(i);
+            }
+        }
+        (found, over)
+    });
+    let (mut twins, mut over) = (Vec::new(), Vec::new());
+    for (t, o) in parts {
+        twins.extend(t);
+        over.extend(o);
+    }
+    twins.sort_unstable();
+    twins.dedup();
+    (twins, over)
+}
+
+/// The two first owners of each exact key: an open-addressing table indexed
+/// by the key's low bits (keys are keyed hashes, uniform already), one
+/// cache line per lookup where a sorted list would take twenty.
+struct Owners {
+    slots: Vec<(u64, u32, u32)>,
+    mask: usize,
+}
+
+const EMPTY: u32 = u32::MAX;
+
+impl Owners {
+    fn new(exact: &[Option<u64>]) -> Owners {
+        let size = (2 * exact.len()).next_power_of_two().max(16);
+        let mut table = Owners {
+            slots: vec![(0, EMPTY, EMPTY); size],
+            mask: size - 1,
+        };
+        for (i, k) in exact.iter().enumerate() {
+            if let Some(k) = *k {
+                let s = table.slot(k);
+                let entry = &mut table.slots[s];
+                if entry.1 == EMPTY {
+                    *entry = (k, i as u32, EMPTY);
+                } else if entry.2 == EMPTY {
+                    entry.2 = i as u32;
+                }
+            }
+        }
+        table
+    }
+
+    /// The slot holding `key`, or the empty one where it would go.
+    fn slot(&self, key: u64) -> usize {
+        let mut s = key as usize & self.mask;
+        loop {
+            let (k, first, _) = self.slots[s];
+            if first == EMPTY || k == key {
+                return s;
+            }
+            s = (s + 1) & self.mask;
+        }
+    }
+
+    /// The first owner of `key` other than `me`.
+    fn first_other(&self, key: u64, me: u32) -> Option<u32> {
+        let (_, first, second) = self.slots[self.slot(key)];
+        [first, second].into_iter().find(|&o| o != EMPTY && o != me)
+    }
+}
+
+/// Move the coarse vertices of each twin `(edge, reach)` by a keyed random
+/// vector of length between half and all of `reach` (the largest reach of
+/// the twins sharing a vertex), and every odd vertex by the mean move of its
+/// edge's end points, rounded to `target`. Returns how many coarse vertices
+/// moved.
+pub(super) fn separate(
+    pos: &mut [[f64; 3]],
+    edges: &[CoarseEdge],
+    twins: &[(usize, f64)],
+    key: (u64, u64),
+    round: u32,
+    target: Precision,
+) -> usize {
+    let mut reach: Vec<(u32, f64)> = Vec::with_capacity(4 * twins.len());
+    for &(i, r) in twins {
+        let e = &edges[i];
+        for v in [e.a, e.b, e.opp[0], e.opp[1]] {
+            if v != NONE && r.is_finite() && r > 0.0 {
+                reach.push((v, r));
+            }
+        }
+    }
+    reach.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    reach.dedup_by_key(|x| x.0);
+    let mut delta = std::collections::HashMap::with_capacity(reach.len());
+    for &(v, r) in &reach {
+        let d = direction(key, v, round);
+        let len = r * (0.5 + 0.5 * d[3]);
+        delta.insert(v, [d[0] * len, d[1] * len, d[2] * len]);
+    }
+    // Each odd vertex follows the mean move of its edge's end points, so its
+    // coefficient stays what it was: twins that still share a code book
+    // after the move keep the coefficients they had, and where those were
+    // equal the seal places them in one cell (a copy between them is no edit).
+    let zero = [0.0; 3];
+    let mut moves: Vec<(u32, [f64; 3])> = delta.iter().map(|(&v, &d)| (v, d)).collect();
+    for e in edges {
+        let (da, db) = (delta.get(&e.a), delta.get(&e.b));
+        if da.is_some() || db.is_some() {
+            let (da, db) = (da.unwrap_or(&zero), db.unwrap_or(&zero));
+            moves.push((e.odd, [0, 1, 2].map(|k| 0.5 * (da[k] + db[k]))));
+        }
+    }
+    for (v, d) in moves {
+        let p = &mut pos[v as usize];
+        *p = super::round3([p[0] + d[0], p[1] + d[1], p[2] + d[2]], target);
+    }
+    reach.len()
+}
+
+/// A keyed unit vector for vertex `v` in round `round` (uniform on the
+/// sphere) and a keyed fraction in [0, 1).
+fn direction(key: (u64, u64), v: u32, round: u32) -> [f64; 4] {
+    let s = Sip::new(key.0, key.1).absorb(v as u64).absorb(round as u64);
+    let unit = |j: u64| (s.absorb(j).finish() >> 11) as f64 * f64::powi(2.0, -53);
+    let z = 2.0 * unit(0) - 1.0;
+    let a = std::f64::consts::TAU * unit(1);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    [r * a.cos(), r * a.sin(), z, unit(2)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn edge(a: u32, b: u32, odd: u32, opp: [u32; 2]) -> CoarseEdge {
+        CoarseEdge {
+            a,
+            b,
+            odd,
+            tris: [0, if opp[1] == NONE { NONE } else { 1 }],
+            opp,
+        }
+    }
+
+    #[test]
+    fn a_reading_of_another_edges_key_makes_the_later_edge_a_twin() {
+        // Edge 0 and 2 share key 7; edge 1 reads 7 besides its own 8; edge 3
+        // reads only its own key.
+        let exact = [Some(7), Some(8), Some(7), Some(9), None];
+        let reads: [&[u64]; 5] = [&[7], &[8, 7], &[7], &[9], &[9]];
+        let reader = |i: usize, out: &mut dyn FnMut(u64)| {
+            reads[i].iter().for_each(|&k| out(k));
+            true
+        };
+        let (twins, over) = find(&exact, 2, &reader, &|_, _| true);
+        // 1 reads 0's and 2's key, 2 shares 0's, 4 (no key of its own) reads 3's.
+        assert_eq!(twins, vec![1, 2, 4]);
+        assert!(over.is_empty());
+        // Where their coefficients agree, no pair is a twin.
+        assert_eq!(
+            find(&exact, 2, &reader, &|_, _| false).0,
+            Vec::<usize>::new()
+        );
+        // One edge alone has no twin, whatever it reads; it is over-read
+        // where it reads more than the verifier tries.
+        let alone = find(
+            &[Some(1)],
+            1,
+            &|_, out| {
+                out(1);
+                true
+            },
+            &|_, _| true,
+        );
+        assert_eq!(alone, (vec![], vec![]));
+        assert_eq!(
+            find(&[Some(1)], 1, &|_, _| false, &|_, _| true),
+            (vec![], vec![0])
+        );
+        // Many edges sharing one key: all but the first are twins.
+        let many = vec![Some(5); 1000];
+        let (twins, _) = find(
+            &many,
+            2,
+            &|_, out| {
+                out(5);
+                true
+            },
+            &|_, _| true,
+        );
+        assert_eq!(twins, (1..1000).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn separation_moves_the_twins_coarse_vertices_and_keeps_coefficients() {
+        let mut pos: Vec<[f64; 3]> = (0..8).map(|i| [i as f64, 0.5, -1.0]).collect();
+        let before = pos.clone();
+        let edges = [edge(0, 1, 4, [2, 3]), edge(1, 2, 5, [0, NONE])];
+        let moved = separate(&mut pos, &edges, &[(1, 0.5)], (1, 2), 0, Precision::F64);
+        assert_eq!(moved, 3);
+        let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+        let len = |d: [f64; 3]| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        for v in 0..8 {
+            let d = len(sub(pos[v], before[v]));
+            match v {
+                0..=2 => assert!(
+                    (0.25 - 1e-12..=0.5 + 1e-12).contains(&d),
+                    "vertex {v} moved {d}"
+                ),
+                4 | 5 => assert!(d > 0.0, "odd vertex {v} follows its end points"),
+                _ => assert_eq!(d, 0.0, "vertex {v} is no coarse vertex of the twin"),
+            }
+        }
+        // The coefficients (odd vertex minus its edge's midpoint) are unchanged.
+        for e in &edges {
+            let c = |p: &[[f64; 3]]| {
+                let (a, b, o) = (p[e.a as usize], p[e.b as usize], p[e.odd as usize]);
+                [0, 1, 2].map(|k| o[k] - 0.5 * (a[k] + b[k]))
+            };
+            assert!(len(sub(c(&pos), c(&before))) < 1e-12);
+        }
+        // Another round, or another key, moves them elsewhere.
+        let mut again = vec![[0.0; 3]; 8];
+        separate(&mut again, &edges, &[(1, 0.5)], (1, 2), 1, Precision::F64);
+        assert_ne!(again[0], pos[0]);
+    }
+}
