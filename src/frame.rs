@@ -29,8 +29,10 @@
 //! every move of one of the four vertices changes some feature to first order
 //! (a move out of a flat patch changes the angles only to second order, the
 //! dihedral angle to first). Similarity-invariant, from even vertices only
-//! (sealing never changes them). The code book hashes their keyed quantisation, so edges of
-//! different shape get unrelated code books.
+//! (placing the coefficients never changes them; the seal moves only twins'
+//! coarse vertices, before it places, see `seal/twins.rs`). The code book
+//! hashes their keyed quantisation, so edges of different shape get
+//! unrelated code books.
 
 use crate::subdivision::{CoarseEdge, Decomposition};
 use crate::topology::NONE;

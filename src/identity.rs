@@ -233,8 +233,9 @@ pub struct Part {
 /// ([`vertex_components`]), odd vertices `odd` and coarse triangles
 /// `coarse`, each vertex within `delta(v)` of where the seal put it (the
 /// seal's own reading: 0). The coarse area is M1's (even vertices alone), so
-/// sealing does not change it, and a part's share of it is a similarity
-/// invariant. Parts without coarse edges are left out, as they carry nothing.
+/// placing the coefficients does not change it (the seal reads it after any
+/// move of twins' coarse vertices), and a part's share of it is a
+/// similarity invariant. Parts without coarse edges are left out, as they carry nothing.
 pub fn component_parts(
     component_of_vertex: &[u32],
     odd: &[u32],

@@ -1,8 +1,5 @@
 //! Keyed scheme embedding.
 //!
-//! 0. Twins ([`super::twins`]): where an edge's reading at the budget includes
-//!    another edge's key, or reads more than the verifier tries, its coarse
-//!    vertices are moved and the moved mesh is sealed instead.
 //! 1. Round the input to the target precision; decompose; orient each component.
 //! 2. The cell level: the finest at which every edge's tolerance box, for a copy
 //!    stored at the target precision anywhere within the translation budget,
@@ -13,6 +10,10 @@
 //!    cell whose keyed value is the edge's chunk (and which holds no frame
 //!    plane), becomes the coefficient; the odd vertex is rounded and decoded
 //!    again; on failure a neighbouring grid point, then the next cell.
+//! 5. The placed mesh read at the budget: where an edge's reading includes
+//!    another edge's key and their coefficients differ (twins,
+//!    [`super::twins`]), or it reads more than the verifier tries, its coarse
+//!    vertices are moved and the moved mesh is sealed again from step 1.
 
 use super::twins;
 use super::{displacement, grid_neighbours, round3, stored_input};

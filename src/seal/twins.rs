@@ -9,14 +9,19 @@
 //! finds it valid there. The attacker can rank donors by the public features
 //! alone (only the grid offsets are keyed), so such pairs are found.
 //!
-//! The seal takes the pairs away before it places anything: it moves the
-//! coarse (even) vertices of one edge of each pair by several of that edge's
-//! finest descriptor steps, in a keyed direction, and seals the moved mesh.
-//! The features of the moved edges then differ by several steps, their keys
-//! by construction, and the code books are unrelated. A forger who moves the
-//! vertices back changes the descriptors of every edge around them, which
-//! then read other code books (the even-vertex moves of the adversary suite).
-//! The verifier is unchanged: it reads descriptors as before.
+//! The seal finds the pairs in the reading it makes of its placed mesh at
+//! the budget ([`find`]). A pair matters where the two sealed coefficients
+//! differ by a cell or more: equal ones (exactly congruent edges with equal
+//! coefficients, as on a regular grid) are placed in one cell, where a copy
+//! is no edit. It then moves the coarse (even) vertices of one edge of each
+//! pair by several of that edge's finest descriptor steps, in a keyed
+//! direction, every odd vertex following its edge's end points so that its
+//! coefficient stays ([`separate`]), and seals the moved mesh again. The
+//! features of the moved edges then differ by several steps, and so do
+//! their keys and code books. A forger who moves the vertices back changes
+//! the descriptors of every edge around them, which then read other code
+//! books (the even-vertex moves of the adversary suite). The verifier is
+//! unchanged: it reads descriptors as before.
 
 use crate::params::Precision;
 use crate::siphash::Sip;
@@ -50,10 +55,9 @@ pub(super) type Readings<'a> = dyn Fn(usize, &mut dyn FnMut(u64)) -> bool + Sync
 /// The twins and the over-read edges of one placement. Twins: for every
 /// pair of distinct edges where one's reading at the budget includes the
 /// other's exact key and whose sealed coefficients `differ`, the later one
-/// of the two (where they agree, a copy of one into the other is no edit:
-/// exactly congruent edges with equal coefficients, as on a regular grid). Over-read: every edge with
-/// more readings than the verifier tries (every feature near a grid line:
-/// moved off them, it reads a few). `exact[i]` is edge i's key where it has
+/// of the two (where they agree, a copy of one into the other is no edit).
+/// Over-read: every edge with more readings than the verifier tries (every
+/// feature near a grid line: moved off them, it reads a few). `exact[i]` is edge i's key where it has
 /// one; `readings(i, out)` hands every key the verifier may read for edge i
 /// to `out`, and says whether that is all. Both lists sorted.
 pub(super) fn find(
