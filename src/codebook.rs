@@ -783,14 +783,7 @@ impl KeyedBook {
         }
         // The enumeration of `desc_keys` at no error and no window: one base
         // step, one sub-step and one word per feature.
-        let best = cond
-            .iter()
-            .copied()
-            .filter(|c| c.is_finite())
-            .fold(f64::INFINITY, f64::min);
-        if !best.is_finite() {
-            return None;
-        }
+        let best = Self::best_conditioning(cond)?;
         // A NaN feature's box would span the whole range: more than one key.
         let (base, words) = self.exact_words(features, cond, scale, level, cells, best)?;
         let s = Sip::new(self.desc.0, self.desc.1).absorb((n as i64 | (base as i64) << 8) as u64);
@@ -802,6 +795,17 @@ impl KeyedBook {
         )
     }
 
+    /// The best (smallest finite) conditioning of a descriptor's features,
+    /// which sets its base step; None where no feature has a finite one.
+    pub fn best_conditioning(cond: &[f64]) -> Option<f64> {
+        let best = cond
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        best.is_finite().then_some(best)
+    }
+
     /// The grid step (radians) of the best-conditioned descriptor feature in
     /// the exact reading ([`KeyedBook::exact_desc_key`]): the finest grid of
     /// the descriptor, so a change of several of these in some feature gives
@@ -809,14 +813,7 @@ impl KeyedBook {
     /// finest grid is coarser than [`MAX_FEATURE_STEP`] (every feature is
     /// then left out of the key, and no move of the vertices changes it).
     pub fn finest_feature_step(cond: &[f64], scale: f64, level: u32, cells: f64) -> Option<f64> {
-        let best = cond
-            .iter()
-            .copied()
-            .filter(|c| c.is_finite())
-            .fold(f64::INFINITY, f64::min);
-        if !best.is_finite() {
-            return None;
-        }
+        let best = Self::best_conditioning(cond)?;
         let base = half_octaves(best * scale / SCALE_BASE, SCALE_STEPS);
         let step = cells * cell_size(level + base);
         (step <= MAX_FEATURE_STEP).then_some(step)
@@ -916,14 +913,9 @@ impl KeyedBook {
         out: &mut impl FnMut(u64, bool),
     ) -> bool {
         let n = features.len();
-        let best = cond
-            .iter()
-            .copied()
-            .filter(|c| c.is_finite())
-            .fold(f64::INFINITY, f64::min);
-        if !best.is_finite() {
+        let Some(best) = Self::best_conditioning(cond) else {
             return false;
-        }
+        };
         let exact = if mark {
             self.exact_words(features, cond, scale, level, cells, best)
         } else {

@@ -545,11 +545,7 @@ fn seal_positions(
         let r = edges[i].at(level);
         let f = &r.frame;
         let cond = &f.feature_cond[..f.feature_count];
-        let best = cond
-            .iter()
-            .copied()
-            .filter(|c| c.is_finite())
-            .fold(f64::INFINITY, f64::min);
+        let best = KeyedBook::best_conditioning(cond)?;
         let step = KeyedBook::finest_feature_step(cond, r.scale, level, params.descriptor_cells)?;
         let cell = cell_size(level + steps_at(r, level, f.u));
         let reach = (twins::JITTER_STEPS * step / best).min(twins::MAX_CELLS * cell) * f.l;
