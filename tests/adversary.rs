@@ -123,6 +123,15 @@ fn sealed_level(mesh: &Mesh) -> u32 {
     })
 }
 
+/// Each coarse edge's index, by its odd vertex.
+fn edge_of_odd(dec: &Decomposition) -> std::collections::HashMap<u32, usize> {
+    dec.edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (e.odd, i))
+        .collect()
+}
+
 /// Whether the verifier reads this edge in two frames (see `frames`).
 fn symmetric(f: &EdgeFrame) -> bool {
     f.feature_count >= 100
@@ -477,12 +486,7 @@ fn transplants_between_edges_and_seals_escape_at_most_2_over_m2() {
         for w in order.windows(2) {
             donor[w[1]] = w[0];
         }
-        let index: std::collections::HashMap<u32, usize> = dec
-            .edges
-            .iter()
-            .enumerate()
-            .map(|(i, e)| (e.odd, i))
-            .collect();
+        let index = edge_of_odd(&dec);
         // A donor whose descriptor the verifier cannot tell from the edge's
         // (within its error bounds: congruent edges, as on a regular remesh of
         // a flat face) shares its code book by construction: counted apart.
@@ -969,12 +973,7 @@ fn closest_descriptor_copies(mesh: &Mesh, seed: u64) -> (usize, usize, Vec<f64>)
             }
         }
     }
-    let index: std::collections::HashMap<u32, usize> = dec
-        .edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| (e.odd, i))
-        .collect();
+    let index = edge_of_odd(&dec);
     let (a, e) = odd_attack(mesh, seed, 0.15, &|edge, f, _| {
         let d = donor[index[&edge.odd]];
         (d != usize::MAX).then(|| {
