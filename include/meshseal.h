@@ -663,9 +663,12 @@ typedef struct meshseal_seal_stats {
      */
     double cell_size;
     /**
-     * Estimated sensitivity, over the bounding-box diagonal: the patch-noise
-     * amplitude that moves a typical coefficient out of its cell (keyed
-     * scheme). Smaller changes may pass unseen.
+     * Estimated sensitivity, over the bounding-box diagonal (keyed scheme):
+     * the amplitude of uniform noise per coordinate that the cells alone
+     * flag on 97% of the noised odd vertices. Conservative (descriptor
+     * changes flag more); smaller changes may pass unseen. Infinite where
+     * the symbols are too few for any amplitude to reach 97%; 0 for the
+     * paper scheme.
      */
     double sensitivity;
     /**

@@ -264,8 +264,14 @@ pub struct SealStats {
     pub translation_budget: f64,
     /// Side of a keyed cell, in units of an edge's local length (keyed scheme).
     pub cell_size: f64,
-    /// Estimated sensitivity: the smallest patch-noise amplitude (over the
-    /// bounding-box diagonal) that moves a typical coefficient out of its cell.
+    /// Estimated sensitivity, over the bounding-box diagonal: the smallest
+    /// amplitude of uniform noise per coordinate that the cells alone flag on
+    /// 97% of the noised odd vertices ([`crate::seal`]'s estimate from a
+    /// sample of the sealed coefficients' distances to their cells' faces).
+    /// Conservative: the noise of the even vertices (a new descriptor key, a
+    /// turned frame) flags more, and even vertices are flagged when any of
+    /// their edges is. Infinite where the symbols are too few for any
+    /// amplitude to reach 97%; 0 for the paper scheme.
     pub sensitivity: f64,
     /// Payload bytes embedded.
     pub payload_len: usize,

@@ -92,9 +92,12 @@ fn fragile_at_the_sealed_placement_and_small_distortion() {
         let mut sealed = mesh.clone();
         let stats = seal(&mut sealed, &key(), &p).unwrap();
         let diag = sealed.diagonal();
-        let mut det = [0.0f64; 2];
+        // Detection at 1e-5 and 1e-4 of the diagonal, and at the sensitivity
+        // the seal states and a quarter of it.
+        let mut det = [0.0f64; 4];
         let runs = 5;
-        for (i, amp) in [1e-5, 1e-4].into_iter().enumerate() {
+        let amps = [1e-5, 1e-4, stats.sensitivity, stats.sensitivity / 4.0];
+        for (i, amp) in amps.into_iter().enumerate() {
             for s in 0..runs {
                 let patch = patch(&sealed, 0.01, 77 + s);
                 let attacked = noise(&sealed, &patch, amp * diag, s, Precision::F32);
@@ -103,22 +106,28 @@ fn fragile_at_the_sealed_placement_and_small_distortion() {
             }
         }
         eprintln!(
-            "{name}: rms {:.2e} max {:.2e} mean {:.2e} | 1% patch noise flagged: 1e-5 {:.3}, 1e-4 {:.3}",
-            stats.rms_displacement, stats.max_displacement, stats.mean_displacement, det[0], det[1]
+            "{name}: rms {:.2e} max {:.2e} mean {:.2e} | 1% patch noise flagged: 1e-5 {:.3}, 1e-4 {:.3}, \
+             at the stated sensitivity {:.2e} {:.3}, at a quarter of it {:.3}",
+            stats.rms_displacement,
+            stats.max_displacement,
+            stats.mean_displacement,
+            det[0],
+            det[1],
+            stats.sensitivity,
+            det[2],
+            det[3]
         );
         // Tiny meshes (a 1% patch of a few vertices) are reported, not asserted.
         if mesh.vertex_count() >= 5000 {
             // Targets of the forgery issue: rms <= 1e-4, 1e-5 noise >= 85% (mean
-            // >= 90%). The keyed code book with a 2-diagonal translation budget
-            // misses them on some meshes (printed above; SECURITY.md): these
-            // bounds guard against regressions from the measured state.
+            // >= 90%), 1e-4 noise >= 97%.
             assert!(
-                stats.rms_displacement <= 2e-4,
+                stats.rms_displacement <= 1e-4,
                 "{name}: rms {:.2e}",
                 stats.rms_displacement
             );
             assert!(
-                det[0] >= 0.4,
+                det[0] >= 0.85,
                 "{name}: 1e-5 patch noise flagged {:.3}",
                 det[0]
             );
@@ -127,13 +136,27 @@ fn fragile_at_the_sealed_placement_and_small_distortion() {
                 "{name}: 1e-4 patch noise flagged {:.3}",
                 det[1]
             );
+            // The stated sensitivity is caught (issue 17: >= 97%), and it is
+            // not a loose bound: a quarter of it is caught less often.
+            assert!(
+                det[2] >= 0.97,
+                "{name}: noise at the stated sensitivity {:.2e} flagged {:.3}",
+                stats.sensitivity,
+                det[2]
+            );
+            assert!(
+                det[3] < 0.97,
+                "{name}: a quarter of the stated sensitivity {:.2e} flagged {:.3}: the estimate is loose",
+                stats.sensitivity,
+                det[3]
+            );
             shares_1e5.push(det[0]);
         }
     }
     if !shares_1e5.is_empty() {
         let mean = shares_1e5.iter().sum::<f64>() / shares_1e5.len() as f64;
         eprintln!("mean detection at 1e-5: {mean:.3}");
-        assert!(mean >= 0.6, "mean detection at 1e-5: {mean:.3}");
+        assert!(mean >= 0.9, "mean detection at 1e-5: {mean:.3}");
     }
 }
 

@@ -245,10 +245,14 @@ pub fn print_seal_stats(s: &SealStats) -> Res<()> {
                 s.cell_size,
                 s.step_level
             );
-            outln!(
-                "  sensitivity          about {:.1e} of the diagonal (patch noise that moves a typical coefficient out of its cell)",
-                s.sensitivity
-            );
+            if s.sensitivity.is_finite() {
+                outln!(
+                    "  sensitivity          {:.1e} of the diagonal (uniform noise of this amplitude per coordinate is flagged on at least 97% of the odd vertices, estimated from the cells)",
+                    s.sensitivity
+                );
+            } else {
+                outln!("  sensitivity          none (too few symbols: a random change lands in a valid cell too often for any noise to be flagged on 97% of the vertices)");
+            }
             if s.anonymous {
                 outln!("  identity             none (anonymous seal: the mesh is too small or too symmetric to carry one)");
             } else {

@@ -50,9 +50,12 @@ pub struct meshseal_seal_stats {
     /// Side of a keyed cell, in units of an edge's local length (keyed scheme;
     /// the same value as step_r).
     pub cell_size: f64,
-    /// Estimated sensitivity, over the bounding-box diagonal: the patch-noise
-    /// amplitude that moves a typical coefficient out of its cell (keyed
-    /// scheme). Smaller changes may pass unseen.
+    /// Estimated sensitivity, over the bounding-box diagonal (keyed scheme):
+    /// the amplitude of uniform noise per coordinate that the cells alone
+    /// flag on 97% of the noised odd vertices. Conservative (descriptor
+    /// changes flag more); smaller changes may pass unseen. Infinite where
+    /// the symbols are too few for any amplitude to reach 97%; 0 for the
+    /// paper scheme.
     pub sensitivity: f64,
     /// The cell level chosen (keyed scheme) or step-ladder level (paper scheme).
     pub step_level: u32,

@@ -15,8 +15,8 @@
 //!    [`super::twins`]), or it reads more than the verifier tries, its coarse
 //!    vertices are moved and the moved mesh is sealed again from step 1.
 
-use super::twins;
 use super::{displacement, grid_neighbours, round3, stored_input};
+use super::{sensitivity, twins};
 use crate::codebook::{
     cell_size, edge_scale, flat_readings, scale_steps, step_window, EdgeBook, KeyedBook,
     DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
@@ -83,7 +83,8 @@ struct Placed {
     out: Vec<[f64; 3]>,
     resealed: usize,
     symmetric: usize,
-    cell_abs: Vec<f64>,
+    /// A sample of the sealed coefficients' distances to their cells' faces.
+    margins: Vec<sensitivity::Margins>,
     anonymous: bool,
     header: SealHeader,
     /// Edges carrying the header, and the payload.
@@ -720,8 +721,9 @@ fn seal_positions(
         let mut out = pos.clone();
         let mut failed = None;
         let (mut resealed, mut symmetric) = (0, 0);
-        let mut cell_abs = Vec::with_capacity(dec.edges.len());
-        for ((e, r), p) in dec.edges.iter().zip(&edges).zip(placed) {
+        let stride = sensitivity::stride(dec.edges.len());
+        let mut margins = Vec::with_capacity(dec.edges.len() / stride + 1);
+        for (i, ((e, r), p)) in dec.edges.iter().zip(&edges).zip(placed).enumerate() {
             let (p, retried, j) = match p {
                 Ok(x) => x,
                 Err(e) => {
@@ -732,7 +734,15 @@ fn seal_positions(
             out[e.odd as usize] = p;
             resealed += retried as usize;
             symmetric += r.at(level).symmetric as usize;
-            cell_abs.push(crate::frame::local_length(&pos, e, &|_| 0.0).0 * cell_size(level + j));
+            if i % stride == 0 {
+                margins.push(cell_margins(
+                    &r.at(level).frame,
+                    &book,
+                    keyed[i].0,
+                    level + j,
+                    p,
+                ));
+            }
         }
         if let Some(e) = failed {
             *last_failure.borrow_mut() = Some((unplaced, e));
@@ -791,7 +801,7 @@ fn seal_positions(
             out,
             resealed,
             symmetric,
-            cell_abs,
+            margins,
             anonymous,
             header,
             header_edges: count_if(&|s| layout.is_header(s)),
@@ -840,7 +850,7 @@ fn seal_positions(
         out,
         resealed,
         symmetric,
-        mut cell_abs,
+        margins,
         anonymous,
         header,
         header_edges,
@@ -869,12 +879,10 @@ fn seal_positions(
         });
     };
     let (max, rms, mean) = displacement(input, &out, diagonal);
-    // A typical coefficient leaves its cell when noise moves it by about a cell.
-    let mid = cell_abs.len() / 2;
-    let sensitivity = if cell_abs.is_empty() || diagonal == 0.0 {
-        0.0
+    let sensitivity = if diagonal > 0.0 {
+        sensitivity::estimate(&margins, (-(book.bits as f64)).exp2()) / diagonal
     } else {
-        *cell_abs.select_nth_unstable_by(mid, f64::total_cmp).1 / diagonal
+        0.0
     };
     let stats = SealStats {
         scheme: Scheme::Keyed,
@@ -908,6 +916,30 @@ fn seal_positions(
         twin_edges_left: twin_edges.len(),
     };
     Ok(Sealing::Done(stats, out))
+}
+
+/// The distances (absolute) from the stored odd-vertex position `p` to the
+/// faces of its cell under the code book of `desc` at `level`.
+fn cell_margins(
+    f: &EdgeFrame,
+    book: &KeyedBook,
+    desc: u64,
+    level: u32,
+    p: [f64; 3],
+) -> sensitivity::Margins {
+    let eb = book.edge_book(desc, level, f.flat);
+    let u = f.coords(DVec3::from_array(p));
+    let mut m = sensitivity::Margins {
+        lo: [0.0; 3],
+        hi: [0.0; 3],
+        axes: if f.flat { 2 } else { 3 },
+    };
+    for k in 0..m.axes {
+        let (a, b) = eb.bounds(eb.index(u[k], k), k);
+        m.lo[k] = (u[k] - a).max(0.0) * f.l;
+        m.hi[k] = (b - u[k]).max(0.0) * f.l;
+    }
+    m
 }
 
 /// Whether a stored odd-vertex position decodes to `cell` with the rounded margin.

@@ -6,6 +6,7 @@
 
 mod keyed;
 mod paper;
+mod sensitivity;
 mod twins;
 
 use crate::error::{Error, Result};
