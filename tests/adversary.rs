@@ -942,18 +942,41 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
 fn closest_descriptor_copies(mesh: &Mesh, seed: u64) -> (usize, usize, Vec<f64>) {
     let (dec, fr) = frames(mesh);
     let fr_far = frames_at(mesh, Params::default().translation_budget * mesh.diagonal());
-    // Distance in error bounds (1 = just distinguishable), over the features.
-    let dist = |fr: &[EdgeFrame], i: usize, d: usize| {
-        let (f, g) = (&fr[i], &fr[d]);
-        let k = f.feature_count % 100;
-        if k != g.feature_count % 100 {
-            return f64::INFINITY;
-        }
-        (0..k)
-            .map(|j| (f.features[j] - g.features[j]).abs() / (f.feature_err[j] + g.feature_err[j]))
-            .fold(0.0, f64::max)
-    };
-    // Candidates: neighbours in the order of the first feature, a window each side.
+    let (donor, ratio) = closest_donors(&fr, &fr, &|i, d| {
+        feature_distance(&fr, i, d) <= 1.0 || feature_distance(&fr_far, i, d) <= 1.0
+    });
+    let (a, e) = odd_attack(
+        mesh,
+        seed,
+        0.15,
+        &copy_from(mesh, &dec, &fr, &donor, &|_| true),
+    );
+    let mut rs: Vec<f64> = ratio.into_iter().filter(|r| r.is_finite()).collect();
+    rs.sort_by(f64::total_cmp);
+    (a, e, rs)
+}
+
+/// The largest distance between two edges' features in their summed error
+/// bounds (1 = just distinguishable), infinite between different feature sets.
+fn feature_distance(fr: &[EdgeFrame], i: usize, d: usize) -> f64 {
+    let (f, g) = (&fr[i], &fr[d]);
+    let k = f.feature_count % 100;
+    if k != g.feature_count % 100 {
+        return f64::INFINITY;
+    }
+    (0..k)
+        .map(|j| (f.features[j] - g.features[j]).abs() / (f.feature_err[j] + g.feature_err[j]))
+        .fold(0.0, f64::max)
+}
+
+/// Each edge's donor: the edge with the closest features (in the error
+/// bounds of `rank`), among neighbours in the order of the first feature (a
+/// window each side), leaving out the pairs `skip` names; and its distance.
+fn closest_donors(
+    fr: &[EdgeFrame],
+    rank: &[EdgeFrame],
+    skip: &dyn Fn(usize, usize) -> bool,
+) -> (Vec<usize>, Vec<f64>) {
     let mut order: Vec<usize> = (0..fr.len()).collect();
     order.sort_by(|&a, &b| fr[a].features[0].total_cmp(&fr[b].features[0]));
     const WINDOW: usize = 400;
@@ -963,27 +986,37 @@ fn closest_descriptor_copies(mesh: &Mesh, seed: u64) -> (usize, usize, Vec<f64>)
         let lo = pos.saturating_sub(WINDOW);
         let hi = (pos + WINDOW + 1).min(order.len());
         for &d in &order[lo..hi] {
-            if d == i || dist(&fr, i, d) <= 1.0 || dist(&fr_far, i, d) <= 1.0 {
+            if d == i || skip(i, d) {
                 continue;
             }
-            let r = dist(&fr, i, d);
+            let r = feature_distance(rank, i, d);
             if r < ratio[i] {
                 ratio[i] = r;
                 donor[i] = d;
             }
         }
     }
-    let index = edge_of_odd(&dec);
-    let (a, e) = odd_attack(mesh, seed, 0.15, &|edge, f, _| {
-        let d = donor[index[&edge.odd]];
-        (d != usize::MAX).then(|| {
+    (donor, ratio)
+}
+
+/// The attack that gives an edge (where `take` says so) its donor's
+/// frame-relative coefficient.
+fn copy_from<'a>(
+    mesh: &'a Mesh,
+    dec: &'a Decomposition,
+    fr: &'a [EdgeFrame],
+    donor: &'a [usize],
+    take: &'a dyn Fn(usize) -> bool,
+) -> impl Fn(&CoarseEdge, &EdgeFrame, &mut rand_chacha::ChaCha8Rng) -> Option<DVec3> + 'a {
+    let index = edge_of_odd(dec);
+    move |edge, f, _| {
+        let i = index[&edge.odd];
+        let d = donor[i];
+        (d != usize::MAX && take(i)).then(|| {
             let odd = DVec3::from_array(mesh.positions()[dec.edges[d].odd as usize]);
             f.position(fr[d].coords(odd))
         })
-    });
-    let mut rs: Vec<f64> = ratio.into_iter().filter(|r| r.is_finite()).collect();
-    rs.sort_by(f64::total_cmp);
-    (a, e, rs)
+    }
 }
 
 /// The attacker ranks donors by public features alone (only the grid
@@ -1016,6 +1049,72 @@ fn closest_descriptor_copies_escape_at_most_2_over_m2() {
     take_flat();
     assert!(n >= 5000);
     assert!(r <= 2.0 / M2, "closest descriptor: {r:.2e}");
+}
+
+/// The closest-descriptor copies on a copy moved to the translation budget,
+/// where the verifier reads the widest descriptor boxes: the attacker ranks
+/// donors by the features' error bounds there and moves the edited mesh
+/// 1.9 diagonals. Donors whose features lie within those bounds of the
+/// edge's (congruent at the budget: the twins the seal's rounds leave,
+/// `SealStats::twin_edges_left`) share its key unless a grid line falls
+/// between them, the budget's analogue of a symmetric edge: counted apart
+/// (few are attacked: such copies mostly move the odd vertex less than
+/// `MIN_MOVE`). The bound holds over the suite, not on every mesh: where the
+/// seal's rounds leave twins (fandisk_remesh_51k keeps 1059 of 38304 edges),
+/// copies from them pass (SECURITY.md has the figures).
+#[test]
+fn closest_descriptor_copies_at_the_translation_budget_escape_at_most_2_over_m2() {
+    let meshes = sealed_meshes();
+    let budget = Params::default().translation_budget;
+    let (mut n, mut esc, mut n_twin, mut esc_twin) = (0, 0, 0, 0);
+    for (mi, (name, mesh)) in meshes.iter().enumerate() {
+        if anonymous(mesh) {
+            continue;
+        }
+        let (dec, fr) = frames(mesh);
+        let fr_far = frames_at(mesh, budget * mesh.diagonal());
+        let (donor, ratio) = closest_donors(&fr, &fr_far, &|_, _| false);
+        let dir = DVec3::new(0.6, -0.48, 0.64).normalize();
+        let shift = dir * (0.95 * budget * mesh.diagonal());
+        let seed = 4242 + mi as u64;
+        let apart = |i: usize| ratio[i] > 1.0;
+        let twin = |i: usize| ratio[i] <= 1.0;
+        let (a, e) = odd_attack_at(
+            mesh,
+            seed,
+            0.15,
+            shift,
+            MIN_MOVE,
+            &copy_from(mesh, &dec, &fr, &donor, &apart),
+        );
+        let (ta, te) = odd_attack_at(
+            mesh,
+            seed,
+            0.15,
+            shift,
+            MIN_MOVE,
+            &copy_from(mesh, &dec, &fr, &donor, &twin),
+        );
+        let twins = ratio.iter().filter(|&&r| r <= 1.0).count();
+        println!(
+            "{name}: at {:.1} diagonals, closest-descriptor copies {e} of {a} valid ({:.2} / M^2); from a donor congruent at the budget ({twins} of {} edges have one) {te} of {ta}",
+            0.95 * budget,
+            e as f64 / a.max(1) as f64 * M2,
+            fr.len()
+        );
+        n += a;
+        esc += e;
+        n_twin += ta;
+        esc_twin += te;
+    }
+    let (fa, fe) = take_flat();
+    let r = esc as f64 / n.max(1) as f64;
+    println!(
+        "closest-descriptor copies at the budget: {esc} of {n} ({:.2} / M^2); from donors congruent at the budget {esc_twin} of {n_twin}; flat or symmetric {fe} of {fa}",
+        r * M2
+    );
+    assert!(n >= 5000);
+    assert!(r <= 2.0 / M2, "closest descriptor at the budget: {r:.2e}");
 }
 
 /// The extreme case of twins: a nearly flat regular grid, whose coarse

@@ -237,14 +237,17 @@ pub(super) fn seal(
         (w[0], w[1])
     };
     let mut separated = 0;
+    // Rounds are counted per kind: a round that moved over-read edges (found
+    // while a level was tried, before the placement's twins are known) does
+    // not use up one of the twins' rounds.
+    let (mut twin_rounds, mut over_rounds) = (0, 0);
     for round in 0.. {
-        // Twins are separated in the first rounds, edges over-read at the
-        // budget in a few more.
-        let separate = (round < twins::ROUNDS + twins::OVER_READ_ROUNDS).then_some((
-            jitter_key,
+        let separate = Separate {
+            key: jitter_key,
             round,
-            round < twins::ROUNDS,
-        ));
+            twins: twin_rounds < twins::ROUNDS,
+            over_read: over_rounds < twins::OVER_READ_ROUNDS,
+        };
         let pass = seal_positions(
             mesh, pos, keys, params, payload, identity, separate, tracker,
         );
@@ -261,7 +264,7 @@ pub(super) fn seal(
                     params,
                     payload,
                     identity,
-                    None,
+                    Separate::NONE,
                     tracker,
                 )
             }
@@ -273,8 +276,13 @@ pub(super) fn seal(
                 mesh.set_positions(out, target)?;
                 return Ok(stats);
             }
-            Sealing::Moved(moved, edges) => {
+            Sealing::Moved(moved, edges, twin_moves) => {
                 separated += edges;
+                if twin_moves {
+                    twin_rounds += 1;
+                } else {
+                    over_rounds += 1;
+                }
                 pos = moved;
             }
         }
@@ -285,19 +293,41 @@ pub(super) fn seal(
 /// Key stream of the twins' keyed directions (see [`crate::keys`]).
 const TWIN_STREAM: u64 = 17;
 
+/// Which moves a sealing pass may make instead of sealing.
+#[derive(Clone, Copy)]
+struct Separate {
+    /// Key of the moves' keyed directions, and the round (a new draw each).
+    key: (u64, u64),
+    round: u32,
+    /// Twins of the placement may be moved apart.
+    twins: bool,
+    /// Edges over-read at the budget may be moved off their grid lines.
+    over_read: bool,
+}
+
+impl Separate {
+    const NONE: Separate = Separate {
+        key: (0, 0),
+        round: 0,
+        twins: false,
+        over_read: false,
+    };
+}
+
 /// What one sealing pass ends with.
 enum Sealing {
     /// The sealed positions, and their figures.
     Done(SealStats, Vec<[f64; 3]>),
-    /// The stored positions with the twins' coarse vertices moved apart, and
-    /// the number of twin edges: to be sealed again.
-    Moved(Vec<[f64; 3]>, usize),
+    /// The stored positions with some coarse vertices moved, the number of
+    /// edges moved and whether they were twins (else over-read edges): to
+    /// be sealed again.
+    Moved(Vec<[f64; 3]>, usize, bool),
 }
 
-/// Seal the stored positions `pos` of `mesh`'s triangles; with `separate`
-/// (the direction key, the round and whether twins are still separated),
-/// move the twins apart instead where there are any, and the edges the
-/// placed mesh over-reads at the budget where it would coarsen the seal.
+/// Seal the stored positions `pos` of `mesh`'s triangles; as `separate`
+/// allows, move the twins apart instead where there are any, and the edges
+/// the placed mesh over-reads at the budget where they would coarsen the
+/// seal.
 #[allow(clippy::too_many_arguments)]
 fn seal_positions(
     mesh: &Mesh,
@@ -306,7 +336,7 @@ fn seal_positions(
     params: &Params,
     payload: &[u8],
     identity: Option<u64>,
-    separate: Option<((u64, u64), u32, bool)>,
+    separate: Separate,
     tracker: &mut Tracker,
 ) -> Result<Sealing> {
     let target = params.target_precision;
@@ -555,10 +585,17 @@ fn seal_positions(
     let moves_of = |edges: &[usize], level: u32| -> Vec<(usize, f64)> {
         edges.iter().filter_map(|&i| reach(i, level)).collect()
     };
-    let moved = |moves: Vec<(usize, f64)>, (key, round, _): ((u64, u64), u32, bool)| {
+    let moved = |moves: Vec<(usize, f64)>, twin_moves: bool| {
         let mut moved = pos.clone();
-        twins::separate(&mut moved, &dec.edges, &moves, key, round, target);
-        Sealing::Moved(moved, moves.len())
+        twins::separate(
+            &mut moved,
+            &dec.edges,
+            &moves,
+            separate.key,
+            separate.round,
+            target,
+        );
+        Sealing::Moved(moved, moves.len(), twin_moves)
     };
     // Edges that the placed mesh finds over-read at the budget (their
     // features near grid lines): moved off them like twins where rounds are
@@ -830,19 +867,19 @@ fn seal_positions(
                 break 'draws;
             }
             let over = std::mem::take(&mut *over_read_edges.borrow_mut());
-            if let Some(sep) = separate {
+            if separate.over_read {
                 let moves = moves_of(&over, k);
                 if !moves.is_empty() {
-                    return Ok(moved(moves, sep));
+                    return Ok(moved(moves, false));
                 }
             }
         }
     }
     let twin_edges = twin_edges.into_inner();
-    if let (Some(sep @ (_, _, true)), Some(placed)) = (separate, &attempt) {
+    if let (true, Some(placed)) = (separate.twins, &attempt) {
         let moves = moves_of(&twin_edges, placed.level);
         if !moves.is_empty() {
-            return Ok(moved(moves, sep));
+            return Ok(moved(moves, true));
         }
     }
     let Some(Placed {

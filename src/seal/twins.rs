@@ -39,13 +39,16 @@ pub(super) const JITTER_STEPS: f64 = 10.0;
 /// cells where the best feature is well conditioned).
 pub(super) const MAX_CELLS: f64 = 6.0;
 
-/// Rounds of separation (each seals the moved mesh again and looks anew);
-/// what is left after the last is sealed as it is, and counted.
+/// Rounds that move twins apart (each seals the moved mesh again and looks
+/// anew); what is left after the last is sealed as it is, and counted.
 pub(super) const ROUNDS: u32 = 3;
 
-/// Rounds after those in which edges that the placed mesh over-reads at the
-/// budget (every feature near a grid line) are moved off their grid lines
-/// instead of sealing the whole mesh at a coarser level.
+/// Rounds, counted apart from the twins' (an over-read edge is found while
+/// a level is tried, before the placement's twins are known, and before
+/// they were counted together it used up a twins' round: fandisk_remesh_51k
+/// then kept 1438 twins instead of 1059), in which edges that the placed
+/// mesh over-reads at the budget (every feature near a grid line) are moved
+/// off their grid lines instead of sealing the whole mesh at a coarser level.
 pub(super) const OVER_READ_ROUNDS: u32 = 2;
 
 /// Every key the verifier may read of edge `i`, handed to the sink; false
