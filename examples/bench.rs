@@ -156,24 +156,6 @@ fn read_off(path: &Path) -> std::io::Result<Soup> {
     Ok((pos, tris))
 }
 
-/// Midpoint plus a smooth, deterministic offset of a few percent of the edge
-/// length (a displaced subdivision: non-zero wavelet coefficients of varied
-/// direction, like real detail).
-fn displaced_mid(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    let m = [
-        0.5 * (a[0] + b[0]),
-        0.5 * (a[1] + b[1]),
-        0.5 * (a[2] + b[2]),
-    ];
-    let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
-    let s = 0.04 * l;
-    [
-        m[0] + s * (37.0 * m[1] + 11.0 * m[2] + 0.3).sin(),
-        m[1] + s * (41.0 * m[2] + 13.0 * m[0] + 1.1).sin(),
-        m[2] + s * (43.0 * m[0] + 17.0 * m[1] + 2.3).sin(),
-    ]
-}
-
 struct Case {
     shape: String,
     xyz: Vec<f32>,
@@ -195,7 +177,7 @@ fn subdivided(base: &str, levels: u32) -> (String, Vec<[f64; 3]>, Vec<[u32; 3]>)
         )
     });
     for _ in 0..levels {
-        let (p, t) = meshseal::shapes::subdivide(&pos, &tris, displaced_mid);
+        let (p, t) = meshseal::shapes::subdivide(&pos, &tris, meshseal::shapes::displaced_midpoint);
         pos = p;
         tris = t;
     }

@@ -57,6 +57,20 @@ pub fn subdivide(
     (pos, out)
 }
 
+/// Midpoint plus a smooth, deterministic offset of 4% of the edge length (a
+/// displaced subdivision: non-zero wavelet coefficients of varied direction,
+/// like real detail), for [`subdivide`]: the benchmarks' large meshes.
+pub fn displaced_midpoint(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    let m = midpoint(a, b);
+    let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+    let s = 0.04 * l;
+    [
+        m[0] + s * (37.0 * m[1] + 11.0 * m[2] + 0.3).sin(),
+        m[1] + s * (41.0 * m[2] + 13.0 * m[0] + 1.1).sin(),
+        m[2] + s * (43.0 * m[0] + 17.0 * m[1] + 2.3).sin(),
+    ]
+}
+
 fn midpoint(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
         (a[0] + b[0]) / 2.0,

@@ -177,9 +177,9 @@ fn invalid_80k_fans_are_refused_with_their_error_in_under_50_ms_per_80k_faces() 
 /// judge the whole mesh once per labeling: 1.36 s for 100 tori, 4x per
 /// doubling). Sealing reorders many tori's near-equal labelings, so no code
 /// word reads under the first ones: the verifier judges every torus locally
-/// and the whole mesh twice. The target is 1 s; measured about 1.2-1.5
-/// s of thread CPU on a loaded 2-core machine, so the bound here is 2 s (it
-/// fails at the old cost, tens of seconds).
+/// and the whole mesh twice. The target is 1 s, the bound here;
+/// measured 577 ms of thread CPU (best of 3) on the 2-core machine (1.2-1.5
+/// s in earlier rounds; tens of seconds at the old cost).
 #[test]
 fn a_thousand_ambiguous_tori_verify_in_linear_time() {
     let (mut pos, mut tris) = (Vec::new(), Vec::new());
@@ -206,7 +206,7 @@ fn a_thousand_ambiguous_tori_verify_in_linear_time() {
     );
     let (r, ms) = best_ms(&what, || verify(&m, &key, &p).unwrap());
     assert!(r.authentic, "{:?}", r.reason);
-    check_bound(&what, ms, 2000.0);
+    check_bound(&what, ms, 1000.0);
     // Every torus touched (one odd vertex moved 5% of the diagonal): each
     // component's labelings are judged again.
     let mut pos = m.positions().to_vec();
@@ -222,6 +222,6 @@ fn a_thousand_ambiguous_tori_verify_in_linear_time() {
     let (r, ms) = best_ms(&what, || verify(&touched, &key, &p).unwrap());
     assert!(!r.authentic);
     // Not authentic: the verifier also probes the paper scheme's settings
-    // (its own tie rule capped at 16 whole-mesh passes); measured about 2 s.
-    check_bound(&what, ms, 4000.0);
+    // (its own tie rule capped at 16 whole-mesh passes); measured 696 ms.
+    check_bound(&what, ms, 2000.0);
 }

@@ -881,6 +881,97 @@ fn mirror_images_and_laundering_far_away_are_never_authentic() {
 /// coarse edges each.
 #[test]
 fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
+    attacks_on_a_655k_vertex_mesh(&[
+        "negate c",
+        "shift one coordinate by 1..4 public cells",
+        "random move of 1e-2..1e-1 L",
+    ]);
+}
+
+/// Every attack class on the 655K-vertex mesh, and the closest-descriptor
+/// copies in place and at the budget (about a minute more than the three
+/// classes above, so not in the default run). It asserts the bound
+/// on every class and fails today on the closest-descriptor copies, listing
+/// the classes over it (SECURITY.md: this near-regular mesh keeps about half
+/// its edges' twins).
+#[test]
+#[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture every_attack_class"]
+fn every_attack_class_on_a_655k_vertex_mesh_escapes_at_most_2_over_m2() {
+    let names: Vec<&str> = attack_classes().into_iter().map(|(n, _)| n).collect();
+    let mesh = attacks_on_a_655k_vertex_mesh(&names);
+    let mut over = Vec::new();
+    let (a, e, _) = closest_descriptor_copies(&mesh, 9177);
+    let c = copies_at_the_budget(&mesh, 9178);
+    for (what, a, e) in [
+        ("closest-descriptor copies", a, e),
+        (
+            "closest-descriptor copies at 1.9 diagonals",
+            c.attacked,
+            c.escaped,
+        ),
+    ] {
+        let rate = e as f64 / a.max(1) as f64;
+        println!(
+            "655K-vertex icosphere, {what}: {e} of {a} valid ({:.2} / M^2)",
+            rate * M2
+        );
+        if a < 5000 || rate > 2.0 / M2 {
+            over.push(format!("{what}: {e} of {a} ({:.2} / M^2)", rate * M2));
+        }
+    }
+    println!(
+        "655K-vertex icosphere: {} of {} edges' closest donors are congruent at the budget; their copies {} of {} valid",
+        c.with_twin, c.edges, c.twin_escaped, c.twin_attacked
+    );
+    assert!(over.is_empty(), "over the bound: {}", over.join("; "));
+}
+
+/// The closest-descriptor copies on a dense mesh of real detail: 281K
+/// vertices, bunny_remesh_70k once subdivided with displaced midpoints (the
+/// benchmarks' construction; its coarse triangles are the 1-to-4 children of
+/// the bunny's, so siblings have near-equal shapes). Reports and asserts the
+/// bound, in place and at the budget (SECURITY.md has the figures).
+#[test]
+#[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture dense_subdivision"]
+fn closest_descriptor_copies_on_a_dense_subdivision_escape_at_most_2_over_m2() {
+    let Some(base) = shared_mesh("bunny_remesh_70k.off") else {
+        println!("bunny_remesh_70k.off not found: skipped");
+        return;
+    };
+    let (pos, tris) = shapes::subdivide(
+        base.positions(),
+        base.triangles(),
+        shapes::displaced_midpoint,
+    );
+    let mut mesh = Mesh::new(pos, tris, Precision::F32).unwrap();
+    let opts = SealOptions {
+        payload: vec![],
+        identity: Some(0xadc0_ffee),
+    };
+    let stats = seal_with(&mut mesh, &keys(), &Params::default(), &opts).unwrap();
+    let (a, e, _) = closest_descriptor_copies(&mesh, 5);
+    let c = copies_at_the_budget(&mesh, 6);
+    println!(
+        "{} vertices, {} twins left of {} edges: closest-descriptor copies {e} of {a} valid ({:.2} / M^2) in place, {} of {} ({:.2} / M^2) at 1.9 diagonals",
+        mesh.vertex_count(),
+        stats.twin_edges_left,
+        stats.edges_sealed,
+        e as f64 / a.max(1) as f64 * M2,
+        c.escaped,
+        c.attacked,
+        c.escaped as f64 / c.attacked.max(1) as f64 * M2
+    );
+    assert!(a >= 5000 && c.attacked >= 5000);
+    assert!(e as f64 / a as f64 <= 2.0 / M2, "in place");
+    assert!(
+        c.escaped as f64 / c.attacked as f64 <= 2.0 / M2,
+        "at the budget"
+    );
+}
+
+/// Seal the 655K-vertex icosphere and run the attack classes named; returns
+/// the sealed mesh.
+fn attacks_on_a_655k_vertex_mesh(classes: &[&str]) -> Mesh {
     let t = std::time::Instant::now();
     let mut mesh = shapes::icosphere(8, 0.02, 5);
     assert!(mesh.vertex_count() >= 655_000);
@@ -888,12 +979,13 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
         payload: vec![],
         identity: Some(0xadc0_ffee),
     };
-    seal_with(&mut mesh, &keys(), &Params::default(), &opts).unwrap();
-    let classes = [
-        "negate c",
-        "shift one coordinate by 1..4 public cells",
-        "random move of 1e-2..1e-1 L",
-    ];
+    let stats = seal_with(&mut mesh, &keys(), &Params::default(), &opts).unwrap();
+    println!(
+        "655K-vertex icosphere sealed in {:.1} s: {} twins moved apart, {} left",
+        t.elapsed().as_secs_f64(),
+        stats.twin_edges_separated,
+        stats.twin_edges_left
+    );
     for (ci, (name, attack)) in attack_classes().into_iter().enumerate() {
         if !classes.contains(&name) {
             continue;
@@ -901,12 +993,16 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
         let (n, esc) = odd_attack(&mesh, 9000 + ci as u64, 0.08, &|e, f, r| {
             attack(&mesh, e, f, r)
         });
-        let _ = take_flat();
+        let (fa, fe) = take_flat();
         let rate = esc as f64 / n.max(1) as f64;
         println!(
-            "655K-vertex icosphere, {name:<45} attacked {n:>6} escaped {esc:>4} ({:.2} / M^2)",
+            "655K-vertex icosphere, {name:<45} attacked {n:>6} escaped {esc:>4} ({:.2} / M^2); flat or symmetric {fe} of {fa}",
             rate * M2
         );
+        // "flatten c onto e" changes nothing on edges whose c is already flat.
+        if name.starts_with("flatten") {
+            continue;
+        }
         assert!(n >= 5000, "{name}: only {n} attacked edges");
         // This near-regular mesh's coarse edge lengths come in clusters: the
         // median's window once spanned a gap between two of them (4.5%), and
@@ -919,6 +1015,7 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
         );
     }
     println!("655K-vertex attacks: {:.1} s", t.elapsed().as_secs_f64());
+    mesh
 }
 
 /// Copy each attacked edge's frame-relative coefficient from the edge whose
@@ -1051,6 +1148,50 @@ fn closest_descriptor_copies_escape_at_most_2_over_m2() {
     assert!(r <= 2.0 / M2, "closest descriptor: {r:.2e}");
 }
 
+/// The closest-descriptor copies of one sealed mesh at the budget: donors
+/// ranked in the verifier's error bounds there, the edited copy moved 1.9
+/// diagonals; those whose donor is congruent at the budget apart.
+struct BudgetCopies {
+    attacked: usize,
+    escaped: usize,
+    twin_attacked: usize,
+    twin_escaped: usize,
+    /// Edges whose closest donor is congruent at the budget, of `edges`.
+    with_twin: usize,
+    edges: usize,
+}
+
+fn copies_at_the_budget(mesh: &Mesh, seed: u64) -> BudgetCopies {
+    let budget = Params::default().translation_budget;
+    let (dec, fr) = frames(mesh);
+    let fr_far = frames_at(mesh, budget * mesh.diagonal());
+    let (donor, ratio) = closest_donors(&fr, &fr_far, &|_, _| false);
+    let dir = DVec3::new(0.6, -0.48, 0.64).normalize();
+    let shift = dir * (0.95 * budget * mesh.diagonal());
+    let apart = |i: usize| ratio[i] > 1.0;
+    let twin = |i: usize| ratio[i] <= 1.0;
+    let attack = |take: &dyn Fn(usize) -> bool| {
+        odd_attack_at(
+            mesh,
+            seed,
+            0.15,
+            shift,
+            MIN_MOVE,
+            &copy_from(mesh, &dec, &fr, &donor, take),
+        )
+    };
+    let (attacked, escaped) = attack(&apart);
+    let (twin_attacked, twin_escaped) = attack(&twin);
+    BudgetCopies {
+        attacked,
+        escaped,
+        twin_attacked,
+        twin_escaped,
+        with_twin: ratio.iter().filter(|&&r| r <= 1.0).count(),
+        edges: fr.len(),
+    }
+}
+
 /// The closest-descriptor copies on a copy moved to the translation budget,
 /// where the verifier reads the widest descriptor boxes: the attacker ranks
 /// donors by the features' error bounds there and moves the edited mesh
@@ -1071,36 +1212,19 @@ fn closest_descriptor_copies_at_the_translation_budget_escape_at_most_2_over_m2(
         if anonymous(mesh) {
             continue;
         }
-        let (dec, fr) = frames(mesh);
-        let fr_far = frames_at(mesh, budget * mesh.diagonal());
-        let (donor, ratio) = closest_donors(&fr, &fr_far, &|_, _| false);
-        let dir = DVec3::new(0.6, -0.48, 0.64).normalize();
-        let shift = dir * (0.95 * budget * mesh.diagonal());
-        let seed = 4242 + mi as u64;
-        let apart = |i: usize| ratio[i] > 1.0;
-        let twin = |i: usize| ratio[i] <= 1.0;
-        let (a, e) = odd_attack_at(
-            mesh,
-            seed,
-            0.15,
-            shift,
-            MIN_MOVE,
-            &copy_from(mesh, &dec, &fr, &donor, &apart),
+        let c = copies_at_the_budget(mesh, 4242 + mi as u64);
+        let (a, e, ta, te, twins) = (
+            c.attacked,
+            c.escaped,
+            c.twin_attacked,
+            c.twin_escaped,
+            c.with_twin,
         );
-        let (ta, te) = odd_attack_at(
-            mesh,
-            seed,
-            0.15,
-            shift,
-            MIN_MOVE,
-            &copy_from(mesh, &dec, &fr, &donor, &twin),
-        );
-        let twins = ratio.iter().filter(|&&r| r <= 1.0).count();
         println!(
             "{name}: at {:.1} diagonals, closest-descriptor copies {e} of {a} valid ({:.2} / M^2); from a donor congruent at the budget ({twins} of {} edges have one) {te} of {ta}",
             0.95 * budget,
             e as f64 / a.max(1) as f64 * M2,
-            fr.len()
+            c.edges
         );
         n += a;
         esc += e;
