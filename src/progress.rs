@@ -26,6 +26,10 @@ pub(crate) struct Tracker<'a> {
     /// Highest percent reported so far (0: none yet).
     percent: u32,
     cancelled: bool,
+    /// The share of the whole that phases are fractions of (a pass of a call
+    /// that runs its phases more than once: see [`Tracker::window`]).
+    lo: f32,
+    hi: f32,
 }
 
 impl<'a> Tracker<'a> {
@@ -37,6 +41,8 @@ impl<'a> Tracker<'a> {
             end: 1.0,
             percent: 0,
             cancelled: false,
+            lo: 0.0,
+            hi: 1.0,
         }
     }
 
@@ -52,9 +58,24 @@ impl<'a> Tracker<'a> {
         self.callback.is_some()
     }
 
-    /// Enter the phase from `start` to `end` of the whole call (fractions);
-    /// reports `start`. Err when the caller cancelled.
+    /// Phases from now on are fractions of `lo..hi` of the whole call (never
+    /// below what was reported): a seal that seals a moved mesh again gives
+    /// each pass its own share, so that the later passes report (and can be
+    /// cancelled) too.
+    pub(crate) fn window(&mut self, lo: f32, hi: f32) {
+        self.lo = lo.max(self.start).min(1.0);
+        self.hi = hi.clamp(self.lo, 1.0);
+    }
+
+    fn mapped(&self, x: f32) -> f32 {
+        self.lo + (self.hi - self.lo) * x
+    }
+
+    /// Enter the phase from `start` to `end` of the current window (the
+    /// whole call unless [`Tracker::window`] said otherwise); reports `start`.
+    /// Err when the caller cancelled.
     pub(crate) fn phase(&mut self, start: f32, end: f32) -> Result<()> {
+        let (start, end) = (self.mapped(start), self.mapped(end));
         self.start = start.max(self.start);
         self.end = end.max(self.start);
         self.at(0.0)
@@ -117,6 +138,33 @@ mod tests {
         assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
         assert_eq!(*seen.last().unwrap(), 1.0);
         assert!(seen.len() >= 90, "{} calls", seen.len());
+    }
+
+    #[test]
+    fn windows_map_phases_onto_their_share_and_keep_reporting() {
+        let mut seen = Vec::new();
+        let mut cb = |f: f32| {
+            seen.push(f);
+            true
+        };
+        let mut t = Tracker::new(&mut cb);
+        for (lo, hi) in [(0.0, 0.5), (0.5, 0.75), (0.75, 1.0)] {
+            t.window(lo, hi);
+            for (a, b) in [(0.0, 0.2), (0.2, 1.0)] {
+                t.phase(a, b).unwrap();
+                for i in 0..=100 {
+                    t.at(i as f32 / 100.0).unwrap();
+                }
+            }
+        }
+        t.finish();
+        // Each window reports about its share of the percents.
+        let within = |lo: f32, hi: f32| seen.iter().filter(|&&f| f > lo && f <= hi).count();
+        assert!(
+            within(0.0, 0.5) >= 45 && within(0.5, 0.75) >= 20 && within(0.75, 1.0) >= 20,
+            "{seen:?}"
+        );
+        assert!(seen.windows(2).all(|w| w[0] < w[1]));
     }
 
     #[test]

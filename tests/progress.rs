@@ -154,3 +154,54 @@ fn a_cancelled_verify_returns_cancelled() {
     let r = verify_with_progress(&sealed, &key(), &paper, &mut |_| false);
     assert_eq!(r.unwrap_err(), Error::Cancelled);
 }
+
+/// A seal that seals a moved mesh again (twins moved apart: a nearly flat
+/// regular grid) reports through every pass, not only the first: the
+/// longest stretch without a report is a small share of the call (it was
+/// four fifths of it, every later pass silent at 99% and impossible to
+/// cancel), and a cancel in a later pass leaves the mesh bit-identical.
+#[test]
+fn every_pass_of_a_seal_reports_and_can_be_cancelled() {
+    let mesh = shapes::patch(48, 1, 1e-3, 5);
+    let params = Params::calibrated();
+    let mut seen: Vec<(std::time::Instant, f32)> = Vec::new();
+    let start = std::time::Instant::now();
+    let mut sealed = mesh.clone();
+    let stats = seal_with_progress(&mut sealed, &key(), &params, &options(), &mut |f| {
+        seen.push((std::time::Instant::now(), f));
+        true
+    })
+    .unwrap();
+    let end = std::time::Instant::now();
+    assert!(stats.twin_edges_separated > 0, "one pass only: {stats:?}");
+    let mut times: Vec<std::time::Instant> = vec![start];
+    times.extend(seen.iter().map(|s| s.0));
+    times.push(end);
+    let longest = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .max()
+        .unwrap()
+        .as_secs_f64();
+    let total = (end - start).as_secs_f64();
+    let fractions: Vec<f32> = seen.iter().map(|s| s.1).collect();
+    check_fractions("seal of a regular grid", &fractions);
+    eprintln!(
+        "seal of a regular grid: {} twins moved apart, {} calls, longest gap {:.0} ms of {:.0} ms",
+        stats.twin_edges_separated,
+        fractions.len(),
+        1e3 * longest,
+        1e3 * total
+    );
+    assert!(
+        longest < 0.4 * total,
+        "longest gap {longest:.3} s of {total:.3} s"
+    );
+    // Cancelled in a later pass (past the first pass's half): unchanged.
+    let mut cancelled = mesh.clone();
+    let r = seal_with_progress(&mut cancelled, &key(), &params, &options(), &mut |f| {
+        f < 0.6
+    });
+    assert!(matches!(r, Err(Error::Cancelled)), "{r:?}");
+    assert_eq!(bits(&cancelled), bits(&mesh));
+}

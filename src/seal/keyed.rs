@@ -241,7 +241,17 @@ pub(super) fn seal(
     // while a level was tried, before the placement's twins are known) does
     // not use up one of the twins' rounds.
     let (mut twin_rounds, mut over_rounds) = (0, 0);
+    // Progress: the first pass (the only one of most seals) reports up to
+    // half way, each further pass an equal share of the rest, so that a seal
+    // of many rounds keeps reporting and can be cancelled throughout.
+    let later = 0.5 / (twins::ROUNDS + twins::OVER_READ_ROUNDS + 1) as f32;
+    let window = |round: u32| match round {
+        0 => (0.0, 0.5),
+        r => (0.5 + (r - 1) as f32 * later, 0.5 + r as f32 * later),
+    };
     for round in 0.. {
+        let (lo, hi) = window(round);
+        tracker.window(lo, hi);
         let separate = Separate {
             key: jitter_key,
             round,
@@ -257,6 +267,7 @@ pub(super) fn seal(
         let pass = match pass {
             Err(Error::SealFailed(_)) if separated > 0 => {
                 separated = 0;
+                tracker.window(hi, hi + later);
                 seal_positions(
                     mesh,
                     stored.clone(),
