@@ -519,6 +519,10 @@ static void test_seal_verify(void) {
     CHECK(st.cell_size == st.step_r);
     CHECK(st.step_level < 40);
     CHECK(st.sensitivity > 0 && st.sensitivity < 1e-2);
+    /* Twin edges (shapes that read one another's code book): written, and
+     * those left are at most the edges sealed (the bytes were 0xab). */
+    CHECK(st.twin_edges_left <= st.edges_sealed);
+    CHECK(st.twin_edges_separated < ((size_t)1 << 40));
     {
         /* A caller built against 0.1 (struct_size up to primitives) gets those
          * fields only: the bytes after them are untouched. */

@@ -683,6 +683,19 @@ typedef struct meshseal_seal_stats {
      * them like every other edge: no weaker check.
      */
     size_t edges_reach_limited;
+    /**
+     * Twin edges (keyed scheme): edges whose shape reads another edge's code
+     * book, so that a keyless copy of one's sealed coefficient into the
+     * other would be valid there. The seal moves their coarse vertices apart
+     * and seals again: edges moved, summed over its rounds.
+     */
+    size_t twin_edges_separated;
+    /**
+     * Twin edges left in the sealed mesh after the last round: between
+     * them such copies pass verification (SECURITY.md: dense, nearly regular
+     * meshes keep many). 0 where none are left.
+     */
+    size_t twin_edges_left;
 } meshseal_seal_stats;
 
 /**

@@ -380,3 +380,41 @@ fn false_alarm_sweep_over_identities_and_similarities() {
     }
     assert_eq!(failed, 0, "copies not authentic");
 }
+
+/// Moving twins apart must not cost the seal its level: the moved mesh can
+/// hold thinner coarse triangles that only a coarser level seals (fandisk
+/// sealed at level 15, RMS 9.7e-5, for most identities once a fourth pass
+/// of twins was allowed, against 13 and 4.8e-5), and then the seal keeps
+/// the earlier pass's complete seal. Whatever the identity, the level stays
+/// within a half octave of the others'.
+#[test]
+fn moving_twins_apart_keeps_the_level_whatever_the_identity() {
+    let mut meshes = vec![("regular grid".to_string(), shapes::patch(48, 1, 1e-3, 5))];
+    if let Some(m) = shared_mesh("fandisk_remesh_51k.off") {
+        meshes.push(("fandisk_remesh_51k.off".into(), m));
+    }
+    for (name, mesh) in meshes {
+        let mut levels = Vec::new();
+        for id in 1..=4u64 {
+            let mut sealed = mesh.clone();
+            let opts = meshseal::SealOptions {
+                payload: vec![],
+                identity: Some(id),
+            };
+            let st =
+                meshseal::seal_with(&mut sealed, &key(), &Params::calibrated(), &opts).unwrap();
+            eprintln!(
+                "{name}, identity {id}: level {}, RMS {:.2e}, twins moved {} left {}",
+                st.step_level, st.rms_displacement, st.twin_edges_separated, st.twin_edges_left
+            );
+            assert!(
+                verify(&sealed, &key(), &Params::calibrated())
+                    .unwrap()
+                    .authentic
+            );
+            levels.push(st.step_level);
+        }
+        let (lo, hi) = (levels.iter().min().unwrap(), levels.iter().max().unwrap());
+        assert!(hi - lo <= 1, "{name}: levels {levels:?}");
+    }
+}

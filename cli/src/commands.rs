@@ -282,6 +282,14 @@ pub fn print_seal_stats(s: &SealStats) -> Res<()> {
                     s.symmetric_edges
                 );
             }
+            if s.twin_edges_left > 0 {
+                outln!(
+                    "  twin edges left      {} of {} (their shapes read one another's code book: a keyless copy of a coefficient between them passes; {} moved apart)",
+                    s.twin_edges_left,
+                    s.edges_sealed,
+                    s.twin_edges_separated
+                );
+            }
         }
         meshseal::Scheme::Paper => outln!(
             "  paper scheme, precision {}, {} primitives, steps theta {} deg, r {}",
@@ -324,6 +332,8 @@ pub fn seal_json(s: &SealStats, input: &str, output: &str) -> Json {
         ("header_edges", Json::uint(s.header_edges)),
         ("payload_edges", Json::uint(s.payload_edges)),
         ("symmetric_edges", Json::uint(s.symmetric_edges)),
+        ("twin_edges_separated", Json::uint(s.twin_edges_separated)),
+        ("twin_edges_left", Json::uint(s.twin_edges_left)),
         (
             "steps",
             Json::obj(vec![

@@ -559,6 +559,14 @@ fn the_seal_says_what_it_achieved_and_a_six_digit_copy_gets_a_hint() {
     );
     assert!(sens > 0.0 && sens < 1e-2, "sensitivity {sens}");
     assert!(j.has("level"));
+    // The twin edges: moved apart and left, never more than the edges sealed.
+    let left = j.get("twin_edges_left").num();
+    assert!(j.get("twin_edges_separated").num() >= 0.0);
+    assert!(
+        left >= 0.0 && left <= j.get("edges_sealed").num(),
+        "{}",
+        r.stdout
+    );
     // The text form states the same.
     let r = run(&["seal", "--key", s(&key), s(&input), s(&d.join("again.off"))]);
     assert_eq!(r.code, 0, "{}", r.stderr);

@@ -65,6 +65,15 @@ pub struct meshseal_seal_stats {
     /// cells whose box fits, at some cost in distortion. Verification judges
     /// them like every other edge: no weaker check.
     pub edges_reach_limited: usize,
+    /// Twin edges (keyed scheme): edges whose shape reads another edge's code
+    /// book, so that a keyless copy of one's sealed coefficient into the
+    /// other would be valid there. The seal moves their coarse vertices apart
+    /// and seals again: edges moved, summed over its rounds.
+    pub twin_edges_separated: usize,
+    /// Twin edges left in the sealed mesh after the last round: between
+    /// them such copies pass verification (SECURITY.md: dense, nearly regular
+    /// meshes keep many). 0 where none are left.
+    pub twin_edges_left: usize,
 }
 
 /// sizeof(meshseal_seal_stats) of version 0.1 (up to `primitives`): the
@@ -93,6 +102,8 @@ impl From<&SealStats> for meshseal_seal_stats {
             sensitivity: s.sensitivity,
             step_level: s.step_level,
             edges_reach_limited: s.edges_reach_limited,
+            twin_edges_separated: s.twin_edges_separated,
+            twin_edges_left: s.twin_edges_left,
         }
     }
 }

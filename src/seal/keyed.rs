@@ -241,6 +241,11 @@ pub(super) fn seal(
     // while a level was tried, before the placement's twins are known) does
     // not use up one of the twins' rounds.
     let (mut twin_rounds, mut over_rounds) = (0, 0);
+    // The complete seal a pass made before it moved twins, at the finest
+    // level seen: moving twins can make thin triangles thinner and coarsen
+    // the level (a coarser seal: more distortion, a weaker sensitivity),
+    // and then the earlier seal, with more twins, is kept instead.
+    let mut earlier: Option<Box<(SealStats, Vec<[f64; 3]>)>> = None;
     // Progress: the first pass (the only one of most seals) reports up to
     // half way, each further pass an equal share of the rest, so that a seal
     // of many rounds keeps reporting and can be cancelled throughout.
@@ -265,6 +270,11 @@ pub(super) fn seal(
         // (a thin triangle made thinner) that no level can seal: the
         // unmoved mesh is sealed then, as it would have been without them.
         let pass = match pass {
+            Err(Error::SealFailed(_)) if earlier.is_some() => {
+                let e = earlier.take().unwrap();
+                mesh.set_positions(e.1, target)?;
+                return Ok(e.0);
+            }
             Err(Error::SealFailed(_)) if separated > 0 => {
                 separated = 0;
                 tracker.window(hi, hi + later);
@@ -284,10 +294,24 @@ pub(super) fn seal(
         match pass? {
             Sealing::Done(mut stats, out) => {
                 stats.twin_edges_separated = separated;
+                let (stats, out) = match earlier {
+                    Some(e) if e.0.step_level < stats.step_level => (e.0, e.1),
+                    _ => (stats, out),
+                };
                 mesh.set_positions(out, target)?;
                 return Ok(stats);
             }
-            Sealing::Moved(moved, edges, twin_moves) => {
+            Sealing::Moved(moved, edges, twin_moves, sealed) => {
+                if let Some(mut e) = sealed {
+                    // Its twins were moved apart `separated` times so far.
+                    e.0.twin_edges_separated = separated;
+                    if earlier
+                        .as_ref()
+                        .map_or(true, |f| e.0.step_level <= f.0.step_level)
+                    {
+                        earlier = Some(e);
+                    }
+                }
                 separated += edges;
                 if twin_moves {
                     twin_rounds += 1;
@@ -331,8 +355,14 @@ enum Sealing {
     Done(SealStats, Vec<[f64; 3]>),
     /// The stored positions with some coarse vertices moved, the number of
     /// edges moved and whether they were twins (else over-read edges): to
-    /// be sealed again.
-    Moved(Vec<[f64; 3]>, usize, bool),
+    /// be sealed again. Twins are moved after a complete placement, which
+    /// comes along: the seal keeps it where the moved mesh seals coarser.
+    Moved(
+        Vec<[f64; 3]>,
+        usize,
+        bool,
+        Option<Box<(SealStats, Vec<[f64; 3]>)>>,
+    ),
 }
 
 /// Seal the stored positions `pos` of `mesh`'s triangles; as `separate`
@@ -596,17 +626,17 @@ fn seal_positions(
     let moves_of = |edges: &[usize], level: u32| -> Vec<(usize, f64)> {
         edges.iter().filter_map(|&i| reach(i, level)).collect()
     };
-    let moved = |moves: Vec<(usize, f64)>, twin_moves: bool| {
+    let moved = |moves: &[(usize, f64)]| {
         let mut moved = pos.clone();
         twins::separate(
             &mut moved,
             &dec.edges,
-            &moves,
+            moves,
             separate.key,
             separate.round,
             target,
         );
-        Sealing::Moved(moved, moves.len(), twin_moves)
+        moved
     };
     // Edges that the placed mesh finds over-read at the budget (their
     // features near grid lines): moved off them like twins where rounds are
@@ -881,18 +911,16 @@ fn seal_positions(
             if separate.over_read {
                 let moves = moves_of(&over, k);
                 if !moves.is_empty() {
-                    return Ok(moved(moves, false));
+                    return Ok(Sealing::Moved(moved(&moves), moves.len(), false, None));
                 }
             }
         }
     }
     let twin_edges = twin_edges.into_inner();
-    if let (true, Some(placed)) = (separate.twins, &attempt) {
-        let moves = moves_of(&twin_edges, placed.level);
-        if !moves.is_empty() {
-            return Ok(moved(moves, true));
-        }
-    }
+    let twin_moves = match (separate.twins, &attempt) {
+        (true, Some(placed)) => moves_of(&twin_edges, placed.level),
+        _ => Vec::new(),
+    };
     let Some(Placed {
         level,
         out,
@@ -963,6 +991,15 @@ fn seal_positions(
         twin_edges_separated: 0,
         twin_edges_left: twin_edges.len(),
     };
+    if !twin_moves.is_empty() {
+        let n = twin_moves.len();
+        return Ok(Sealing::Moved(
+            moved(&twin_moves),
+            n,
+            true,
+            Some(Box::new((stats, out))),
+        ));
+    }
     Ok(Sealing::Done(stats, out))
 }
 
