@@ -26,7 +26,7 @@ jobs=${JOBS:-2}
 meshes=${MESHSEAL_MESHES:-$repo/../shared/meshes}
 start=$(date +%s)
 
-step() { printf '\n==== %s\n' "$*"; }
+step() { printf '\n==== %s (at %s s)\n' "$*" $(($(date +%s) - start)); }
 fail() {
     echo "ctest.sh: $*" >&2
     exit 1

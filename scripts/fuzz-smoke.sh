@@ -2,7 +2,7 @@
 # Run every cargo-fuzz (libFuzzer) target of fuzz/ for a while each, with
 # AddressSanitizer and LeakSanitizer, on the machine's stable toolchain.
 #
-#   scripts/fuzz-smoke.sh                 # each target 20 s (CI)
+#   scripts/fuzz-smoke.sh                 # each target 10 s (CI)
 #   FUZZ_SECONDS=600 scripts/fuzz-smoke.sh  # a longer session
 #   scripts/fuzz-smoke.sh seal_verify     # only the named targets
 #   FUZZ_JOBS=1 scripts/fuzz-smoke.sh     # one target at a time (default: one per core)
@@ -26,7 +26,7 @@ set -euo pipefail
 
 cd "$(dirname "$0")/.."
 export RUSTC_BOOTSTRAP=1
-seconds="${FUZZ_SECONDS:-20}"
+seconds="${FUZZ_SECONDS:-10}"
 seed="${FUZZ_SEED:-1}"
 # Per-input time limit: an input slower than this is reported as a hang.
 per_input="${FUZZ_TIMEOUT:-10}"

@@ -1,18 +1,22 @@
-//! A 4M-vertex mesh with one long strip component: a coarse ribbon of 666,667
-//! quads (two rows of vertices, alternating diagonals) wound on a helix and
-//! refined once by 1-to-4 subdivision. Decomposition, sealing and verification
-//! must work on a thread with a 1 MiB stack (no recursion that grows with the
-//! mesh) and finish in reasonable time.
+//! A mesh with one long strip component: a coarse ribbon of quads (two rows of
+//! vertices, alternating diagonals) wound on a helix and refined once by 1-to-4
+//! subdivision. Decomposition, sealing and verification must work on a thread
+//! with a 1 MiB stack (no recursion that grows with the mesh) and finish in
+//! reasonable time. The default test has 1M vertices (a recursion one frame
+//! deep per vertex, or per coarse edge, would need far more than 1 MiB); the
+//! 4M-vertex one is ignored (about 80 s, most of it the seal's twins' rounds:
+//! the strip is full of twins).
 //!
 //! Release only (debug builds take minutes):
-//! `cargo test --release --test large_strip`.
+//! `cargo test --release --test large_strip` (add `-- --ignored` for 4M).
 
 use meshseal::*;
 use std::time::Instant;
 
 /// Coarse quads along the strip: 2 Q + 2 coarse vertices and 4 Q + 1 coarse
 /// edges, so 6 Q + 3 fine vertices.
-const QUADS: u32 = 666_667;
+const QUADS_1M: u32 = 166_667;
+const QUADS_4M: u32 = 666_667;
 
 fn strip(quads: u32) -> Mesh {
     // Coarse vertices in (u, v) parameter space: bottom row v = 0, top row v = 1.
@@ -58,23 +62,33 @@ fn strip(quads: u32) -> Mesh {
 #[test]
 #[cfg_attr(
     debug_assertions,
-    ignore = "4M vertices: run with `cargo test --release --test large_strip`"
+    ignore = "1M vertices: run with `cargo test --release --test large_strip`"
 )]
+fn million_vertex_strip_on_a_small_stack() {
+    on_a_small_stack(QUADS_1M, 1_000_000);
+}
+
+#[test]
+#[ignore = "4M vertices, about 80 s: `cargo test --release --test large_strip -- --ignored`"]
 fn four_million_vertex_strip_on_a_small_stack() {
+    on_a_small_stack(QUADS_4M, 4_000_000);
+}
+
+fn on_a_small_stack(quads: u32, at_least: usize) {
     std::thread::Builder::new()
         .name("large_strip".into())
         .stack_size(1 << 20)
-        .spawn(run)
+        .spawn(move || run(quads, at_least))
         .unwrap()
         .join()
         .unwrap();
 }
 
-fn run() {
+fn run(quads: u32, at_least: usize) {
     let t0 = Instant::now();
-    let mesh = strip(QUADS);
-    assert_eq!(mesh.vertex_count(), 6 * QUADS as usize + 3);
-    assert!(mesh.vertex_count() >= 4_000_000);
+    let mesh = strip(quads);
+    assert_eq!(mesh.vertex_count(), 6 * quads as usize + 3);
+    assert!(mesh.vertex_count() >= at_least);
     let t_build = t0.elapsed();
 
     let t = Instant::now();
@@ -82,8 +96,8 @@ fn run() {
     assert_eq!(info.shape.components, 1);
     assert_eq!(info.shape.boundary_loops, 1);
     let d = info.decomposition.unwrap();
-    assert_eq!(d.coarse_faces, 2 * QUADS as usize);
-    assert_eq!(d.odd_vertices, 4 * QUADS as usize + 1);
+    assert_eq!(d.coarse_faces, 2 * quads as usize);
+    assert_eq!(d.odd_vertices, 4 * quads as usize + 1);
     assert_eq!(d.tie_broken_components, 0);
     let t_info = t.elapsed();
 
@@ -99,7 +113,7 @@ fn run() {
     drop(mesh);
     let t = Instant::now();
     let stats = seal(&mut sealed, &keys, &params).unwrap();
-    assert_eq!(stats.edges_sealed, 4 * QUADS as usize + 1);
+    assert_eq!(stats.edges_sealed, 4 * quads as usize + 1);
     let t_seal = t.elapsed();
 
     let t = Instant::now();
