@@ -13,7 +13,8 @@
 //! 5. The placed mesh read at the budget: where an edge's reading includes
 //!    another edge's key and their coefficients differ (twins,
 //!    [`super::twins`]), or it reads more than the verifier tries, its coarse
-//!    vertices are moved and the moved mesh is sealed again from step 1.
+//!    vertices are moved and the moved mesh is sealed again from step 1; so
+//!    are those of a few edges that found no decidable cell at the level.
 
 use super::{displacement, grid_neighbours, round3, stored_input};
 use super::{sensitivity, twins};
@@ -644,6 +645,11 @@ fn seal_positions(
     // placement found.
     let over_read_edges = std::cell::RefCell::new(Vec::new());
     let twin_edges = std::cell::RefCell::new(Vec::new());
+    // Edges that found no decidable cell at a level: where they are a few,
+    // moved like over-read edges in the same rounds (their frames, steps and
+    // code books change with the move) instead of coarsening or refusing the
+    // whole seal.
+    let unplaced_edges = std::cell::RefCell::new(Vec::new());
 
     let fresh_identity = || -> Result<u64> {
         let mut b = [0u8; 8];
@@ -783,9 +789,13 @@ fn seal_positions(
                 .filter(|&i| !fits_at(&edges[i], level))
                 .collect();
             let results = crate::parallel::map(&risky, threads, place);
-            let unplaced = results.iter().filter(|p| p.is_err()).count();
+            let unplaced: Vec<usize> = (0..risky.len())
+                .filter(|&k| results[k].is_err())
+                .map(|k| risky[k])
+                .collect();
             if let Some(e) = results.into_iter().find_map(|p| p.err()) {
-                *last_failure.borrow_mut() = Some((unplaced, e));
+                *last_failure.borrow_mut() = Some((unplaced.len(), e));
+                *unplaced_edges.borrow_mut() = unplaced;
                 return Ok(None);
             }
         }
@@ -795,7 +805,7 @@ fn seal_positions(
         } else {
             crate::parallel::map(&order, threads, place)
         };
-        let unplaced = placed.iter().filter(|p| p.is_err()).count();
+        let unplaced: Vec<usize> = (0..placed.len()).filter(|&i| placed[i].is_err()).collect();
         let mut out = pos.clone();
         let mut failed = None;
         let (mut resealed, mut symmetric) = (0, 0);
@@ -823,7 +833,8 @@ fn seal_positions(
             }
         }
         if let Some(e) = failed {
-            *last_failure.borrow_mut() = Some((unplaced, e));
+            *last_failure.borrow_mut() = Some((unplaced.len(), e));
+            *unplaced_edges.borrow_mut() = unplaced;
             return Ok(None);
         }
         // The verifier tries every frame, descriptor key and scale step a
@@ -908,10 +919,19 @@ fn seal_positions(
                 break 'draws;
             }
             let over = std::mem::take(&mut *over_read_edges.borrow_mut());
+            let unplaced = std::mem::take(&mut *unplaced_edges.borrow_mut());
             if separate.over_read {
                 let moves = moves_of(&over, k);
                 if !moves.is_empty() {
                     return Ok(Sealing::Moved(moved(&moves), moves.len(), false, None));
+                }
+                // A few unplaced edges (as many as the bulk rule leaves out):
+                // more say that the level is too fine for the mesh.
+                if unplaced.len() <= outliers.max(MIN_HARD_EDGES) {
+                    let moves = moves_of(&unplaced, k);
+                    if !moves.is_empty() {
+                        return Ok(Sealing::Moved(moved(&moves), moves.len(), false, None));
+                    }
                 }
             }
         }

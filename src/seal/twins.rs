@@ -47,9 +47,14 @@ pub(super) const ROUNDS: u32 = 3;
 /// a level is tried, before the placement's twins are known, and before
 /// they were counted together it used up a twins' round: fandisk_remesh_51k
 /// then kept 1438 twins instead of 1059), in which edges that the placed
-/// mesh over-reads at the budget (every feature near a grid line) are moved
-/// off their grid lines instead of sealing the whole mesh at a coarser level.
-pub(super) const OVER_READ_ROUNDS: u32 = 2;
+/// mesh over-reads at the budget (every feature near a grid line), or a few
+/// that found no decidable cell, are moved instead of sealing the whole mesh
+/// at a coarser level or refusing it. A move changes the features of the
+/// edges around the moved vertices too, and on a large mesh each round
+/// leaves a few new ones (the bench's 1.1M-vertex mesh at budget 2: 17, 6,
+/// 5, 1, 1, 1 edges in successive rounds): with two rounds it was refused
+/// for three identities of three, or its twins were left unmoved.
+pub(super) const OVER_READ_ROUNDS: u32 = 6;
 
 /// Every key the verifier may read of edge `i`, handed to the sink; false
 /// where that is more than it tries.
