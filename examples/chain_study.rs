@@ -27,9 +27,10 @@
 //! its cells, at its own scale step, in its frame, on its keyed dither: a box
 //! that fits its cell fits its block, so a genuine copy straddles none at its
 //! exact reading, only where it is read at another step or frame); the
-//! others are step-free and frame-free: the distance along the edge line and
-//! from it, in cells of the seal's level regardless of the neighbour's scale
-//! step, a grid the seal does not keep coefficients off.
+//! others are frame-free: the distance along the edge line and from it, in
+//! the neighbour's own cells or (step-free) in cells of the seal's level
+//! regardless of the neighbour's scale step, grids the seal does not keep
+//! coefficients off.
 
 use meshseal::codebook::{cell_size, edge_scale, scale_steps, step_window, EdgeBook, KeyedBook};
 use meshseal::frame::{component_scales, edge_frames, orientations, EdgeFrame};
@@ -46,7 +47,11 @@ struct Edge {
     /// Half-widths of its box at the budget.
     err: [f64; 3],
     flat: bool,
-    /// Read at several scale steps or frames at the budget.
+    /// Read at several scale steps at the budget.
+    steps: bool,
+    /// Read in several frames at the budget.
+    frames: bool,
+    /// Either.
     several: bool,
 }
 
@@ -58,6 +63,9 @@ enum Grid {
     Block,
     /// Along and from the edge line, a side in cells of the seal's level.
     StepFree(f64),
+    /// Along and from the edge line, a side in the neighbour's own cells
+    /// (its scale step; no frame).
+    FrameFree(f64),
 }
 
 fn edges_of(mesh: &Mesh, keys: &KeySet, params: &Params, level: u32) -> (Decomposition, Vec<Edge>) {
@@ -111,6 +119,8 @@ fn edges_of(mesh: &Mesh, keys: &KeySet, params: &Params, level: u32) -> (Decompo
                 u: f.u,
                 err,
                 flat: f.flat,
+                steps: steps.clone().count() > 1,
+                frames: at_budget.len() > 1,
                 several: steps.count() > 1 || at_budget.len() > 1,
             }
         })
@@ -127,13 +137,16 @@ fn index(e: &Edge, x: [f64; 3], grid: Grid, base: f64) -> [i64; 3] {
                 None => [i64::MIN; 3],
             }
         }
-        Grid::StepFree(side) => {
+        Grid::StepFree(side) | Grid::FrameFree(side) => {
             let d = if e.flat {
                 x[1].abs()
             } else {
                 (x[1] * x[1] + x[2] * x[2]).sqrt()
             };
-            let g = side * base;
+            let g = match grid {
+                Grid::StepFree(_) => side * base,
+                _ => side * e.book.map_or(f64::NAN, |b| b.cell),
+            };
             [(x[0].abs() / g).floor() as i64, (d / g).floor() as i64, 0]
         }
     }
@@ -189,13 +202,17 @@ fn study(name: &str, mut mesh: Mesh) {
     }
     let twins: usize = per_key.values().filter(|&&c| c > 1).sum();
     let several = edges.iter().filter(|e| e.several).count();
+    let (by_steps, by_frames) = (
+        edges.iter().filter(|e| e.steps).count(),
+        edges.iter().filter(|e| e.frames).count(),
+    );
     let beside_several = (0..n)
         .filter(|&i| neighbours[i].iter().any(|&j| edges[j as usize].several))
         .count();
     println!(
         "{name}: level {level}, {n} coarse edges, {twins} with an exact-key twin ({:.2}%); \
-         read at several scale steps or frames at the budget {several} ({:.2}%), with such a \
-         neighbour {beside_several} ({:.2}%)",
+         read at several scale steps or frames at the budget {several} ({:.2}%: steps \
+         {by_steps}, frames {by_frames}), with such a neighbour {beside_several} ({:.2}%)",
         pct(twins),
         pct(several),
         pct(beside_several)
@@ -203,6 +220,7 @@ fn study(name: &str, mut mesh: Mesh) {
     let base = cell_size(level);
     let grids = [
         ("own block (16 x 8 x 8 own cells)", Grid::Block),
+        ("frame-free, 16 own cells", Grid::FrameFree(16.0)),
         ("step-free, 16 cells of the level", Grid::StepFree(16.0)),
         ("step-free, 64 cells of the level", Grid::StepFree(64.0)),
     ];
