@@ -661,6 +661,11 @@ fn seal_positions(
         None => fresh_identity()?,
     };
     let last_failure = std::cell::RefCell::new(None);
+    // A placement that failed: its first error, and every edge it left unplaced.
+    let fail_placing = |unplaced: Vec<usize>, e: Error| {
+        *last_failure.borrow_mut() = Some((unplaced.len(), e));
+        *unplaced_edges.borrow_mut() = unplaced;
+    };
     // Progress follows the first full placement (a retry at a coarser level is rare).
     let tracked = std::cell::Cell::new(false);
     tracker.phase(0.13, 1.0)?;
@@ -794,8 +799,7 @@ fn seal_positions(
                 .map(|k| risky[k])
                 .collect();
             if let Some(e) = results.into_iter().find_map(|p| p.err()) {
-                *last_failure.borrow_mut() = Some((unplaced.len(), e));
-                *unplaced_edges.borrow_mut() = unplaced;
+                fail_placing(unplaced, e);
                 return Ok(None);
             }
         }
@@ -833,8 +837,7 @@ fn seal_positions(
             }
         }
         if let Some(e) = failed {
-            *last_failure.borrow_mut() = Some((unplaced.len(), e));
-            *unplaced_edges.borrow_mut() = unplaced;
+            fail_placing(unplaced, e);
             return Ok(None);
         }
         // The verifier tries every frame, descriptor key and scale step a
@@ -920,18 +923,14 @@ fn seal_positions(
             }
             let over = std::mem::take(&mut *over_read_edges.borrow_mut());
             let unplaced = std::mem::take(&mut *unplaced_edges.borrow_mut());
-            if separate.over_read {
-                let moves = moves_of(&over, k);
+            // Over-read edges first, then a few unplaced ones (as many as the
+            // bulk rule leaves out: more say that the level is too fine).
+            let few = unplaced.len() <= outliers.max(MIN_HARD_EDGES);
+            let lists = [Some(&over), few.then_some(&unplaced)];
+            for list in lists.into_iter().flatten().filter(|_| separate.over_read) {
+                let moves = moves_of(list, k);
                 if !moves.is_empty() {
                     return Ok(Sealing::Moved(moved(&moves), moves.len(), false, None));
-                }
-                // A few unplaced edges (as many as the bulk rule leaves out):
-                // more say that the level is too fine for the mesh.
-                if unplaced.len() <= outliers.max(MIN_HARD_EDGES) {
-                    let moves = moves_of(&unplaced, k);
-                    if !moves.is_empty() {
-                        return Ok(Sealing::Moved(moved(&moves), moves.len(), false, None));
-                    }
                 }
             }
         }

@@ -53,7 +53,8 @@ pub(super) const ROUNDS: u32 = 3;
 /// edges around the moved vertices too, and on a large mesh each round
 /// leaves a few new ones (the bench's 1.1M-vertex mesh at budget 2: 17, 6,
 /// 5, 1, 1, 1 edges in successive rounds): with two rounds it was refused
-/// for three identities of three, or its twins were left unmoved.
+/// in three runs of three with random identities, or its twins were left
+/// unmoved (four fixed identities: three of four).
 pub(super) const OVER_READ_ROUNDS: u32 = 6;
 
 /// Every key the verifier may read of edge `i`, handed to the sink; false
