@@ -857,6 +857,7 @@ impl KeyedBook {
             window,
             max,
             false,
+            Spread::Own,
             &mut |k, _| out.push(k),
         )
     }
@@ -910,6 +911,7 @@ impl KeyedBook {
         window: f64,
         max: usize,
         mark: bool,
+        spread: Spread,
         out: &mut impl FnMut(u64, bool),
     ) -> bool {
         let n = features.len();
@@ -921,75 +923,70 @@ impl KeyedBook {
         } else {
             None
         };
-        // The exact reading (window 0, the seal's) reads no sub-step window either.
         let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
-        let sub_window = |c: f64| {
-            if window > 0.0 {
-                sub_window(error, c)
-            } else {
-                0.0
-            }
-        };
         let mut total = 0usize;
-        // The base step follows the best feature's conditioning times the
-        // edge's scale (a feature's error bound is its conditioning times the
-        // relative vertex error, which the component's scale scales), read
-        // within the scale's window and a rounding window.
-        let base_window = if window > 0.0 {
-            window.max(sub_window(best))
-        } else {
-            0.0
-        };
-        // Each feature's sub-steps (they do not depend on the base step).
-        let mut subs = [(0u32, 0u32); FEATURES];
-        for j in 0..n {
-            let r = sub_steps(cond[j] / best, sub_window(cond[j]));
-            subs[j] = (*r.start(), *r.end());
+        // Every copy's reading within the bound first (the seal's check);
+        // the keys handed out are this mesh's own.
+        if let Spread::Copies(widen) = spread {
+            let err: [f64; FEATURES] =
+                std::array::from_fn(|j| if j < n { err[j] * (1.0 + widen) } else { 0.0 });
+            let mut total = 0usize;
+            let (bases, subs) =
+                self.reading_steps(cond, &err[..n], best, scale, error, window, spread);
+            for base in bases {
+                let mut combos = 1usize;
+                for j in 0..n {
+                    let mut count = 0usize;
+                    let ok = self.feature_words(
+                        j,
+                        features[j],
+                        err[j],
+                        subs[j],
+                        base,
+                        level,
+                        cells,
+                        &mut |run| {
+                            count = count.saturating_add(run.len());
+                            count <= 8
+                        },
+                    );
+                    combos = combos.saturating_mul(count);
+                    if !ok || total.saturating_add(combos) > max {
+                        return false;
+                    }
+                }
+                total += combos;
+            }
         }
-        for base in scale_steps(best * scale, base_window) {
+        let (bases, subs) = self.reading_steps(cond, err, best, scale, error, window, Spread::Own);
+        for base in bases {
             // Per feature, the (step, grid index) words it may read.
             let mut words = [[0i64; 8]; 8];
             let mut count = [0usize; 8];
             let mut combos = 1usize;
             for j in 0..n {
-                let off = self.offsets[j];
-                for sub in subs[j].0..=subs[j].1 {
-                    if count[j] == 8 {
-                        return false;
-                    }
-                    let step = cells * cell_size(level + base + sub);
-                    if sub >= SUB_STEPS || step > MAX_FEATURE_STEP {
-                        words[j][count[j]] = i64::MIN;
-                        count[j] += 1;
-                        continue;
-                    }
-                    if !err[j].is_finite() {
-                        return false;
-                    }
-                    // Beyond its limit a feature is left out (a box reaching
-                    // past it reads both); the grid covers only what is inside.
-                    let limit = FEATURE_LIMIT[j];
-                    let (lo, hi) = (features[j] - err[j], features[j] + err[j]);
-                    if lo < -limit || hi > limit {
-                        if count[j] == 8 {
-                            return false;
-                        }
-                        words[j][count[j]] = i64::MIN;
-                        count[j] += 1;
-                    }
-                    let (lo, hi) = (lo.max(-limit), hi.min(limit));
-                    if lo > hi {
-                        continue;
-                    }
-                    let q = |x: f64| floor_i64(x / step + off);
-                    for i in q(lo)..=q(hi) {
-                        if count[j] == 8 {
-                            return false;
-                        }
-                        // The step is part of the word: two readings never share keys.
-                        words[j][count[j]] = i.wrapping_mul(64).wrapping_add(sub as i64);
-                        count[j] += 1;
-                    }
+                let (w, c) = (&mut words[j], &mut count[j]);
+                let ok = self.feature_words(
+                    j,
+                    features[j],
+                    err[j],
+                    subs[j],
+                    base,
+                    level,
+                    cells,
+                    &mut |run| {
+                        run.each(|word| {
+                            if *c == 8 {
+                                return false;
+                            }
+                            w[*c] = word;
+                            *c += 1;
+                            true
+                        })
+                    },
+                );
+                if !ok {
+                    return false;
                 }
                 combos = combos.saturating_mul(count[j]);
                 if total.saturating_add(combos) > max {
@@ -1028,6 +1025,123 @@ impl KeyedBook {
             }
         }
         true
+    }
+
+    /// The base steps, and each feature's sub-steps (they do not depend on
+    /// the base step), that a reading within `window` covers; the exact
+    /// reading (window 0, the seal's) reads one of each.
+    #[allow(clippy::too_many_arguments)]
+    fn reading_steps(
+        &self,
+        cond: &[f64],
+        err: &[f64],
+        best: f64,
+        scale: f64,
+        error: f64,
+        window: f64,
+        spread: Spread,
+    ) -> (std::ops::RangeInclusive<u32>, [(u32, u32); FEATURES]) {
+        let sub_window = |c: f64| {
+            if window > 0.0 {
+                sub_window(error, c)
+            } else {
+                0.0
+            }
+        };
+        let mut subs = [(0u32, 0u32); FEATURES];
+        for j in 0..cond.len() {
+            let w = sub_window(cond[j]);
+            let (lo, hi) = spread.bounds(cond[j] / best, w, err[j].min(w));
+            subs[j] = (half_octaves(lo, SUB_STEPS), half_octaves(hi, SUB_STEPS));
+        }
+        // The base step follows the best feature's conditioning times the
+        // edge's scale (a feature's error bound is its conditioning times the
+        // relative vertex error, which the component's scale scales), read
+        // within the scale's window and a rounding window.
+        let base_window = if window > 0.0 {
+            window.max(sub_window(best))
+        } else {
+            0.0
+        };
+        let (lo, hi) = spread.bounds(best * scale, base_window, sub_window(best));
+        let j = |q: f64| half_octaves(q / SCALE_BASE, SCALE_STEPS);
+        (j(lo)..=j(hi), subs)
+    }
+
+    /// The words feature `j` (value `f`, error bound `e`) may read at base
+    /// step `base` over its sub-steps `subs`, handed to `push` a run at a
+    /// time (which says whether there is room for them); false where `push`
+    /// has none or the bound is not finite.
+    #[allow(clippy::too_many_arguments)]
+    fn feature_words(
+        &self,
+        j: usize,
+        f: f64,
+        e: f64,
+        subs: (u32, u32),
+        base: u32,
+        level: u32,
+        cells: f64,
+        push: &mut dyn FnMut(Words) -> bool,
+    ) -> bool {
+        let off = self.offsets[j];
+        for sub in subs.0..=subs.1 {
+            let step = cells * cell_size(level + base + sub);
+            if sub >= SUB_STEPS || step > MAX_FEATURE_STEP {
+                if !push(Words::LeftOut) {
+                    return false;
+                }
+                continue;
+            }
+            if !e.is_finite() {
+                return false;
+            }
+            // Beyond its limit a feature is left out (a box reaching past it
+            // reads both); the grid covers only what is inside.
+            let limit = FEATURE_LIMIT[j];
+            let (lo, hi) = (f - e, f + e);
+            if (lo < -limit || hi > limit) && !push(Words::LeftOut) {
+                return false;
+            }
+            let (lo, hi) = (lo.max(-limit), hi.min(limit));
+            if lo > hi {
+                continue;
+            }
+            let q = |x: f64| floor_i64(x / step + off);
+            if !push(Words::Grid(q(lo), q(hi), sub)) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// A run of a feature's words ([`KeyedBook::desc_keys_marked`]).
+#[derive(Clone, Copy)]
+enum Words {
+    /// The feature is left out (one word).
+    LeftOut,
+    /// Grid indices `lo..=hi` at sub-step `sub`.
+    Grid(i64, i64, u32),
+}
+
+impl Words {
+    fn len(self) -> usize {
+        match self {
+            Words::LeftOut => 1,
+            Words::Grid(lo, hi, _) => (hi.saturating_sub(lo).saturating_add(1)).max(0) as usize,
+        }
+    }
+
+    /// Each word (the step is part of it: two readings never share keys),
+    /// while `f` says there is room.
+    fn each(self, mut f: impl FnMut(i64) -> bool) -> bool {
+        match self {
+            Words::LeftOut => f(i64::MIN),
+            Words::Grid(lo, hi, sub) => {
+                (lo..=hi).all(|i| f(i.wrapping_mul(64).wrapping_add(sub as i64)))
+            }
+        }
     }
 }
 
@@ -1078,6 +1192,41 @@ pub fn step_window(window: f64, kappa: f64, growth: f64, scale: f64, level: u32)
     }
     // NaN (a degenerate edge) reads as wide as allowed.
     window.max(if moved.is_nan() { 0.5 } else { moved.min(0.5) })
+}
+
+/// Whose readings [`KeyedBook::desc_keys_marked`] enumerates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Spread {
+    /// This mesh's own (the verifier's reading of what it was given).
+    Own,
+    /// Every copy's whose stored positions round within the error bounds
+    /// (the seal's bound on what a copy within the budget reads; the keys
+    /// handed out are still this mesh's own). A copy's boxes are centred on
+    /// its own rounded features and conditionings: its feature boxes reach
+    /// the given share of their half-widths further (its rounding, over the
+    /// tolerance), and its step and sub-step windows reach as far again as
+    /// rounding may move what they are centred on (a feature's conditioning
+    /// by at most its own error). Two copies of fandisk_remesh_51k moved
+    /// 1.99 diagonals read too much where the seal's reading did not: an
+    /// ill-conditioned angle's sub-steps from 180.9 / 2 instead of 181.3 /
+    /// 2, across a half octave, on a grid twice as fine; and an angle's box
+    /// (half-width 0.047) 0.002 off the seal's, across a grid line. Both
+    /// left nine words for one feature: undecidable.
+    Copies(f64),
+}
+
+impl Spread {
+    /// The ends of a relative `window` read about `x`, where rounding may
+    /// move `x` by up to a relative `moved`.
+    #[inline]
+    pub fn bounds(self, x: f64, window: f64, moved: f64) -> (f64, f64) {
+        let (lo, hi) = (x * (1.0 - window), x * (1.0 + window));
+        match self {
+            Spread::Own => (lo, hi),
+            Spread::Copies(_) if window > 0.0 => (lo * (1.0 - moved), hi * (1.0 + moved)),
+            Spread::Copies(_) => (lo, hi),
+        }
+    }
 }
 
 /// The relative window of a conditioning reading: rounding moves a

@@ -525,19 +525,33 @@ fn the_seal_reports_what_it_achieved() {
 /// verifier tries at most 256 readings per edge, and on fandisk_remesh_51k
 /// (this key) one edge's worst reading at the budget exceeded that at the
 /// level the seal chose; the seal now reads every placed edge as a copy at
-/// the budget would and goes one level coarser. Copies translated 1.99
-/// diagonals along 26 directions (cube faces, edges and corners) of the mesh's
-/// centre, stored as f32, must all verify authentic.
+/// the budget would and goes one level coarser. That reading must bound every
+/// copy's (`codebook::Spread::Copies`): with identities 3, 4 and 16 one edge
+/// read too much in copies whose own rounding moved an ill-conditioned
+/// angle's sub-step window across a half octave, or its box across a grid
+/// line. Copies translated 1.99 diagonals along 26 directions (cube faces,
+/// edges and corners) of the mesh's centre, stored as f32, must all verify
+/// authentic, for those identities and a fresh one.
 #[test]
 fn copies_at_the_edge_of_the_budget_read_every_edge() {
     let Some(mesh) = shared_mesh("fandisk_remesh_51k.off") else {
         eprintln!("skipped: the shared meshes folder is absent");
         return;
     };
+    for identity in [Some(3), Some(4), Some(16), None] {
+        copies_at_the_edge_of_the_budget(&mesh, identity);
+    }
+}
+
+fn copies_at_the_edge_of_the_budget(mesh: &Mesh, identity: Option<u64>) {
     let keys = KeySet::from_secret([2; 32]);
     let params = Params::calibrated();
     let mut m = mesh.clone();
-    let stats = seal(&mut m, &keys, &params).unwrap();
+    let opts = SealOptions {
+        payload: vec![],
+        identity,
+    };
+    let stats = seal_with(&mut m, &keys, &params, &opts).unwrap();
     let d = m.diagonal();
     let mut failed = Vec::new();
     for dx in -1i32..=1 {
@@ -560,10 +574,13 @@ fn copies_at_the_edge_of_the_budget_read_every_edge() {
             }
         }
     }
-    eprintln!("sealed at level {}; failed: {failed:?}", stats.step_level);
+    eprintln!(
+        "identity {identity:?}: sealed at level {}; failed: {failed:?}",
+        stats.step_level
+    );
     assert!(
         failed.is_empty(),
-        "copies within the budget not authentic: {failed:?}"
+        "identity {identity:?}: copies within the budget not authentic: {failed:?}"
     );
 }
 

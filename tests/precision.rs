@@ -381,6 +381,38 @@ fn false_alarm_sweep_over_identities_and_similarities() {
     assert_eq!(failed, 0, "copies not authentic");
 }
 
+/// A seal draws its identity once: every pass that moved twins or over-read
+/// edges seals the moved mesh again with the same code word, so a seal of a
+/// fresh identity is the seal of that identity fixed. A draw per pass
+/// re-rolled every edge's cell each time, and with it the few edges that
+/// find none: the bench's 1.1M-vertex mesh at budget 2 was refused in five
+/// seals of six with random identities.
+#[test]
+fn a_fresh_identity_is_drawn_once_per_seal() {
+    let mesh = shapes::patch(48, 1, 1e-3, 5);
+    for _ in 0..2 {
+        let mut fresh = mesh.clone();
+        let st = meshseal::seal(&mut fresh, &key(), &Params::calibrated()).unwrap();
+        assert!(!st.anonymous && st.identity != 0);
+        assert!(
+            st.twin_edges_separated > 0,
+            "the grid must need more than one pass for this test to say anything"
+        );
+        let mut fixed = mesh.clone();
+        let opts = meshseal::SealOptions {
+            payload: vec![],
+            identity: Some(st.identity),
+        };
+        meshseal::seal_with(&mut fixed, &key(), &Params::calibrated(), &opts).unwrap();
+        assert_eq!(
+            fresh.positions(),
+            fixed.positions(),
+            "identity {:x}: the fresh seal is not the seal of its identity",
+            st.identity
+        );
+    }
+}
+
 /// Moving twins apart must not cost the seal its level: the moved mesh can
 /// hold thinner coarse triangles that only a coarser level seals (fandisk
 /// sealed at level 15, RMS 9.7e-5, for most identities once a fourth pass
@@ -416,5 +448,46 @@ fn moving_twins_apart_keeps_the_level_whatever_the_identity() {
         }
         let (lo, hi) = (levels.iter().min().unwrap(), levels.iter().max().unwrap());
         assert!(hi - lo <= 1, "{name}: levels {levels:?}");
+    }
+}
+
+/// The bench's 1.1M-vertex mesh (bunny_remesh_70k twice subdivided with
+/// displaced midpoints, as f32 buffers) seals at the default budget with
+/// fresh identities, every twins' round run. Before the identity was drawn
+/// once per seal and a few failing edges' moves were tried locally
+/// (`src/seal/repair.rs`), five seals of six were refused there and the
+/// sixth kept 109869 of its 843264 edges' twins.
+#[test]
+#[ignore = "about 2 min: three seals of a 1.1M-vertex mesh"]
+fn a_million_vertex_mesh_seals_at_the_budget_with_fresh_identities() {
+    let Some(base) = shared_mesh("bunny_remesh_70k.off") else {
+        return;
+    };
+    let (mut pos, mut tris) = (base.positions().to_vec(), base.triangles().to_vec());
+    for _ in 0..2 {
+        (pos, tris) = shapes::subdivide(&pos, &tris, shapes::displaced_midpoint);
+    }
+    let xyz: Vec<f32> = pos.iter().flatten().map(|&c| c as f32).collect();
+    let idx: Vec<u32> = tris.iter().flatten().copied().collect();
+    let mesh = Mesh::from_flat_f32(&xyz, &idx).unwrap();
+    let params = Params::calibrated();
+    for i in 0..3 {
+        let mut sealed = mesh.clone();
+        let t = std::time::Instant::now();
+        let st = seal(&mut sealed, &key(), &params).unwrap();
+        eprintln!(
+            "seal {i}: level {}, twins left {} of {}, RMS {:.2e}, {:.1} s",
+            st.step_level,
+            st.twin_edges_left,
+            st.edges_sealed,
+            st.rms_displacement,
+            t.elapsed().as_secs_f64()
+        );
+        assert!(
+            st.twin_edges_left * 100 <= st.edges_sealed,
+            "seal {i}: {} twins left",
+            st.twin_edges_left
+        );
+        assert!(verify(&sealed, &key(), &params).unwrap().authentic);
     }
 }

@@ -17,9 +17,9 @@
 //!    are those of a few edges that found no decidable cell at the level.
 
 use super::{displacement, grid_neighbours, round3, stored_input};
-use super::{sensitivity, twins};
+use super::{repair, sensitivity, twins};
 use crate::codebook::{
-    cell_size, edge_scale, flat_readings, scale_steps, step_window, EdgeBook, KeyedBook,
+    cell_size, edge_scale, flat_readings, scale_steps, step_window, EdgeBook, KeyedBook, Spread,
     DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
@@ -179,6 +179,9 @@ fn budget_readings(
     window: f64,
     on_key: &mut dyn FnMut(u64),
 ) -> bool {
+    // A copy's rounding over the tolerance: how much further its boxes reach.
+    let p = params.target_precision;
+    let copies = Spread::Copies(p.unit_roundoff() / p.tolerance(params.tolerance_factor));
     let mut total = 0;
     for f in frames {
         let n = f.feature_count;
@@ -197,6 +200,7 @@ fn budget_readings(
             window,
             MAX_READINGS,
             false,
+            copies,
             &mut |k, _| {
                 keys += 1;
                 on_key(k)
@@ -204,13 +208,13 @@ fn budget_readings(
         ) {
             return false;
         }
+        // A copy's steps are read about its own rounded q (within the window's
+        // rounding part, at most the window, of this one's).
         let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
-        total += scale_steps(
-            q,
-            step_window(window, f.kappa, f.kappa_growth(), scale, level),
-        )
-        .count()
-            * keys;
+        let w = step_window(window, f.kappa, f.kappa_growth(), scale, level);
+        let (lo, hi) = copies.bounds(q, w, w);
+        let (lo, hi) = (*scale_steps(lo, 0.0).start(), *scale_steps(hi, 0.0).start());
+        total += (hi - lo + 1) as usize * keys;
     }
     total <= MAX_READINGS
 }
@@ -233,6 +237,17 @@ pub(super) fn seal(
     let target = params.target_precision;
     let stored = stored_input(mesh, target)?;
     let mut pos = stored.clone();
+    // One identity for every pass of this seal: a pass that moved a few
+    // edges is sealed again with the same code word, so that only the
+    // moved edges' placements change (a fresh draw per pass would re-roll
+    // every edge's cell, and with it the few that find none).
+    let mut id = Identity {
+        id: match identity {
+            Some(id) => id,
+            None => fresh_identity()?,
+        },
+        fixed: identity.is_some(),
+    };
     let jitter_key = {
         let w = keys.stream_words(TWIN_STREAM, 2);
         (w[0], w[1])
@@ -240,7 +255,9 @@ pub(super) fn seal(
     let mut separated = 0;
     // Rounds are counted per kind: a round that moved over-read edges (found
     // while a level was tried, before the placement's twins are known) does
-    // not use up one of the twins' rounds.
+    // not use up one of the twins' rounds. Over-read rounds are counted per
+    // phase (before the first twins' move, and after each): every twins'
+    // move leaves a few new over-read edges of its own.
     let (mut twin_rounds, mut over_rounds) = (0, 0);
     // The complete seal a pass made before it moved twins, at the finest
     // level seen: moving twins can make thin triangles thinner and coarsen
@@ -248,12 +265,12 @@ pub(super) fn seal(
     // and then the earlier seal, with more twins, is kept instead.
     let mut earlier: Option<Box<(SealStats, Vec<[f64; 3]>)>> = None;
     // Progress: the first pass (the only one of most seals) reports up to
-    // half way, each further pass an equal share of the rest, so that a seal
+    // half way, each further pass a quarter of what is left, so that a seal
     // of many rounds keeps reporting and can be cancelled throughout.
-    let later = 0.5 / (twins::ROUNDS + twins::OVER_READ_ROUNDS + 1) as f32;
+    let left = |r: u32| 0.5 * LATER_SHARE.powi(r as i32 - 1);
     let window = |round: u32| match round {
         0 => (0.0, 0.5),
-        r => (0.5 + (r - 1) as f32 * later, 0.5 + r as f32 * later),
+        r => (1.0 - left(r), 1.0 - left(r + 1)),
     };
     for round in 0.. {
         let (lo, hi) = window(round);
@@ -263,10 +280,10 @@ pub(super) fn seal(
             round,
             twins: twin_rounds < twins::ROUNDS,
             over_read: over_rounds < twins::OVER_READ_ROUNDS,
+            // A complete seal is in hand: a coarser one would not be kept.
+            coarsest: earlier.as_ref().map_or(LEVELS, |e| e.0.step_level + 1),
         };
-        let pass = seal_positions(
-            mesh, pos, keys, params, payload, identity, separate, tracker,
-        );
+        let pass = seal_positions(mesh, pos, keys, params, payload, &mut id, separate, tracker);
         // Moved twins may leave a mesh near the limits of its storage grid
         // (a thin triangle made thinner) that no level can seal: the
         // unmoved mesh is sealed then, as it would have been without them.
@@ -278,14 +295,14 @@ pub(super) fn seal(
             }
             Err(Error::SealFailed(_)) if separated > 0 => {
                 separated = 0;
-                tracker.window(hi, hi + later);
+                tracker.window(hi, 1.0 - (1.0 - hi) * LATER_SHARE);
                 seal_positions(
                     mesh,
                     stored.clone(),
                     keys,
                     params,
                     payload,
-                    identity,
+                    &mut id,
                     Separate::NONE,
                     tracker,
                 )
@@ -316,6 +333,7 @@ pub(super) fn seal(
                 separated += edges;
                 if twin_moves {
                     twin_rounds += 1;
+                    over_rounds = 0;
                 } else {
                     over_rounds += 1;
                 }
@@ -324,6 +342,46 @@ pub(super) fn seal(
         }
     }
     unreachable!("the last round seals")
+}
+
+/// The values a placement's edges carry: the header and payload chunks of
+/// the identity's code word, or the anonymous values.
+#[derive(Clone)]
+struct CodeWord {
+    values: Vec<u32>,
+    layout: Layout,
+    anonymous: bool,
+    id: u64,
+}
+
+impl CodeWord {
+    /// The value of the edge with descriptor key `desc`.
+    fn value(&self, book: &KeyedBook, desc: u64) -> u32 {
+        if self.anonymous {
+            book.anonymous_value(desc)
+        } else {
+            let slot = book.slot_hash(desc);
+            self.layout.value(&self.values, self.id, slot, book)
+        }
+    }
+}
+
+/// What each further pass of a seal leaves of the progress still to report
+/// (the first reports up to half way): how many passes a seal takes is not
+/// known ahead, so each takes a quarter of what is left.
+const LATER_SHARE: f32 = 0.75;
+
+/// A seal's identity, and whether the caller fixed it (else a pass with
+/// hard edges may draw another, which the later passes keep).
+struct Identity {
+    id: u64,
+    fixed: bool,
+}
+
+fn fresh_identity() -> Result<u64> {
+    let mut b = [0u8; 8];
+    crate::keys::os_random(&mut b)?;
+    Ok(u64::from_le_bytes(b))
 }
 
 /// Key stream of the twins' keyed directions (see [`crate::keys`]).
@@ -339,6 +397,8 @@ struct Separate {
     twins: bool,
     /// Edges over-read at the budget may be moved off their grid lines.
     over_read: bool,
+    /// Levels from this one on are not tried.
+    coarsest: u32,
 }
 
 impl Separate {
@@ -347,6 +407,7 @@ impl Separate {
         round: 0,
         twins: false,
         over_read: false,
+        coarsest: LEVELS,
     };
 }
 
@@ -377,7 +438,7 @@ fn seal_positions(
     keys: &KeySet,
     params: &Params,
     payload: &[u8],
-    identity: Option<u64>,
+    identity: &mut Identity,
     separate: Separate,
     tracker: &mut Tracker,
 ) -> Result<Sealing> {
@@ -414,15 +475,16 @@ fn seal_positions(
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
     let err = target.error_model(params.tolerance_factor);
-    let budget_delta = |v: u32| err.at(v3(pos[v as usize]).length() + far);
+    let budget_delta_on = |p: &[[f64; 3]], v: u32| err.at(v3(p[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
     // Each edge's exact frames on its triangle (the one it is placed in
     // depends on the level) and their boxes at the budget.
-    let read = |e: &CoarseEdge| -> EdgeReads {
+    // (On positions `p`: the pass's own, or a repair's trial moves.)
+    let read_on = |p: &[[f64; 3]], e: &CoarseEdge| -> EdgeReads {
         let mut frames = Vec::with_capacity(2);
-        edge_frames(&pos, e, sigma(e), &|_| 0.0, &mut frames);
+        edge_frames(p, e, sigma(e), &|_| 0.0, &mut frames);
         let mut at_budget = Vec::with_capacity(2);
-        edge_frames(&pos, e, sigma(e), &budget_delta, &mut at_budget);
+        edge_frames(p, e, sigma(e), &|v| budget_delta_on(p, v), &mut at_budget);
         let symmetric = crate::frame::read_twice(&frames);
         let lambda = lambda[tri_comp[e.tris[0] as usize] as usize];
         let make = |f: &EdgeFrame| {
@@ -452,6 +514,7 @@ fn seal_positions(
         }
     };
     tracker.phase(0.06, 0.12)?;
+    let read = |e: &CoarseEdge| read_on(&pos, e);
     let edges = crate::parallel::map_tracked(&dec.edges, threads, read, tracker)?;
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
@@ -651,15 +714,7 @@ fn seal_positions(
     // whole seal.
     let unplaced_edges = std::cell::RefCell::new(Vec::new());
 
-    let fresh_identity = || -> Result<u64> {
-        let mut b = [0u8; 8];
-        crate::keys::os_random(&mut b)?;
-        Ok(u64::from_le_bytes(b))
-    };
-    let mut id = match identity {
-        Some(id) => id,
-        None => fresh_identity()?,
-    };
+    let mut id = identity.id;
     let last_failure = std::cell::RefCell::new(None);
     // A placement that failed: its first error, and every edge it left unplaced.
     let fail_placing = |unplaced: Vec<usize>, e: Error| {
@@ -668,6 +723,138 @@ fn seal_positions(
     };
     // Progress follows the first full placement (a retry at a coarser level is rare).
     let tracked = std::cell::Cell::new(false);
+    // An edge's descriptor key and half octaves of its cells above the level.
+    let key_of = |r: &EdgeRead, level: u32| -> Option<(u64, u32)> {
+        let f = &r.frame;
+        let n = f.feature_count;
+        let desc = book.exact_desc_key(
+            &f.features[..n],
+            &f.feature_cond[..n],
+            r.scale,
+            level,
+            params.descriptor_cells,
+        )?;
+        Some((desc, steps_at(r, level, f.u)))
+    };
+    // The placed u must read the scale step its code book was drawn at. Where
+    // the nearest valid cells all cross to the next step (a coefficient whose
+    // scale sits just at a step), the neighbouring steps' code books are tried.
+    // The position, whether it needed more than the first try, and the step.
+    let place_read = |r: &EdgeRead, (desc, steps): (u64, u32), level: u32, value: u32| {
+        let tries = [
+            Some(steps),
+            Some(steps + 1),
+            Some(steps + 2),
+            steps.checked_sub(1),
+        ];
+        for j in tries.into_iter().flatten() {
+            let eb = book.edge_book(desc, level + j, r.frame.flat);
+            // The box fits, and the verifier reads the same scale step there.
+            let fits = |u: [f64; 3]| {
+                let limit = LIMIT * eb.cell;
+                r.budget.err_at(u).iter().all(|&x| x <= limit) && steps_at(r, level, u) == j
+            };
+            if let Some((p, retried)) = place_edge(&r.frame, &eb, value, target, &fits) {
+                return Some((p, retried || j != steps, j));
+            }
+        }
+        None
+    };
+    // What the verifier reads of edge `e` at the budget on positions `p`
+    // (its placed odd vertex among them; the error bounds of `stored`'s);
+    // false where it reads too much.
+    let readings_on = |p: &[[f64; 3]],
+                       stored: &[[f64; 3]],
+                       e: &CoarseEdge,
+                       level: u32,
+                       on_key: &mut dyn FnMut(u64)| {
+        let mut frames = Vec::with_capacity(4);
+        edge_frames(p, e, sigma(e), &|v| budget_delta_on(stored, v), &mut frames);
+        let c = tri_comp[e.tris[0] as usize] as usize;
+        budget_readings(&frames, &book, params, level, lambda[c], windows[c], on_key)
+    };
+    // The code word of the last placement tried (its values, layout, whether
+    // anonymous, identity), for a repair's trials.
+    let code_word: std::cell::RefCell<Option<CodeWord>> = std::cell::RefCell::new(None);
+    let incidence = std::cell::OnceCell::new();
+    // Where the last placement left the few edges `failing` (over-read, or
+    // without a cell): their moves, each the first of its draws under which
+    // every edge reading a moved vertex still keys, places and reads within
+    // bound ([`repair`]), and how many edges moved; None where none can.
+    let repair = |failing: &[usize], level: u32| -> Option<(Vec<[f64; 3]>, usize)> {
+        let word = code_word.borrow();
+        let word = word.as_ref()?;
+        let value = |desc: u64| word.value(&book, desc);
+        let inc = incidence.get_or_init(|| repair::Incidence::new(pos.len(), &dec.edges));
+        // Every edge in `affected` keys, places and reads within bound on `work`.
+        let holds = |work: &mut Vec<[f64; 3]>, affected: &[u32]| -> bool {
+            let mut placed = Vec::with_capacity(affected.len());
+            for &j in affected {
+                let e = &dec.edges[j as usize];
+                let reads = read_on(work, e);
+                let r = reads.at(level);
+                let Some(keys) = key_of(r, level) else {
+                    return false;
+                };
+                let Some((p, _, _)) = place_read(r, keys, level, value(keys.0)) else {
+                    return false;
+                };
+                placed.push((e.odd, p));
+            }
+            let stored: Vec<(u32, [f64; 3])> =
+                placed.iter().map(|&(v, _)| (v, work[v as usize])).collect();
+            for &(v, p) in &placed {
+                work[v as usize] = p;
+            }
+            let ok = affected
+                .iter()
+                .all(|&j| readings_on(work, work, &dec.edges[j as usize], level, &mut |_| {}));
+            for &(v, p) in &stored {
+                work[v as usize] = p;
+            }
+            ok
+        };
+        let moves = moves_of(failing, level);
+        if moves.is_empty() {
+            return None;
+        }
+        let mut work = pos.clone();
+        for &(i, reach) in &moves {
+            let draw = |work: &[[f64; 3]], t: u32| {
+                let salt = repair::salt(separate.round, t);
+                repair::edge_move(work, &dec.edges, inc, i, reach, separate.key, salt, target)
+            };
+            let mut kept = None;
+            for t in 0..repair::TRIES {
+                let shift = draw(&work, t);
+                let undo: Vec<(u32, [f64; 3])> =
+                    shift.iter().map(|&(v, _)| (v, work[v as usize])).collect();
+                for &(v, p) in &shift {
+                    work[v as usize] = p;
+                }
+                let mut affected: Vec<u32> = shift
+                    .iter()
+                    .flat_map(|&(v, _)| inc.of(v))
+                    .copied()
+                    .collect();
+                affected.sort_unstable();
+                affected.dedup();
+                if holds(&mut work, &affected) {
+                    kept = Some(t);
+                    break;
+                }
+                for &(v, p) in &undo {
+                    work[v as usize] = p;
+                }
+            }
+            if kept.is_none() {
+                for (v, p) in draw(&work, 0) {
+                    work[v as usize] = p;
+                }
+            }
+        }
+        Some((work, moves.len()))
+    };
     tracker.phase(0.13, 1.0)?;
     let mut seal_at = |level: u32, id: u64| -> Result<Option<Placed>> {
         // Descriptor keys on a grid of `descriptor_cells` cells of each edge's
@@ -677,30 +864,18 @@ fn seal_positions(
         let key_range = |range: std::ops::Range<usize>| -> Result<Vec<(u64, u32)>> {
             let mut keyed = Vec::with_capacity(range.len());
             for (r, e) in edges[range.clone()].iter().zip(&dec.edges[range]) {
-                let r = r.at(level);
-                let steps = steps_at(r, level, r.frame.u);
-                let f = &r.frame;
-                let n = f.feature_count;
                 // No key where no feature has a finite error bound (triangles so
                 // thin that a move of a probe's size turns every angle) or a
                 // feature is NaN: the verifier can never decide such an edge,
                 // so no seal of this mesh could verify as authentic.
-                let desc = book
-                    .exact_desc_key(
-                        &f.features[..n],
-                        &f.feature_cond[..n],
-                        r.scale,
-                        level,
-                        params.descriptor_cells,
-                    )
-                    .ok_or_else(|| {
-                        Error::SealFailed(format!(
-                            "coarse edge {}-{} (odd vertex {}) cannot carry a code word: its \
+                let (desc, steps) = key_of(r.at(level), level).ok_or_else(|| {
+                    Error::SealFailed(format!(
+                        "coarse edge {}-{} (odd vertex {}) cannot carry a code word: its \
                          triangles are too degenerate for any of its descriptor's angles to \
                          be read back",
-                            e.a, e.b, e.odd
-                        ))
-                    })?;
+                        e.a, e.b, e.odd
+                    ))
+                })?;
                 keyed.push((desc, steps));
             }
             Ok(keyed)
@@ -741,37 +916,19 @@ fn seal_positions(
                 dec.edges.len()
             )));
         }
-        let code = encode(&header, payload, &book);
-        let expected = |desc: u64| {
-            if anonymous {
-                book.anonymous_value(desc)
-            } else {
-                layout.value(&code, header.id, book.slot_hash(desc), &book)
-            }
+        let word = CodeWord {
+            values: encode(&header, payload, &book),
+            layout,
+            anonymous,
+            id: header.id,
         };
+        *code_word.borrow_mut() = Some(word.clone());
+        let expected = |desc: u64| word.value(&book, desc);
 
-        // The placed u must read the scale step its code book was drawn at. Where
-        // the nearest valid cells all cross to the next step (a coefficient whose
-        // scale sits just at a step), the neighbouring steps' code books are tried.
         let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
-            let (e, r, (desc, steps)) = (&dec.edges[*i], edges[*i].at(level), keyed[*i]);
-            let tries = [
-                Some(steps),
-                Some(steps + 1),
-                Some(steps + 2),
-                steps.checked_sub(1),
-            ];
-            for j in tries.into_iter().flatten() {
-                let eb = book.edge_book(desc, level + j, r.frame.flat);
-                // The box fits, and the verifier reads the same scale step there.
-                let fits = |u: [f64; 3]| {
-                    let limit = LIMIT * eb.cell;
-                    r.budget.err_at(u).iter().all(|&x| x <= limit) && steps_at(r, level, u) == j
-                };
-                if let Some((p, retried)) = place_edge(&r.frame, &eb, expected(desc), target, &fits)
-                {
-                    return Ok((p, retried || j != steps, j));
-                }
+            let (e, r, keys) = (&dec.edges[*i], edges[*i].at(level), keyed[*i]);
+            if let Some(placed) = place_read(r, keys, level, expected(keys.0)) {
+                return Ok(placed);
             }
             Err(Error::SealFailed(format!(
                 "no placement of odd vertex {} (coarse edge {}-{}) decodes after rounding to {}",
@@ -852,11 +1009,7 @@ fn seal_positions(
         // only odd vertices moved in this pass).
         let exact: Vec<Option<u64>> = keyed.iter().map(|k| Some(k.0)).collect();
         let readings = |i: usize, on_key: &mut dyn FnMut(u64)| {
-            let e = &dec.edges[i];
-            let mut frames = Vec::with_capacity(4);
-            edge_frames(&out, e, sigma(e), &budget_delta, &mut frames);
-            let c = tri_comp[e.tris[0] as usize] as usize;
-            budget_readings(&frames, &book, params, level, lambda[c], windows[c], on_key)
+            readings_on(&out, &pos, &dec.edges[i], level, on_key)
         };
         // A pair matters where a copy of one's coefficient into the other
         // moves it by a cell or more (in the frames the seal placed them in).
@@ -906,7 +1059,7 @@ fn seal_positions(
     // find a cell also depends on the values they carry, so a seal with a
     // fresh identity (the caller fixed none) draws another and tries again
     // before refusing.
-    let draws = if hard.is_none() || identity.is_some() {
+    let draws = if hard.is_none() || identity.fixed {
         1
     } else {
         IDENTITY_DRAWS
@@ -916,8 +1069,11 @@ fn seal_positions(
         if draw > 0 {
             id = fresh_identity()?;
         }
-        for k in level..last_level {
-            if let Some(a) = seal_at(k, id)? {
+        for k in level..last_level.min(separate.coarsest) {
+            let r = seal_at(k, id)?;
+            // The later passes keep the identity this one sealed or moved with.
+            identity.id = id;
+            if let Some(a) = r {
                 attempt = Some(a);
                 break 'draws;
             }
@@ -928,9 +1084,8 @@ fn seal_positions(
             let few = unplaced.len() <= outliers.max(MIN_HARD_EDGES);
             let lists = [Some(&over), few.then_some(&unplaced)];
             for list in lists.into_iter().flatten().filter(|_| separate.over_read) {
-                let moves = moves_of(list, k);
-                if !moves.is_empty() {
-                    return Ok(Sealing::Moved(moved(&moves), moves.len(), false, None));
+                if let Some((moved, n)) = repair(list, k) {
+                    return Ok(Sealing::Moved(moved, n, false, None));
                 }
             }
         }

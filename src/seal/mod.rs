@@ -6,6 +6,7 @@
 
 mod keyed;
 mod paper;
+mod repair;
 mod sensitivity;
 mod twins;
 

@@ -43,19 +43,21 @@ pub(super) const MAX_CELLS: f64 = 6.0;
 /// anew); what is left after the last is sealed as it is, and counted.
 pub(super) const ROUNDS: u32 = 3;
 
-/// Rounds, counted apart from the twins' (an over-read edge is found while
-/// a level is tried, before the placement's twins are known, and before
-/// they were counted together it used up a twins' round: fandisk_remesh_51k
-/// then kept 1438 twins instead of 1059), in which edges that the placed
-/// mesh over-reads at the budget (every feature near a grid line), or a few
-/// that found no decidable cell, are moved instead of sealing the whole mesh
-/// at a coarser level or refusing it. A move changes the features of the
-/// edges around the moved vertices too, and on a large mesh each round
-/// leaves a few new ones (the bench's 1.1M-vertex mesh at budget 2: 17, 6,
-/// 5, 1, 1, 1 edges in successive rounds): with two rounds it was refused
-/// in three runs of three with random identities, or its twins were left
-/// unmoved (four fixed identities: three of four).
-pub(super) const OVER_READ_ROUNDS: u32 = 6;
+/// Rounds per phase (before the first twins' move, and after each), counted
+/// apart from the twins' (an over-read edge is found while a level is tried,
+/// before the placement's twins are known, and before they were counted
+/// together it used up a twins' round: fandisk_remesh_51k then kept 1438
+/// twins instead of 1059), in which edges that the placed mesh over-reads at
+/// the budget (every feature near a grid line), or a few that found no
+/// decidable cell, are moved instead of sealing the whole mesh at a coarser
+/// level or refusing it. A move changes the features of the edges around
+/// the moved vertices too, and on a large mesh each round leaves a few new
+/// ones (the bench's 1.1M-vertex mesh at budget 2: 17, 6, 5, 1, 1, 1 edges in
+/// successive rounds), and so does each twins' move (7-15 edges after moving
+/// 10K twins). With six rounds for the whole seal, the third twins' move of
+/// that mesh found none left (two random identities of two: 4942 and 4964
+/// twins kept instead of about 2800).
+pub(super) const OVER_READ_ROUNDS: u32 = 8;
 
 /// Every key the verifier may read of edge `i`, handed to the sink; false
 /// where that is more than it tries.
@@ -206,7 +208,7 @@ pub(super) fn separate(
 
 /// A keyed unit vector for vertex `v` in round `round` (uniform on the
 /// sphere) and a keyed fraction in [0, 1).
-fn direction(key: (u64, u64), v: u32, round: u32) -> [f64; 4] {
+pub(super) fn direction(key: (u64, u64), v: u32, round: u32) -> [f64; 4] {
     let s = Sip::new(key.0, key.1).absorb(v as u64).absorb(round as u64);
     let unit = |j: u64| (s.absorb(j).finish() >> 11) as f64 * f64::powi(2.0, -53);
     let z = 2.0 * unit(0) - 1.0;

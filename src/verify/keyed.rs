@@ -12,7 +12,7 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, edge_scale, flat_readings, scale_steps, step_window, Judgement, KeyedBook,
+    cell_size, edge_scale, flat_readings, scale_steps, step_window, Judgement, KeyedBook, Spread,
     DECIDE_SHARE, LEVELS, MAX_READINGS, SCALE_BASE,
 };
 use crate::error::Result;
@@ -314,6 +314,7 @@ fn candidates_in<'a>(
                 f.window,
                 MAX_READINGS,
                 seals,
+                Spread::Own,
                 &mut |k, exact| descs.push((k, exact)),
             ) {
                 overflow[o] = true;
