@@ -925,6 +925,11 @@ impl KeyedBook {
         };
         let error = DECIDE_SHARE * cell_size(level) / SCALE_BASE * scale;
         let mut total = 0usize;
+        // Feature j's words at a base step, for its error bound and sub-steps.
+        let words_of =
+            |j: usize, e: f64, subs: (u32, u32), base, push: &mut dyn FnMut(Words) -> bool| {
+                self.feature_words(j, features[j], e, subs, base, level, cells, push)
+            };
         // Every copy's reading within the bound first (the seal's check);
         // the keys handed out are this mesh's own.
         if let Spread::Copies(widen) = spread {
@@ -937,19 +942,10 @@ impl KeyedBook {
                 let mut combos = 1usize;
                 for j in 0..n {
                     let mut count = 0usize;
-                    let ok = self.feature_words(
-                        j,
-                        features[j],
-                        err[j],
-                        subs[j],
-                        base,
-                        level,
-                        cells,
-                        &mut |run| {
-                            count = count.saturating_add(run.len());
-                            count <= 8
-                        },
-                    );
+                    let ok = words_of(j, err[j], subs[j], base, &mut |run| {
+                        count = count.saturating_add(run.len());
+                        count <= 8
+                    });
                     combos = combos.saturating_mul(count);
                     if !ok || total.saturating_add(combos) > max {
                         return false;
@@ -966,25 +962,16 @@ impl KeyedBook {
             let mut combos = 1usize;
             for j in 0..n {
                 let (w, c) = (&mut words[j], &mut count[j]);
-                let ok = self.feature_words(
-                    j,
-                    features[j],
-                    err[j],
-                    subs[j],
-                    base,
-                    level,
-                    cells,
-                    &mut |run| {
-                        run.each(|word| {
-                            if *c == 8 {
-                                return false;
-                            }
-                            w[*c] = word;
-                            *c += 1;
-                            true
-                        })
-                    },
-                );
+                let ok = words_of(j, err[j], subs[j], base, &mut |run| {
+                    run.each(|word| {
+                        if *c == 8 {
+                            return false;
+                        }
+                        w[*c] = word;
+                        *c += 1;
+                        true
+                    })
+                });
                 if !ok {
                     return false;
                 }
