@@ -11,7 +11,7 @@
 //! and reads within the verifier's bound is kept. The trial uses the pass's
 //! scales and code word; the next pass checks everything again.
 
-use super::twins::direction;
+use super::twins::{keyed_move, shifted};
 use crate::params::Precision;
 use crate::subdivision::CoarseEdge;
 use crate::topology::NONE;
@@ -74,27 +74,19 @@ pub(super) fn edge_move(
     let mut delta: Vec<(u32, [f64; 3])> = Vec::with_capacity(4);
     for v in [e.a, e.b, e.opp[0], e.opp[1]] {
         if v != NONE && !delta.iter().any(|d| d.0 == v) {
-            let d = direction(key, v, salt);
-            let len = reach * (0.5 + 0.5 * d[3]);
-            delta.push((v, [d[0] * len, d[1] * len, d[2] * len]));
+            delta.push((v, keyed_move(key, v, salt, reach)));
         }
     }
     let of = |v: u32| delta.iter().find(|d| d.0 == v).map_or([0.0; 3], |d| d.1);
     let mut out: Vec<(u32, [f64; 3])> = Vec::with_capacity(24);
-    let shifted = |v: u32, d: [f64; 3]| {
-        let p = pos[v as usize];
-        (
-            v,
-            super::round3([p[0] + d[0], p[1] + d[1], p[2] + d[2]], target),
-        )
-    };
+    let moved = |v: u32, d: [f64; 3]| (v, shifted(pos[v as usize], d, target));
     for &(v, d) in &delta {
-        out.push(shifted(v, d));
+        out.push(moved(v, d));
         for &j in incidence.of(v) {
             let f = &edges[j as usize];
             if (f.a == v || f.b == v) && !out.iter().any(|o| o.0 == f.odd) {
                 let (da, db) = (of(f.a), of(f.b));
-                out.push(shifted(f.odd, [0, 1, 2].map(|k| 0.5 * (da[k] + db[k]))));
+                out.push(moved(f.odd, [0, 1, 2].map(|k| 0.5 * (da[k] + db[k]))));
             }
         }
     }

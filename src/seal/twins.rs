@@ -182,9 +182,7 @@ pub(super) fn separate(
     reach.dedup_by_key(|x| x.0);
     let mut delta = std::collections::HashMap::with_capacity(reach.len());
     for &(v, r) in &reach {
-        let d = direction(key, v, round);
-        let len = r * (0.5 + 0.5 * d[3]);
-        delta.insert(v, [d[0] * len, d[1] * len, d[2] * len]);
+        delta.insert(v, keyed_move(key, v, round, r));
     }
     // Each odd vertex follows the mean move of its edge's end points, so its
     // coefficient stays what it was: twins that still share a code book
@@ -200,15 +198,27 @@ pub(super) fn separate(
         }
     }
     for (v, d) in moves {
-        let p = &mut pos[v as usize];
-        *p = super::round3([p[0] + d[0], p[1] + d[1], p[2] + d[2]], target);
+        pos[v as usize] = shifted(pos[v as usize], d, target);
     }
     reach.len()
 }
 
+/// The keyed move of coarse vertex `v` in draw `round`: a random direction,
+/// half to all of `reach` long.
+pub(super) fn keyed_move(key: (u64, u64), v: u32, round: u32, reach: f64) -> [f64; 3] {
+    let d = direction(key, v, round);
+    let len = reach * (0.5 + 0.5 * d[3]);
+    [d[0] * len, d[1] * len, d[2] * len]
+}
+
+/// `p` moved by `d`, rounded to `target`.
+pub(super) fn shifted(p: [f64; 3], d: [f64; 3], target: Precision) -> [f64; 3] {
+    super::round3([p[0] + d[0], p[1] + d[1], p[2] + d[2]], target)
+}
+
 /// A keyed unit vector for vertex `v` in round `round` (uniform on the
 /// sphere) and a keyed fraction in [0, 1).
-pub(super) fn direction(key: (u64, u64), v: u32, round: u32) -> [f64; 4] {
+fn direction(key: (u64, u64), v: u32, round: u32) -> [f64; 4] {
     let s = Sip::new(key.0, key.1).absorb(v as u64).absorb(round as u64);
     let unit = |j: u64| (s.absorb(j).finish() >> 11) as f64 * f64::powi(2.0, -53);
     let z = 2.0 * unit(0) - 1.0;
