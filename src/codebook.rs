@@ -219,6 +219,16 @@ pub fn flat_readings(n_cond: f64, scale: f64, window: f64, level: u32) -> FlatRe
     }
 }
 
+/// Whether the box u +- err lies wholly beyond the sealed range (|u| <=
+/// [`U_MAX`]): every cell there is invalid.
+pub fn beyond_range(u: [f64; 3], err: [f64; 3]) -> bool {
+    let lo_norm: f64 = (0..3)
+        .map(|k| (u[k].abs() - err[k]).max(0.0).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    lo_norm > U_MAX
+}
+
 /// The widest relative window about a flat threshold (see [`flat_readings`];
 /// the frames are made within [`crate::frame::FLAT_FRAMES`] of each).
 pub const MAX_GATE: f64 = 0.2;
@@ -543,12 +553,7 @@ impl EdgeBook {
     /// Whether every, no, or some of the coefficients in the box u +- err
     /// sit in a valid cell for `expected` (None: every cell is invalid).
     pub fn judge(&self, u: [f64; 3], err: [f64; 3], expected: Option<u32>) -> Judgement {
-        // Wholly beyond the sealed range.
-        let lo_norm: f64 = (0..3)
-            .map(|k| (u[k].abs() - err[k]).max(0.0).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if lo_norm > U_MAX {
+        if beyond_range(u, err) {
             return Judgement::Invalid;
         }
         let mut lo = [0i64; 3];

@@ -256,6 +256,19 @@ fn candidates_in<'a>(
     // The sampled edges: the multiples of the stride.
     let first = range.start.div_ceil(stride) * stride;
     let sampled = (first..range.end).step_by(stride);
+    candidates_of(frames, book, params, level, central_only, sampled)
+}
+
+/// [`candidates_in`] of the edges `edges` (a CSR over them alone, in order).
+fn candidates_of<'a>(
+    frames: &'a EdgeFrames,
+    book: &KeyedBook,
+    params: &Params,
+    level: u32,
+    central_only: bool,
+    edges: impl ExactSizeIterator<Item = usize>,
+) -> Candidates<'a> {
+    let sampled = edges;
     let m = sampled.len();
     let mut start = Vec::with_capacity(m + 1);
     let mut list = Vec::with_capacity(if central_only {
@@ -396,6 +409,23 @@ fn votes(
     out
 }
 
+/// Per candidate of a central-only set ([`candidates`] with `central_only`),
+/// its (slot, value) where its box sits in one cell: its vote, which the
+/// judge reads again (one keyed edge book per edge instead of two).
+type CentralValues = Vec<Option<(u64, u32)>>;
+
+fn central_values(c: &Candidates, book: &KeyedBook, level: u32, threads: usize) -> CentralValues {
+    let value = |k: &Candidate| {
+        let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+        let (u, err) = c.coefficient(k);
+        eb.value_of_box(u, err)
+            .map(|v| (book.slot_hash(k.desc_key), v))
+    };
+    let in_range =
+        |r: std::ops::Range<usize>| -> CentralValues { c.list[r].iter().map(value).collect() };
+    crate::parallel::map_ranges(c.list.len(), threads, in_range).concat()
+}
+
 /// How well the votes of a level agree: the better of "every edge carries the
 /// header" and "a quarter does".
 fn level_score(v: &[(u64, u32)], bits: u32) -> u32 {
@@ -420,9 +450,19 @@ enum Expect<'a> {
 impl Expect<'_> {
     /// None: this candidate's chunk is not established (undecidable).
     fn of(&self, book: &KeyedBook, k: &Candidate) -> Option<Option<u32>> {
+        self.at_slot(book, k, || book.slot_hash(k.desc_key))
+    }
+
+    /// [`Expect::of`] where the candidate's slot is known.
+    fn at_slot(
+        &self,
+        book: &KeyedBook,
+        k: &Candidate,
+        slot: impl FnOnce() -> u64,
+    ) -> Option<Option<u32>> {
         match self {
             Expect::Anonymous => Some(Some(book.anonymous_value(k.desc_key))),
-            Expect::Header(rec) => rec.expected(book.slot_hash(k.desc_key), book),
+            Expect::Header(rec) => rec.expected(slot(), book),
         }
     }
 }
@@ -451,17 +491,76 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
     hits
 }
 
+/// Every edge judged at `level`: valid where a central reading (`central`
+/// holds the seal's exact readings of every edge, [`candidates`] with
+/// `central_only`) is, else by all its readings ([`judge_edge`]), which are
+/// enumerated for those edges alone. An intact copy reads the seal's own
+/// reading at almost every edge, so the enumeration, most of the work of
+/// judging, is spent where something moved. One valid reading makes an edge
+/// valid whatever the others, so the states are those of judging every
+/// reading, except where the readings overflow [`MAX_READINGS`]: such an edge
+/// is still valid under its central reading (a forger's single chance of
+/// 1 / M^2, no more than any other edge's), undecidable otherwise.
+/// `values`: [`central_values`] of `central`, where already computed.
 fn judge(
-    cands: &Candidates,
+    central: &Candidates,
+    values: Option<&CentralValues>,
     book: &KeyedBook,
+    params: &Params,
     level: u32,
     expect: &Expect,
     threads: usize,
 ) -> Judged {
-    let n = cands.start.len() - 1;
+    let n = central.start.len() - 1;
+    let reference = crate::codebook::reference_path();
+    let mask = ((1u64 << book.bits) - 1) as u32;
+    let valid_centrally = |i: usize| {
+        let first = central.start[i] as usize;
+        !reference
+            && central.of(i).iter().enumerate().any(|(j, k)| {
+                let (u, err) = central.coefficient(k);
+                match values.map(|v| v[first + j]) {
+                    // Its box in one usable cell of this value: valid where
+                    // that is the value expected (and the box is within the
+                    // sealed range, as `EdgeBook::judge` asks).
+                    Some(Some((slot, v))) => {
+                        expect.at_slot(book, k, || slot).flatten().map(|e| e & mask) == Some(v)
+                            && !crate::codebook::beyond_range(u, err)
+                    }
+                    // Boxes over several cells (or over none usable).
+                    Some(None) => false,
+                    None => expect.of(book, k).is_some_and(|expected| {
+                        book.edge_book(k.desc_key, level + k.kappa_steps, k.flat)
+                            .judge(u, err, expected)
+                            == Judgement::Valid
+                    }),
+                }
+            })
+    };
     let judge_range = |r: std::ops::Range<usize>| -> Vec<EdgeState> {
-        r.map(|i| judge_edge(cands, book, level, expect, i))
-            .collect()
+        let first = r.start;
+        let mut state = Vec::with_capacity(r.len());
+        let mut rest = Vec::new();
+        for i in r {
+            if valid_centrally(i) {
+                state.push(EdgeState::Valid);
+            } else {
+                state.push(EdgeState::Undecidable);
+                rest.push(i);
+            }
+        }
+        let all = candidates_of(
+            central.frames,
+            book,
+            params,
+            level,
+            false,
+            rest.iter().copied(),
+        );
+        for (o, &i) in rest.iter().enumerate() {
+            state[i - first] = judge_edge(&all, book, level, expect, o);
+        }
+        state
     };
     let state = crate::parallel::map_ranges(n, threads, judge_range).concat();
     Judged { state }
@@ -795,8 +894,8 @@ fn valid_edges_at(
         ) else {
             return 0;
         };
-        let cands = candidates(&frames, book, params, level, 1, false);
-        per_sign.push(judge(&cands, book, level, expect, 1).state);
+        let cands = candidates(&frames, book, params, level, 1, true);
+        per_sign.push(judge(&cands, None, book, params, level, expect, 1).state);
     }
     // Per component, the orientation with more valid edges.
     let mut score = vec![[0usize; 2]; signs.len()];
@@ -939,14 +1038,20 @@ fn judge_decomposition(
     // is a random one, often too fine to read.
     let mut best_share: f64 = 0.0;
     let mut sets_owned = std::rc::Rc::new(Vec::new());
+    let mut values_owned: Vec<CentralValues> = Vec::new();
     tracker.phase(0.6, 0.9)?;
     for (t, &(_, k)) in scored.iter().take(LEVEL_TRIES).enumerate() {
         // Most headers decode at the first try; the others share what is left.
         tracker.at(1.0 - 0.5f32.powi(t as i32))?;
-        let c = at(k, 1, false);
-        let refs: Vec<&Candidates> = c.iter().collect();
-        let all_votes = votes(&refs, book, k, usize::MAX, threads);
-        let share = all_votes.len() as f64 / (refs.len() * n).max(1) as f64;
+        // The central readings alone: only they vote, and the judge
+        // enumerates the others where it needs them.
+        let c = at(k, 1, true);
+        let values: Vec<CentralValues> = c
+            .iter()
+            .map(|set| central_values(set, book, k, threads))
+            .collect();
+        let all_votes: Vec<(u64, u32)> = values.iter().flatten().flatten().copied().collect();
+        let share = all_votes.len() as f64 / (c.len() * n).max(1) as f64;
         best_share = best_share.max(share);
         if k == level {
             decidable_share = share;
@@ -955,6 +1060,7 @@ fn judge_decomposition(
             level = k;
             found = Some(rec);
             sets_owned = c;
+            values_owned = values;
             break;
         }
     }
@@ -1005,17 +1111,35 @@ fn judge_decomposition(
             });
         }
         level = k;
-        sets_owned = at(level, 1, false);
+        sets_owned = at(level, 1, true);
     }
     let expect = match &found {
         Some(rec) => Expect::Header(rec),
         None => Expect::Anonymous,
     };
     tracker.phase(0.9, 1.0)?;
-    let mut state = judge(&sets_owned[0], book, level, &expect, threads).state;
+    let mut state = judge(
+        &sets_owned[0],
+        values_owned.first(),
+        book,
+        params,
+        level,
+        &expect,
+        threads,
+    )
+    .state;
     if let Some(minus) = sets_owned.get(1) {
         // Per undecided component, the orientation with more valid edges.
-        let other = judge(minus, book, level, &expect, threads).state;
+        let other = judge(
+            minus,
+            values_owned.get(1),
+            book,
+            params,
+            level,
+            &expect,
+            threads,
+        )
+        .state;
         let k = signs.len();
         let mut score = vec![(0i64, 0i64); k];
         for (i, e) in dec.edges.iter().enumerate() {
