@@ -112,10 +112,14 @@ pub struct Figures {
 /// The outcome of one case: the figures, or the seal's refusal.
 pub type Outcome = Result<Figures, String>;
 
+/// Noised vertices per amplitude and case, at least (see [`run_case`]).
+pub const MIN_NOISED: u64 = 300;
+
 /// Move `mesh` to `distance` diagonals, seal it in place for `prec`, verify it
 /// in place, verify `trials` content-preserving copies and `patches` noisy
-/// copies per amplitude (1% patch, uniform noise of `amplitude` diagonals per
-/// coordinate, stored at `prec`). Fixed seeds.
+/// copies per amplitude, or more where a mesh's patches are too small for
+/// [`MIN_NOISED`] noised vertices (1% patch, uniform noise of `amplitude`
+/// diagonals per coordinate, stored at `prec`). Fixed seeds.
 pub fn run_case(
     mesh: &Mesh,
     keys: &KeySet,
@@ -157,6 +161,11 @@ pub fn run_case(
         }
     }
     let diag = sealed.diagonal();
+    // At least MIN_NOISED noised vertices per amplitude: on a small mesh a
+    // 1% patch is a few vertices (7 of wtt_cut_ico_645's 645), and three of
+    // them resolve a 97% target no better than one vertex in 21.
+    let per_patch = ((sealed.vertex_count() as f64 * 0.01).ceil() as u64).max(1);
+    let patches = patches.max(MIN_NOISED.div_ceil(per_patch));
     let detection = amplitudes
         .iter()
         .map(|&amp| {
