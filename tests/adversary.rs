@@ -458,6 +458,80 @@ fn attacks_on_a_copy_moved_to_the_translation_budget_escape_at_most_2_over_m2() 
     }
 }
 
+/// A seal made far from the origin (every test mesh moved 3 diagonals out
+/// before sealing, as a world-coordinate mesh is), attacked and verified in
+/// place: the verifier's boxes and descriptor readings there are those of
+/// the sealed placement's vertex error, wider than at the origin, so each
+/// edge reads more candidates (each about 1 / M^2 more for a forger): the
+/// pooled escape rises (random moves 0.96 -> 1.62 / M^2 in one run) but
+/// stays within the bound.
+#[test]
+fn attacks_on_a_mesh_sealed_far_from_the_origin_escape_at_most_2_over_m2() {
+    let distance = 3.0;
+    let dir = DVec3::new(0.6, -0.48, 0.64).normalize();
+    let mut meshes = Vec::new();
+    let mut all = shared_meshes();
+    all.push(("icosphere_6".into(), shapes::icosphere(6, 0.05, 11)));
+    for (name, mesh) in all {
+        let (lo, hi) = mesh.bbox();
+        let centre = (DVec3::from_array(lo) + DVec3::from_array(hi)) * 0.5;
+        let out = dir * (distance * mesh.diagonal()) - centre;
+        let pos = mesh
+            .positions()
+            .iter()
+            .map(|p| (DVec3::from_array(*p) + out).to_array())
+            .collect();
+        let mut s = with_positions(&mesh, pos);
+        let opts = SealOptions {
+            payload: vec![],
+            identity: Some(0xadc0_ffee),
+        };
+        match seal_with(&mut s, &keys(), &Params::default(), &opts) {
+            Ok(_) => meshes.push((name, s)),
+            Err(e) => println!("{name}: not sealed {distance} diagonals out: {e}"),
+        }
+    }
+    let mut over = Vec::new();
+    for (ci, (name, attack)) in attack_classes().into_iter().enumerate() {
+        if ![
+            "negate c",
+            "shift one coordinate by 1..4 public cells",
+            "random move of 1e-2..1e-1 L",
+        ]
+        .contains(&name)
+        {
+            continue;
+        }
+        let (mut n, mut esc) = (0, 0);
+        let mut per_mesh = Vec::new();
+        for (mi, (mesh_name, mesh)) in meshes.iter().enumerate() {
+            let (a, e) = odd_attack_at(
+                mesh,
+                9000 + 1000 * ci as u64 + mi as u64,
+                0.15,
+                DVec3::ZERO,
+                MIN_MOVE,
+                &|e, f, r| attack(mesh, e, f, r),
+            );
+            n += a;
+            esc += e;
+            per_mesh.push(format!("{mesh_name} {e}/{a}"));
+        }
+        let _ = take_flat();
+        let rate = esc as f64 / n.max(1) as f64;
+        println!(
+            "{name:<58} sealed {distance} diagonals out: attacked {n:>6} escaped {esc:>4} ({:.2} / M^2); {}",
+            rate * M2,
+            per_mesh.join(", ")
+        );
+        assert!(n >= 5000, "{name}: only {n} attacked edges");
+        if rate > 2.0 / M2 {
+            over.push(format!("{name}: {esc} of {n} ({:.2} / M^2)", rate * M2));
+        }
+    }
+    assert!(over.is_empty(), "over 2/M^2:\n{}", over.join("\n"));
+}
+
 /// Copy each attacked edge's frame-relative coefficient from another edge:
 /// the one with the nearest public descriptor in the same mesh, or the same
 /// edge of another seal of the same mesh with the same key (two versions).
