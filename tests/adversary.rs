@@ -410,6 +410,14 @@ fn symmetric_moves_shifts_and_random_moves_escape_at_most_2_over_m2() {
     println!("worst class: {:.2} / M^2", worst * M2);
 }
 
+/// The attack classes also run where the verifier's boxes are widest (a copy
+/// at the budget, a seal made far out).
+const PLACEMENT_CLASSES: [&str; 3] = [
+    "negate c",
+    "shift one coordinate by 1..4 public cells",
+    "random move of 1e-2..1e-1 L",
+];
+
 /// The attacker may move the edited copy anywhere within the translation
 /// budget, where the verifier's boxes and descriptor readings are widest: the
 /// same bound holds there (random moves, negation, public shifts; the mesh
@@ -419,13 +427,7 @@ fn attacks_on_a_copy_moved_to_the_translation_budget_escape_at_most_2_over_m2() 
     let meshes = sealed_meshes();
     let budget = Params::default().translation_budget;
     for (ci, (name, attack)) in attack_classes().into_iter().enumerate() {
-        if ![
-            "negate c",
-            "shift one coordinate by 1..4 public cells",
-            "random move of 1e-2..1e-1 L",
-        ]
-        .contains(&name)
-        {
+        if !PLACEMENT_CLASSES.contains(&name) {
             continue;
         }
         let (mut n, mut esc) = (0, 0);
@@ -493,13 +495,7 @@ fn attacks_on_a_mesh_sealed_far_from_the_origin_escape_at_most_2_over_m2() {
     }
     let mut over = Vec::new();
     for (ci, (name, attack)) in attack_classes().into_iter().enumerate() {
-        if ![
-            "negate c",
-            "shift one coordinate by 1..4 public cells",
-            "random move of 1e-2..1e-1 L",
-        ]
-        .contains(&name)
-        {
+        if !PLACEMENT_CLASSES.contains(&name) {
             continue;
         }
         let (mut n, mut esc) = (0, 0);

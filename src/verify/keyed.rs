@@ -1118,28 +1118,16 @@ fn judge_decomposition(
         None => Expect::Anonymous,
     };
     tracker.phase(0.9, 1.0)?;
-    let mut state = judge(
-        &sets_owned[0],
-        values_owned.first(),
-        book,
-        params,
-        level,
-        &expect,
-        threads,
-    )
-    .state;
-    if let Some(minus) = sets_owned.get(1) {
+    // The edge states under one orientation's set (0: plus, 1: minus).
+    let judge_set = |s: usize| {
+        sets_owned.get(s).map(|set| {
+            let values = values_owned.get(s);
+            judge(set, values, book, params, level, &expect, threads).state
+        })
+    };
+    let mut state = judge_set(0).expect("the plus orientation's set");
+    if let Some(other) = judge_set(1) {
         // Per undecided component, the orientation with more valid edges.
-        let other = judge(
-            minus,
-            values_owned.get(1),
-            book,
-            params,
-            level,
-            &expect,
-            threads,
-        )
-        .state;
         let k = signs.len();
         let mut score = vec![(0i64, 0i64); k];
         for (i, e) in dec.edges.iter().enumerate() {
