@@ -450,7 +450,9 @@ pub const U_CAP: f64 = 0.9 * U_MAX;
 /// A tolerance box may meet at most this many cells; a larger one is undecidable.
 pub const MAX_BOX_CELLS: usize = 8;
 /// At most this many readings of an edge (frames times descriptor keys times
-/// scale steps); an edge with more is undecidable. Each reading is one more
+/// scale steps); an edge with more is undecidable unless its exact reading,
+/// which the verifier tries first, is valid (that one reading alone is then
+/// a forger's chance). Each reading is one more
 /// chance of 1/M^2 for a forged coefficient, so this bounds a forger's chance
 /// on any one edge at MAX_READINGS / M^2. One frame may take them all: the
 /// bound is per edge (honest copies of a 4.5M-vertex mesh had single frames
