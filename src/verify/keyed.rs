@@ -268,8 +268,7 @@ fn candidates_of<'a>(
     central_only: bool,
     edges: impl ExactSizeIterator<Item = usize>,
 ) -> Candidates<'a> {
-    let sampled = edges;
-    let m = sampled.len();
+    let m = edges.len();
     let mut start = Vec::with_capacity(m + 1);
     let mut list = Vec::with_capacity(if central_only {
         m + 1
@@ -279,7 +278,7 @@ fn candidates_of<'a>(
     let mut overflow = vec![false; m];
     let mut descs: Vec<(u64, bool)> = Vec::with_capacity(4);
     start.push(0u32);
-    for (o, i) in sampled.enumerate() {
+    for (o, i) in edges.enumerate() {
         let before = list.len();
         let first_frame = frames.start[i];
         for (fi, f) in frames.of(i).iter().enumerate() {
@@ -365,44 +364,29 @@ const ANONYMOUS_RECOUNT: usize = 3;
 /// Up to this many edges decide the level.
 const LEVEL_SAMPLE: usize = 4096;
 
-/// (slot, value) votes of every candidate whose box sits in one cell (the
-/// wrong candidates of an edge add random values, which a plurality ignores).
-fn votes(
-    cands: &[&Candidates],
-    book: &KeyedBook,
-    level: u32,
-    sample: usize,
-    threads: usize,
-) -> Vec<(u64, u32)> {
+/// The (slot, value) vote of candidate `k` of `c`: where its box sits in one
+/// usable cell.
+#[inline]
+fn vote(c: &Candidates, book: &KeyedBook, level: u32, k: &Candidate) -> Option<(u64, u32)> {
+    let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+    let (u, err) = c.coefficient(k);
+    eb.value_of_box(u, err)
+        .map(|v| (book.slot_hash(k.desc_key), v))
+}
+
+/// The votes of every central candidate (the wrong candidates of an edge
+/// would add random values; only the seal's exact reading votes), edges
+/// with too many readings left out.
+fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, threads: usize) -> Vec<(u64, u32)> {
     let mut out = Vec::new();
     for c in cands {
-        let n = c.start.len() - 1;
-        let stride = (n / sample.max(1)).max(1) as u64;
-        let in_range = |r: std::ops::Range<usize>| {
-            let mut out = Vec::new();
-            for i in r {
-                if c.overflow[i] {
-                    continue;
-                }
-                // Every stride-th edge: congruent edges share descriptor keys, so a
-                // sample keyed by them could hold all of them or none.
-                if stride > 1 && i as u64 % stride != 0 {
-                    continue;
-                }
-                for k in c.of(i) {
-                    if !k.central {
-                        continue;
-                    }
-                    let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
-                    let (u, err) = c.coefficient(k);
-                    if let Some(v) = eb.value_of_box(u, err) {
-                        out.push((book.slot_hash(k.desc_key), v));
-                    }
-                }
-            }
-            out
+        let in_range = |r: std::ops::Range<usize>| -> Vec<(u64, u32)> {
+            r.filter(|&i| !c.overflow[i])
+                .flat_map(|i| c.of(i).iter().filter(|k| k.central))
+                .filter_map(|k| vote(c, book, level, k))
+                .collect()
         };
-        for part in crate::parallel::map_ranges(n, threads, in_range) {
+        for part in crate::parallel::map_ranges(c.start.len() - 1, threads, in_range) {
             out.extend(part);
         }
     }
@@ -410,19 +394,14 @@ fn votes(
 }
 
 /// Per candidate of a central-only set ([`candidates`] with `central_only`),
-/// its (slot, value) where its box sits in one cell: its vote, which the
-/// judge reads again (one keyed edge book per edge instead of two).
+/// its [`vote`], which the judge reads again (one keyed edge book per edge
+/// instead of two).
 type CentralValues = Vec<Option<(u64, u32)>>;
 
 fn central_values(c: &Candidates, book: &KeyedBook, level: u32, threads: usize) -> CentralValues {
-    let value = |k: &Candidate| {
-        let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
-        let (u, err) = c.coefficient(k);
-        eb.value_of_box(u, err)
-            .map(|v| (book.slot_hash(k.desc_key), v))
+    let in_range = |r: std::ops::Range<usize>| -> CentralValues {
+        c.list[r].iter().map(|k| vote(c, book, level, k)).collect()
     };
-    let in_range =
-        |r: std::ops::Range<usize>| -> CentralValues { c.list[r].iter().map(value).collect() };
     crate::parallel::map_ranges(c.list.len(), threads, in_range).concat()
 }
 
@@ -468,20 +447,14 @@ impl Expect<'_> {
 }
 
 /// Edges (of a sample) with a candidate in one cell carrying its anonymous value.
-fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: usize) -> usize {
+fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32) -> usize {
     let mut hits = 0;
     for c in cands {
-        let n = c.start.len() - 1;
-        let stride = (n / sample.max(1)).max(1) as u64;
-        for i in 0..n {
-            let list = c.of(i);
-            if c.overflow[i]
-                || list.is_empty()
-                || (stride > 1 && (book.slot_hash(list[0].desc_key) >> 40) % stride != 0)
-            {
+        for i in 0..c.start.len() - 1 {
+            if c.overflow[i] {
                 continue;
             }
-            hits += list.iter().any(|k| {
+            hits += c.of(i).iter().any(|k| {
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
                 let (u, err) = c.coefficient(k);
                 eb.value_of_box(u, err) == Some(eb.carried(book.anonymous_value(k.desc_key)))
@@ -501,7 +474,8 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32, sample: u
 /// reading, except where the readings overflow [`MAX_READINGS`]: such an edge
 /// is still valid under its central reading (a forger's single chance of
 /// 1 / M^2, no more than any other edge's), undecidable otherwise.
-/// `values`: [`central_values`] of `central`, where already computed.
+/// `values`: [`central_values`] of `central`, where already computed (else
+/// computed here).
 fn judge(
     central: &Candidates,
     values: Option<&CentralValues>,
@@ -513,28 +487,27 @@ fn judge(
 ) -> Judged {
     let n = central.start.len() - 1;
     let reference = crate::codebook::reference_path();
+    let own;
+    let values = match values {
+        Some(v) => v,
+        None => {
+            own = central_values(central, book, level, threads);
+            &own
+        }
+    };
     let mask = ((1u64 << book.bits) - 1) as u32;
+    // A central reading whose box sits in one usable cell of the value
+    // expected (and within the sealed range, as `EdgeBook::judge` asks); a
+    // box over several cells is left to the full enumeration.
     let valid_centrally = |i: usize| {
         let first = central.start[i] as usize;
         !reference
             && central.of(i).iter().enumerate().any(|(j, k)| {
-                let (u, err) = central.coefficient(k);
-                match values.map(|v| v[first + j]) {
-                    // Its box in one usable cell of this value: valid where
-                    // that is the value expected (and the box is within the
-                    // sealed range, as `EdgeBook::judge` asks).
-                    Some(Some((slot, v))) => {
-                        expect.at_slot(book, k, || slot).flatten().map(|e| e & mask) == Some(v)
-                            && !crate::codebook::beyond_range(u, err)
-                    }
-                    // Boxes over several cells (or over none usable).
-                    Some(None) => false,
-                    None => expect.of(book, k).is_some_and(|expected| {
-                        book.edge_book(k.desc_key, level + k.kappa_steps, k.flat)
-                            .judge(u, err, expected)
-                            == Judgement::Valid
-                    }),
-                }
+                values[first + j].is_some_and(|(slot, v)| {
+                    let (u, err) = central.coefficient(k);
+                    expect.at_slot(book, k, || slot).flatten().map(|e| e & mask) == Some(v)
+                        && !crate::codebook::beyond_range(u, err)
+                })
             })
     };
     let judge_range = |r: std::ops::Range<usize>| -> Vec<EdgeState> {
@@ -643,17 +616,14 @@ fn other_seal(
     let mut scored: Vec<(u32, u32)> = (0..LEVELS)
         .map(|k| {
             let c = candidates(&sub, book, params, k, stride, true);
-            (
-                level_score(&votes(&[&c], book, k, usize::MAX, 1), book.bits),
-                k,
-            )
+            (level_score(&votes(&[&c], book, k, 1), book.bits), k)
         })
         .filter(|s| s.0 > 0)
         .collect();
     scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     for &(_, k) in scored.iter().take(3) {
         let c = candidates(&sub, book, params, k, 1, false);
-        let found = decode_beside(&votes(&[&c], book, k, usize::MAX, 1), book, Some(known))
+        let found = decode_beside(&votes(&[&c], book, k, 1), book, Some(known))
             .filter(|r| r.header.level == k && !seen(r.header.id));
         if let Some(rec) = found {
             let e = Expect::Header(&rec);
@@ -1024,7 +994,7 @@ fn judge_decomposition(
     for k in 0..LEVELS {
         let c = at(k, stride, true);
         let refs: Vec<&Candidates> = c.iter().collect();
-        let score = level_score(&votes(&refs, book, k, usize::MAX, threads), book.bits);
+        let score = level_score(&votes(&refs, book, k, threads), book.bits);
         if score > 0 {
             scored.push((score, k));
         }
@@ -1074,7 +1044,7 @@ fn judge_decomposition(
         let hits_at = |k: u32, central_only: bool| {
             let c = at(k, stride, central_only);
             let refs: Vec<&Candidates> = c.iter().collect();
-            anonymous_hits(&refs, book, k, usize::MAX)
+            anonymous_hits(&refs, book, k)
         };
         let mut ranked: Vec<(usize, u32)> = (0..LEVELS).map(|k| (hits_at(k, true), k)).collect();
         ranked.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
