@@ -801,17 +801,11 @@ fn seal_positions(
                 };
                 placed.push((e.odd, p));
             }
-            let stored: Vec<(u32, [f64; 3])> =
-                placed.iter().map(|&(v, _)| (v, work[v as usize])).collect();
-            for &(v, p) in &placed {
-                work[v as usize] = p;
-            }
+            let undo = repair::swap_in(work, &placed);
             let ok = affected
                 .iter()
                 .all(|&j| readings_on(work, work, &dec.edges[j as usize], level, &mut |_| {}));
-            for &(v, p) in &stored {
-                work[v as usize] = p;
-            }
+            repair::swap_in(work, &undo);
             ok
         };
         let moves = moves_of(failing, level);
@@ -827,11 +821,7 @@ fn seal_positions(
             let mut kept = None;
             for t in 0..repair::TRIES {
                 let shift = draw(&work, t);
-                let undo: Vec<(u32, [f64; 3])> =
-                    shift.iter().map(|&(v, _)| (v, work[v as usize])).collect();
-                for &(v, p) in &shift {
-                    work[v as usize] = p;
-                }
+                let undo = repair::swap_in(&mut work, &shift);
                 let mut affected: Vec<u32> = shift
                     .iter()
                     .flat_map(|&(v, _)| inc.of(v))
@@ -843,14 +833,11 @@ fn seal_positions(
                     kept = Some(t);
                     break;
                 }
-                for &(v, p) in &undo {
-                    work[v as usize] = p;
-                }
+                repair::swap_in(&mut work, &undo);
             }
             if kept.is_none() {
-                for (v, p) in draw(&work, 0) {
-                    work[v as usize] = p;
-                }
+                let first = draw(&work, 0);
+                repair::swap_in(&mut work, &first);
             }
         }
         Some((work, moves.len()))

@@ -11,7 +11,7 @@
 //! and reads within the verifier's bound is kept. The trial uses the pass's
 //! scales and code word; the next pass checks everything again.
 
-use super::twins::{keyed_move, shifted};
+use super::twins::{keyed_move, odd_follows, shifted};
 use crate::params::Precision;
 use crate::subdivision::CoarseEdge;
 use crate::topology::NONE;
@@ -77,7 +77,7 @@ pub(super) fn edge_move(
             delta.push((v, keyed_move(key, v, salt, reach)));
         }
     }
-    let of = |v: u32| delta.iter().find(|d| d.0 == v).map_or([0.0; 3], |d| d.1);
+    let of = |v: u32| delta.iter().find(|d| d.0 == v).map(|d| d.1);
     let mut out: Vec<(u32, [f64; 3])> = Vec::with_capacity(24);
     let moved = |v: u32, d: [f64; 3]| (v, shifted(pos[v as usize], d, target));
     for &(v, d) in &delta {
@@ -85,12 +85,23 @@ pub(super) fn edge_move(
         for &j in incidence.of(v) {
             let f = &edges[j as usize];
             if (f.a == v || f.b == v) && !out.iter().any(|o| o.0 == f.odd) {
-                let (da, db) = (of(f.a), of(f.b));
-                out.push(moved(f.odd, [0, 1, 2].map(|k| 0.5 * (da[k] + db[k]))));
+                let d = odd_follows(f, of).expect("an end of f moved");
+                out.push(moved(f.odd, d));
             }
         }
     }
     out
+}
+
+/// Put `moves` into `pos`; returns what they replaced, last first, so that
+/// swapping that in undoes them.
+pub(super) fn swap_in(pos: &mut [[f64; 3]], moves: &[(u32, [f64; 3])]) -> Vec<(u32, [f64; 3])> {
+    let mut old: Vec<(u32, [f64; 3])> = moves
+        .iter()
+        .map(|&(v, p)| (v, std::mem::replace(&mut pos[v as usize], p)))
+        .collect();
+    old.reverse();
+    old
 }
 
 /// The draw of try `t` in pass `round` (apart from the twins' draws, which

@@ -188,19 +188,31 @@ pub(super) fn separate(
     // coefficient stays what it was: twins that still share a code book
     // after the move keep the coefficients they had, and where those were
     // equal the seal places them in one cell (a copy between them is no edit).
-    let zero = [0.0; 3];
     let mut moves: Vec<(u32, [f64; 3])> = delta.iter().map(|(&v, &d)| (v, d)).collect();
     for e in edges {
-        let (da, db) = (delta.get(&e.a), delta.get(&e.b));
-        if da.is_some() || db.is_some() {
-            let (da, db) = (da.unwrap_or(&zero), db.unwrap_or(&zero));
-            moves.push((e.odd, [0, 1, 2].map(|k| 0.5 * (da[k] + db[k]))));
+        if let Some(d) = odd_follows(e, |v| delta.get(&v).copied()) {
+            moves.push((e.odd, d));
         }
     }
     for (v, d) in moves {
         pos[v as usize] = shifted(pos[v as usize], d, target);
     }
     reach.len()
+}
+
+/// The move of edge `e`'s odd vertex when its coarse vertices move by
+/// `moved` (None: not moved): the mean of its ends' moves, so that its
+/// coefficient stays. None where neither end moves.
+pub(super) fn odd_follows(
+    e: &CoarseEdge,
+    moved: impl Fn(u32) -> Option<[f64; 3]>,
+) -> Option<[f64; 3]> {
+    let (da, db) = (moved(e.a), moved(e.b));
+    if da.is_none() && db.is_none() {
+        return None;
+    }
+    let (da, db) = (da.unwrap_or([0.0; 3]), db.unwrap_or([0.0; 3]));
+    Some([0, 1, 2].map(|k| 0.5 * (da[k] + db[k])))
 }
 
 /// The keyed move of coarse vertex `v` in draw `round`: a random direction,
