@@ -68,8 +68,14 @@ pub const SCALE_STEPS: u32 = 48;
 /// (its window, [`crate::frame::component_scales`]).
 #[inline]
 pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
+    scale_steps_in(q * (1.0 - window), q * (1.0 + window))
+}
+
+/// The steps of every q from `lo` to `hi` ([`scale_steps`]).
+#[inline]
+pub fn scale_steps_in(lo: f64, hi: f64) -> std::ops::RangeInclusive<u32> {
     let j = |k: f64| half_octaves(k / SCALE_BASE, SCALE_STEPS);
-    j(q * (1.0 - window))..=j(q * (1.0 + window))
+    j(lo)..=j(hi)
 }
 
 /// `floor(2 log2 x)` clamped to `0..=max`, `max` when it is NaN: the half
@@ -1046,7 +1052,7 @@ impl KeyedBook {
         for j in 0..cond.len() {
             let w = sub_window(cond[j]);
             let (lo, hi) = spread.bounds(cond[j] / best, w, err[j].min(w));
-            subs[j] = (half_octaves(lo, SUB_STEPS), half_octaves(hi, SUB_STEPS));
+            subs[j] = sub_steps(lo, hi);
         }
         // The base step follows the best feature's conditioning times the
         // edge's scale (a feature's error bound is its conditioning times the
@@ -1058,8 +1064,7 @@ impl KeyedBook {
             0.0
         };
         let (lo, hi) = spread.bounds(best * scale, base_window, sub_window(best));
-        let j = |q: f64| half_octaves(q / SCALE_BASE, SCALE_STEPS);
-        (j(lo)..=j(hi), subs)
+        (scale_steps_in(lo, hi), subs)
     }
 
     /// The words feature `j` (value `f`, error bound `e`) may read at base
@@ -1148,13 +1153,12 @@ pub const SUB_STEPS: u32 = 16;
 pub const MAX_FEATURE_STEP: f64 = 0.5;
 
 /// Half octaves of a feature's grid above its edge's best feature's, from
-/// their conditioning ratio `ratio` >= 1, every reading within a relative
-/// `window`. The ratio is a function of the four even vertices alone (no
-/// component statistic), so only rounding moves it ([`sub_window`]).
+/// their conditioning ratio (>= 1), for every ratio read from `lo` to `hi`.
+/// The ratio is a function of the four even vertices alone (no component
+/// statistic), so only rounding moves it ([`sub_window`]).
 #[inline]
-pub fn sub_steps(ratio: f64, window: f64) -> std::ops::RangeInclusive<u32> {
-    let j = |x: f64| half_octaves(x, SUB_STEPS);
-    j(ratio * (1.0 - window))..=j(ratio * (1.0 + window))
+pub fn sub_steps(lo: f64, hi: f64) -> (u32, u32) {
+    (half_octaves(lo, SUB_STEPS), half_octaves(hi, SUB_STEPS))
 }
 
 /// The relative window within which the verifier reads an edge's cell step

@@ -19,8 +19,8 @@
 use super::{displacement, grid_neighbours, round3, stored_input};
 use super::{repair, sensitivity, twins};
 use crate::codebook::{
-    cell_size, edge_scale, flat_readings, scale_steps, step_window, EdgeBook, KeyedBook, Spread,
-    DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
+    cell_size, edge_scale, flat_readings, scale_steps, scale_steps_in, step_window, EdgeBook,
+    KeyedBook, Spread, DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
 use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
@@ -213,8 +213,7 @@ fn budget_readings(
         let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
         let w = step_window(window, f.kappa, f.kappa_growth(), scale, level);
         let (lo, hi) = copies.bounds(q, w, w);
-        let (lo, hi) = (*scale_steps(lo, 0.0).start(), *scale_steps(hi, 0.0).start());
-        total += (hi - lo + 1) as usize * keys;
+        total += scale_steps_in(lo, hi).count() * keys;
     }
     total <= MAX_READINGS
 }
