@@ -470,20 +470,13 @@ fn attacks_on_a_copy_moved_to_the_translation_budget_escape_at_most_2_over_m2() 
 #[test]
 fn attacks_on_a_mesh_sealed_far_from_the_origin_escape_at_most_2_over_m2() {
     let distance = 3.0;
-    let dir = DVec3::new(0.6, -0.48, 0.64).normalize();
     let mut meshes = Vec::new();
     let mut all = shared_meshes();
     all.push(("icosphere_6".into(), shapes::icosphere(6, 0.05, 11)));
     for (name, mesh) in all {
-        let (lo, hi) = mesh.bbox();
-        let centre = (DVec3::from_array(lo) + DVec3::from_array(hi)) * 0.5;
-        let out = dir * (distance * mesh.diagonal()) - centre;
-        let pos = mesh
-            .positions()
-            .iter()
-            .map(|p| (DVec3::from_array(*p) + out).to_array())
-            .collect();
-        let mut s = with_positions(&mesh, pos);
+        // Stored as f32 there, as every attacked copy of the suite is.
+        let far = anywhere::moved_to(&mesh, distance);
+        let mut s = with_positions(&mesh, far.positions().to_vec());
         let opts = SealOptions {
             payload: vec![],
             identity: Some(0xadc0_ffee),
