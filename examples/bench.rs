@@ -30,6 +30,10 @@
 //!   SIZE, for `perf record`; `topology`, `decompose-threads` and `partial`
 //!   (topology + `decompose_partial`, what verify runs first) use
 //!   `--threads`, and the decomposition ops print their peak extra heap.
+//! * `--identity N`       with `--profile seal`: seal with identity N instead
+//!   of a fresh one (a seal's passes depend on its identity, so an A/B
+//!   comparison of two trees needs the same one), and print a hash of the
+//!   sealed positions (equal on two trees: the same seal).
 //!
 //! The last table compares the figures with the targets of issue 14 (at 1M
 //! vertices, one core) and says whether each is met.
@@ -430,6 +434,7 @@ fn main() {
     let mut keep_ply: Option<PathBuf> = None;
     let mut budget: Option<f64> = None;
     let mut trace = false;
+    let mut identity: Option<u64> = None;
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
@@ -444,6 +449,13 @@ fn main() {
             "--no-openmesh" => with_openmesh = false,
             "--budget" => budget = args.next().and_then(|n| n.parse().ok()),
             "--trace" => trace = true,
+            "--identity" => {
+                identity = Some(
+                    args.next()
+                        .and_then(|n| n.parse().ok())
+                        .expect("--identity N"),
+                )
+            }
             "--keep-ply" => keep_ply = Some(PathBuf::from(args.next().expect("--keep-ply DIR"))),
             // The parallel path: with N > 1 only the wall-clock table is meaningful
             // (thread CPU time counts the calling thread alone).
@@ -484,7 +496,12 @@ fn main() {
         let mut sealed = mesh.clone();
         // As the table does: the calibrated budget where the mesh can be
         // sealed with it, else 0 (said on stderr).
-        if op == "verify" || op == "seal" {
+        let opts = meshseal::SealOptions {
+            identity,
+            ..Default::default()
+        };
+        // (A seal checks the budget itself: the pre-seal is for verify only.)
+        if op == "verify" {
             if let Err(meshseal::Error::SealFailed(why)) = seal(&mut sealed, &keys, &params) {
                 eprintln!(
                     "[{label}] cannot seal at budget {}: {why}; using budget 0",
@@ -529,16 +546,6 @@ fn main() {
                     )
                     .unwrap(),
                 )),
-                "seal" if trace => {
-                    let mut m = mesh.clone();
-                    let c = thread_cpu_ms();
-                    let opts = meshseal::SealOptions::default();
-                    let mut cb = |f: f32| {
-                        eprintln!("  {f:.2} at {:.1} ms", thread_cpu_ms() - c);
-                        true
-                    };
-                    black_box(seal_with_progress(&mut m, &keys, &params, &opts, &mut cb).unwrap());
-                }
                 "verify" if trace => {
                     let c = thread_cpu_ms();
                     let mut cb = |f: f32| {
@@ -551,7 +558,30 @@ fn main() {
                 }
                 "seal" => {
                     let mut m = mesh.clone();
-                    black_box(seal(&mut m, &keys, &params).unwrap());
+                    let c = thread_cpu_ms();
+                    let mut cb = |f: f32| {
+                        if trace {
+                            eprintln!("  {f:.2} at {:.1} ms", thread_cpu_ms() - c);
+                        }
+                        true
+                    };
+                    let stats = seal_with_progress(&mut m, &keys, &params, &opts, &mut cb)
+                        .unwrap_or_else(|e| panic!("[{label}] cannot seal: {e}"));
+                    black_box(&stats);
+                    if identity.is_some() {
+                        // FNV-1a over the sealed coordinates' bits.
+                        let hash = m
+                            .positions()
+                            .iter()
+                            .flatten()
+                            .fold(0xcbf29ce484222325u64, |h, x| {
+                                (h ^ x.to_bits()).wrapping_mul(0x100000001b3)
+                            });
+                        println!(
+                            "sealed positions hash {hash:016x} (level {}, {} twins left)",
+                            stats.step_level, stats.twin_edges_left
+                        );
+                    }
                 }
                 "verify" => drop(black_box(verify(&sealed, &keys, &params).unwrap())),
                 _ => panic!("unknown op {op}"),

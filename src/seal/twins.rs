@@ -81,19 +81,37 @@ pub(super) fn find(
     let owners = &owners;
     let parts = crate::parallel::map_ranges(exact.len(), threads, |range| {
         let (mut found, mut over) = (Vec::new(), Vec::new());
+        // The keys of a block of edges are looked up together, apart from
+        // the enumeration that finds them: the table is larger than the
+        // caches, and independent lookups in a tight loop overlap their
+        // misses (one at a time, interleaved with the enumeration, they took
+        // a sixth of a seal's time).
+        let mut read: Vec<(u64, u32)> = Vec::with_capacity(4 * LOOKUP_BLOCK);
+        let look_up = |read: &mut Vec<(u64, u32)>, found: &mut Vec<usize>| {
+            let slots: Vec<usize> = read.iter().map(|&(k, _)| owners.slot(k)).collect();
+            for (&(_, i), s) in read.iter().zip(slots) {
+                // Of a pair the later moves. Every owner of a key but the
+                // first reads that key itself, and so moves on its own
+                // reading: a reader needs only the first owner other than
+                // itself, O(1) per key read however many edges share it.
+                if let Some(j) = owners.first_other_at(s, i) {
+                    if differ(i as usize, j as usize) {
+                        found.push(i.max(j) as usize);
+                    }
+                }
+            }
+            read.clear();
+        };
         for i in range {
-            // Of a pair the later moves. Every owner of a key but the first
-            // reads that key itself, and so moves on its own reading: a
-            // reader needs only the first owner other than itself, O(1) per
-            // key read however many edges share it.
-            let complete = readings(i, &mut |k| match owners.first_other(k, i as u32) {
-                Some(j) if differ(i, j as usize) => found.push(i.max(j as usize)),
-                _ => {}
-            });
+            let complete = readings(i, &mut |k| read.push((k, i as u32)));
             if !complete {
                 over.push(i);
             }
+            if read.len() >= 4 * LOOKUP_BLOCK {
+                look_up(&mut read, &mut found);
+            }
         }
+        look_up(&mut read, &mut found);
         (found, over)
     });
     let (mut twins, mut over) = (Vec::new(), Vec::new());
@@ -115,6 +133,9 @@ struct Owners {
 }
 
 const EMPTY: u32 = u32::MAX;
+
+/// Keys read per block of lookups in [`find`], over four.
+const LOOKUP_BLOCK: usize = 256;
 
 impl Owners {
     fn new(exact: &[Option<u64>]) -> Owners {
@@ -149,9 +170,9 @@ impl Owners {
         }
     }
 
-    /// The first owner of `key` other than `me`.
-    fn first_other(&self, key: u64, me: u32) -> Option<u32> {
-        let (_, first, second) = self.slots[self.slot(key)];
+    /// The first owner other than `me` of the key in slot `s` ([`Owners::slot`]).
+    fn first_other_at(&self, s: usize, me: u32) -> Option<u32> {
+        let (_, first, second) = self.slots[s];
         [first, second].into_iter().find(|&o| o != EMPTY && o != me)
     }
 }
