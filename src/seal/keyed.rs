@@ -258,6 +258,7 @@ pub(super) fn seal(
     // phase (before the first twins' move, and after each): every twins'
     // move leaves a few new over-read edges of its own.
     let (mut twin_rounds, mut over_rounds) = (0, 0);
+    let mut restarted = false;
     // The complete seal a pass made before it moved twins, at the finest
     // level seen: moving twins can make thin triangles thinner and coarsen
     // the level (a coarser seal: more distortion, a weaker sensitivity),
@@ -292,19 +293,16 @@ pub(super) fn seal(
                 mesh.set_positions(e.1, target)?;
                 return Ok(e.0);
             }
-            Err(Error::SealFailed(_)) if separated > 0 => {
+            // Moves that left no complete seal behind (a twins' move in
+            // the pass of an over-read repair, or repairs alone): the rounds
+            // start again, once, from the unmoved mesh with no twins' moves,
+            // as it would have been sealed without them.
+            Err(Error::SealFailed(_)) if separated > 0 && !restarted => {
+                restarted = true;
                 separated = 0;
-                tracker.window(hi, 1.0 - (1.0 - hi) * LATER_SHARE);
-                seal_positions(
-                    mesh,
-                    stored.clone(),
-                    keys,
-                    params,
-                    payload,
-                    &mut id,
-                    Separate::NONE,
-                    tracker,
-                )
+                (twin_rounds, over_rounds) = (twins::ROUNDS, 0);
+                pos = stored.clone();
+                continue;
             }
             other => other,
         };
@@ -400,16 +398,6 @@ struct Separate {
     coarsest: u32,
 }
 
-impl Separate {
-    const NONE: Separate = Separate {
-        key: (0, 0),
-        round: 0,
-        twins: false,
-        over_read: false,
-        coarsest: LEVELS,
-    };
-}
-
 /// What one sealing pass ends with.
 enum Sealing {
     /// The sealed positions, and their figures.
@@ -417,7 +405,9 @@ enum Sealing {
     /// The stored positions with some coarse vertices moved, the number of
     /// edges moved and whether they were twins (else over-read edges): to
     /// be sealed again. Twins are moved after a complete placement, which
-    /// comes along: the seal keeps it where the moved mesh seals coarser.
+    /// comes along (the seal keeps it where the moved mesh seals coarser),
+    /// or with the repair of a placement's over-read edges (no complete
+    /// placement then).
     Moved(
         Vec<[f64; 3]>,
         usize,
@@ -1068,10 +1058,31 @@ fn seal_positions(
             // Over-read edges first, then a few unplaced ones (as many as the
             // bulk rule leaves out: more say that the level is too fine).
             let few = unplaced.len() <= outliers.max(MIN_HARD_EDGES);
+            // A placement that found over-read edges was complete otherwise,
+            // and found its twins too: where twins' rounds are left, they
+            // move in the same pass as the repair instead of one pass later
+            // (each pass seals the whole mesh again: the bench's 1.1M-vertex
+            // mesh took 13 passes of 4-6 s each, with over-read rounds of a
+            // few edges between its three twins' moves).
+            let twins_now = match separate.twins && !over.is_empty() {
+                true => moves_of(&twin_edges.borrow(), k),
+                false => Vec::new(),
+            };
             let lists = [Some(&over), few.then_some(&unplaced)];
             for list in lists.into_iter().flatten().filter(|_| separate.over_read) {
-                if let Some((moved, n)) = repair(list, k) {
-                    return Ok(Sealing::Moved(moved, n, false, None));
+                if let Some((mut moved, n)) = repair(list, k) {
+                    if twins_now.is_empty() || !std::ptr::eq(list, &over) {
+                        return Ok(Sealing::Moved(moved, n, false, None));
+                    }
+                    twins::separate(
+                        &mut moved,
+                        &dec.edges,
+                        &twins_now,
+                        separate.key,
+                        separate.round,
+                        target,
+                    );
+                    return Ok(Sealing::Moved(moved, n + twins_now.len(), true, None));
                 }
             }
         }

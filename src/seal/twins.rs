@@ -40,7 +40,9 @@ pub(super) const JITTER_STEPS: f64 = 10.0;
 pub(super) const MAX_CELLS: f64 = 6.0;
 
 /// Rounds that move twins apart (each seals the moved mesh again and looks
-/// anew); what is left after the last is sealed as it is, and counted.
+/// anew); what is left after the last is sealed as it is, and counted. A
+/// pass that repairs over-read edges moves its placement's twins too, in
+/// one of these rounds.
 pub(super) const ROUNDS: u32 = 3;
 
 /// Rounds per phase (before the first twins' move, and after each), counted
