@@ -63,7 +63,7 @@ impl Candidates<'_> {
     /// The coefficient and its box's half-widths of a candidate.
     #[inline]
     fn coefficient(&self, k: &Candidate) -> ([f64; 3], [f64; 3]) {
-        let f = &self.frames.list[k.frame as usize];
+        let f = self.frames.frame(k.frame);
         (f.u, f.err)
     }
 }
@@ -112,33 +112,107 @@ impl Frame {
 
 /// The candidate frames of every edge (CSR).
 struct EdgeFrames {
+    /// Edge i's frames are those of (global) index start[i]..start[i + 1].
     start: Vec<u32>,
-    list: Vec<Frame>,
+    /// The frames, in the blocks of consecutive edges that computed them
+    /// (one block on one thread); block b's first frame has global index
+    /// `base[b]`. Joining the blocks into one list copied every frame on the
+    /// calling thread: 85 ms of a 2-thread verify of the bench's 1.1M-vertex
+    /// mesh (200 MB), about what the second thread saved on the frames.
+    blocks: Vec<Vec<Frame>>,
+    base: Vec<u32>,
     /// Edges with two candidate frames.
     symmetric: usize,
 }
 
 impl EdgeFrames {
-    fn of(&self, i: usize) -> &[Frame] {
-        &self.list[self.start[i] as usize..self.start[i + 1] as usize]
+    /// An empty list to append edges to, with room for `m` of them.
+    fn with_capacity(m: usize) -> EdgeFrames {
+        let mut start = Vec::with_capacity(m + 1);
+        start.push(0);
+        EdgeFrames {
+            start,
+            blocks: vec![Vec::with_capacity(m + m / 4)],
+            base: vec![0],
+            symmetric: 0,
+        }
     }
 
-    /// The frames of `edges` (in that order) as a CSR of their own.
+    /// Append one edge's frames (to the last block).
+    fn push_edge(&mut self, frames: impl Iterator<Item = Frame>) {
+        let last = self.blocks.last_mut().expect("one block at least");
+        last.extend(frames);
+        let base = *self.base.last().expect("one block at least");
+        self.start.push(base + last.len() as u32);
+    }
+
+    /// The block holding frame `k` (the last block starting at or before it:
+    /// an empty block shares its base with the next).
+    #[inline]
+    fn block_of(&self, k: u32) -> usize {
+        if self.blocks.len() == 1 {
+            return 0;
+        }
+        self.base.partition_point(|&b| b <= k) - 1
+    }
+
+    /// Frame `k` (a global index, as [`Candidate::frame`]).
+    #[inline]
+    fn frame(&self, k: u32) -> &Frame {
+        let b = self.block_of(k);
+        &self.blocks[b][(k - self.base[b]) as usize]
+    }
+
+    fn of(&self, i: usize) -> &[Frame] {
+        let (a, z) = (self.start[i], self.start[i + 1]);
+        if a == z {
+            return &[];
+        }
+        let b = self.block_of(a);
+        let o = self.base[b];
+        &self.blocks[b][(a - o) as usize..(z - o) as usize]
+    }
+
+    /// The frames of `edges` (in that order) as a list of their own.
     fn subset(&self, edges: &[usize]) -> EdgeFrames {
-        let mut sub = EdgeFrames {
-            start: Vec::with_capacity(edges.len() + 1),
-            list: Vec::with_capacity(edges.len() + edges.len() / 4),
-            symmetric: 0,
-        };
-        sub.start.push(0);
+        let mut sub = EdgeFrames::with_capacity(edges.len());
         for &i in edges {
-            sub.list.extend_from_slice(self.of(i));
-            sub.start.push(sub.list.len() as u32);
+            sub.push_edge(self.of(i).iter().copied());
         }
         sub
     }
+
+    /// The lists of consecutive ranges of edges, in order, as one (their
+    /// frames stay where they are).
+    fn join(parts: Vec<EdgeFrames>) -> EdgeFrames {
+        let edges: usize = parts.iter().map(|p| p.start.len() - 1).sum();
+        let mut all = EdgeFrames {
+            start: Vec::with_capacity(edges + 1),
+            blocks: Vec::with_capacity(parts.len()),
+            base: Vec::with_capacity(parts.len()),
+            symmetric: 0,
+        };
+        all.start.push(0);
+        let mut total = 0u32;
+        for p in parts {
+            all.start.extend(p.start[1..].iter().map(|s| s + total));
+            for (block, b) in p.blocks.into_iter().zip(p.base) {
+                all.base.push(total + b);
+                all.blocks.push(block);
+            }
+            total = *all.start.last().expect("a start");
+            all.symmetric += p.symmetric;
+        }
+        if all.blocks.is_empty() {
+            all.blocks.push(Vec::new());
+            all.base.push(0);
+        }
+        all
+    }
 }
 
+/// Every frame of every edge, on positions `pos` (their error bounds `delta`)
+/// with orientation `sigma` and component scales `scale`.
 fn edge_frame_lists(
     pos: &[[f64; 3]],
     edges: &[CoarseEdge],
@@ -153,16 +227,7 @@ fn edge_frame_lists(
     if crate::codebook::reference_path() {
         return reference::edge_frame_lists(pos, edges, sigma, scale, params, delta, tracker);
     }
-    // Ranges append to one CSR (one thread) or each to its own.
-    let init = |m: usize| {
-        let mut acc = EdgeFrames {
-            start: Vec::with_capacity(m + 1),
-            list: Vec::with_capacity(m + m / 4),
-            symmetric: 0,
-        };
-        acc.start.push(0);
-        acc
-    };
+    // Ranges append to one list (one thread) or each to its own.
     let fill = |acc: &mut EdgeFrames, r: std::ops::Range<usize>| {
         let mut frames = Vec::with_capacity(4);
         for e in &edges[r] {
@@ -170,29 +235,20 @@ fn edge_frame_lists(
             edge_frames(pos, e, sigma(e), delta, &mut frames);
             let (lambda, window) = scale(e);
             acc.symmetric += crate::frame::read_twice(&frames) as usize;
-            acc.list
-                .extend(frames.iter().map(|f| Frame::of(f, lambda, window)));
-            acc.start.push(acc.list.len() as u32);
+            acc.push_edge(frames.iter().map(|f| Frame::of(f, lambda, window)));
         }
     };
-    let mut parts =
-        crate::parallel::fold_ranges_tracked(edges.len(), threads, tracker, init, fill)?;
+    let mut parts = crate::parallel::fold_ranges_tracked(
+        edges.len(),
+        threads,
+        tracker,
+        EdgeFrames::with_capacity,
+        fill,
+    )?;
     if parts.len() == 1 {
         return Ok(parts.pop().expect("one part"));
     }
-    let mut all = EdgeFrames {
-        start: Vec::with_capacity(edges.len() + 1),
-        list: Vec::with_capacity(parts.iter().map(|p| p.list.len()).sum()),
-        symmetric: 0,
-    };
-    all.start.push(0);
-    for p in parts {
-        let base = all.list.len() as u32;
-        all.start.extend(p.start.iter().skip(1).map(|s| s + base));
-        all.list.extend(p.list);
-        all.symmetric += p.symmetric;
-    }
-    Ok(all)
+    Ok(EdgeFrames::join(parts))
 }
 
 /// The candidates of every `stride`-th edge at `level` (a CSR over those
@@ -575,7 +631,7 @@ fn judge_edge(
     // then proves a change.
     let unguarded = list
         .iter()
-        .any(|k| beyond_the_level(&cands.frames.list[k.frame as usize], level));
+        .any(|k| beyond_the_level(cands.frames.frame(k.frame), level));
     if seen_undecidable || list.is_empty() || unguarded {
         EdgeState::Undecidable
     } else {
@@ -1335,15 +1391,10 @@ mod reference {
         };
         let threads = crate::parallel::thread_count(params.threads);
         let all = crate::parallel::map_tracked(edges, threads, per_edge, tracker)?;
-        let mut out = EdgeFrames {
-            start: vec![0],
-            list: Vec::new(),
-            symmetric: 0,
-        };
+        let mut out = EdgeFrames::with_capacity(all.len());
         for (twice, f) in all {
             out.symmetric += twice as usize;
-            out.list.extend(f);
-            out.start.push(out.list.len() as u32);
+            out.push_edge(f.into_iter());
         }
         Ok(out)
     }
