@@ -693,7 +693,20 @@ fn window_of(l: &mut [f64], scale: f64, k: usize) -> f64 {
 pub fn orientations(
     pos: &[[f64; 3]],
     dec: &Decomposition,
-    delta: &impl Fn(u32) -> f64,
+    delta: &(impl Fn(u32) -> f64 + Sync),
+) -> (Vec<u32>, Vec<i8>) {
+    orientations_threads(pos, dec, delta, 1)
+}
+
+/// [`orientations`] on up to `threads` threads, bit for bit: the threads
+/// compute each triangle's terms, and the sums are taken in triangle order
+/// on the calling thread as before (at a million vertices the terms were
+/// about 22 of its 37 ms, then the longest serial step of a verify).
+pub fn orientations_threads(
+    pos: &[[f64; 3]],
+    dec: &Decomposition,
+    delta: &(impl Fn(u32) -> f64 + Sync),
+    threads: usize,
 ) -> (Vec<u32>, Vec<i8>) {
     let nt = dec.coarse_triangles.len();
     // Components of coarse triangles through shared coarse edges (union-find).
@@ -741,19 +754,28 @@ pub fn orientations(
     for c in 0..k {
         g[c] /= w[c];
     }
-    let mut vol = vec![0.0f64; k];
-    let mut bound = vec![0.0f64; k];
-    for (t, tri) in dec.coarse_triangles.iter().enumerate() {
+    // Each triangle's signed volume about its component's centroid, and
+    // that volume's error bound.
+    let terms = |t: usize| -> (f64, f64) {
         let c = comp[t] as usize;
+        let tri = dec.coarse_triangles[t];
         let [a, b, d] = tri.map(|v| v3(pos[v as usize]) - g[c]);
-        vol[c] += a.dot(b.cross(d));
         let [da, db, dd] = tri.map(|v| delta(v) + dg[c]);
         let (la, lb, ld) = (a.length(), b.length(), d.length());
-        bound[c] += da * lb * ld
+        let bound = da * lb * ld
             + db * la * ld
             + dd * la * lb
             + (da * db * ld + da * dd * lb + db * dd * la)
             + da * db * dd;
+        (a.dot(b.cross(d)), bound)
+    };
+    let parts = crate::parallel::map_ranges(nt, threads, |r| r.map(terms).collect::<Vec<_>>());
+    let mut vol = vec![0.0f64; k];
+    let mut bound = vec![0.0f64; k];
+    for (t, (v, b)) in parts.into_iter().flatten().enumerate() {
+        let c = comp[t] as usize;
+        vol[c] += v;
+        bound[c] += b;
     }
     let sign = (0..k)
         .map(|c| {

@@ -23,7 +23,7 @@ use crate::codebook::{
     KeyedBook, Spread, DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
-use crate::frame::{component_scales, edge_frames, orientations, BoxModel, EdgeFrame};
+use crate::frame::{component_scales, edge_frames, orientations_threads, BoxModel, EdgeFrame};
 use crate::identity::{component_parts, encode, parts_digest, vertex_components};
 use crate::identity::{Layout, SealHeader, HEADER_VERSION};
 use crate::keys::KeySet;
@@ -443,7 +443,7 @@ fn seal_positions(
     let book = KeyedBook::new(keys, params);
     let diagonal = mesh.diagonal();
 
-    let (tri_comp, signs) = orientations(&pos, &dec, &|_| 0.0);
+    let (tri_comp, signs) = orientations_threads(&pos, &dec, &|_| 0.0, threads);
     let sigma = |e: &CoarseEdge| {
         if signs[tri_comp[e.tris[0] as usize] as usize] < 0 {
             -1.0

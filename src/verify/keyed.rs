@@ -16,7 +16,9 @@ use crate::codebook::{
     DECIDE_SHARE, LEVELS, MAX_READINGS, SCALE_BASE,
 };
 use crate::error::Result;
-use crate::frame::{component_scales, edge_frames, orientations, EdgeFrame, FEATURES};
+use crate::frame::{
+    component_scales, edge_frames, orientations, orientations_threads, EdgeFrame, FEATURES,
+};
 use crate::identity::{decode, decode_beside, Layout, Recovered, Tally};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
@@ -956,7 +958,8 @@ fn judge_decomposition(
     delta: &(impl Fn(u32) -> f64 + Sync),
     tracker: &mut Tracker,
 ) -> Result<Outcome> {
-    let (tri_comp, signs) = orientations(pos, dec, delta);
+    let threads = crate::parallel::thread_count(params.threads);
+    let (tri_comp, signs) = orientations_threads(pos, dec, delta, threads);
     tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let (lambda, window) = component_scales(pos, dec, &tri_comp, signs.len());
