@@ -236,6 +236,12 @@ pub(super) fn seal(
     let target = params.target_precision;
     let stored = stored_input(mesh, target)?;
     let mut pos = stored.clone();
+    // The connectivity every pass decomposes (passes move vertices only).
+    let topo = Topology::build_threads(
+        stored.len(),
+        mesh.triangles(),
+        crate::parallel::thread_count(params.threads),
+    )?;
     // One identity for every pass of this seal: a pass that moved a few
     // edges is sealed again with the same code word, so that only the
     // moved edges' placements change (a fresh draw per pass would re-roll
@@ -283,7 +289,9 @@ pub(super) fn seal(
             // A complete seal is in hand: a coarser one would not be kept.
             coarsest: earlier.as_ref().map_or(LEVELS, |e| e.0.step_level + 1),
         };
-        let pass = seal_positions(mesh, pos, keys, params, payload, &mut id, separate, tracker);
+        let pass = seal_positions(
+            mesh, &topo, pos, keys, params, payload, &mut id, separate, tracker,
+        );
         // Moved twins may leave a mesh near the limits of its storage grid
         // (a thin triangle made thinner) that no level can seal: the
         // unmoved mesh is sealed then, as it would have been without them.
@@ -423,6 +431,7 @@ enum Sealing {
 #[allow(clippy::too_many_arguments)]
 fn seal_positions(
     mesh: &Mesh,
+    topo: &Topology,
     pos: Vec<[f64; 3]>,
     keys: &KeySet,
     params: &Params,
@@ -436,9 +445,8 @@ fn seal_positions(
     let tris = mesh.triangles();
     tracker.phase(0.0, 0.02)?;
     let threads = crate::parallel::thread_count(params.threads);
-    let topo = Topology::build_threads(pos.len(), tris, threads)?;
     tracker.phase(0.02, 0.05)?;
-    let dec = decompose_parts_threads(&pos, tris, &topo, threads)?;
+    let dec = decompose_parts_threads(&pos, tris, topo, threads)?;
     tracker.phase(0.05, 0.06)?;
     let book = KeyedBook::new(keys, params);
     let diagonal = mesh.diagonal();
