@@ -698,15 +698,22 @@ fn main() {
         let scaling = (threads > 1).then(|| {
             let mut par = params.clone();
             par.threads = threads;
-            // (wall, calling thread's CPU) medians.
+            // (wall, calling thread's CPU) medians. Run r seals with identity
+            // r + 1 on both thread counts: a seal's passes depend on its
+            // identity, and fresh identities made the two sides' seals
+            // different seals.
             let time = |p: &Params, op: &str| {
                 let (mut w, mut c) = (Vec::with_capacity(runs), Vec::with_capacity(runs));
-                for _ in 0..runs {
+                for r in 0..runs {
                     let mut m = mesh.clone();
                     let c0 = thread_cpu_ms();
                     let t0 = Instant::now();
                     if op == "seal" {
-                        black_box(seal(&mut m, &keys, p).unwrap());
+                        let opts = meshseal::SealOptions {
+                            identity: Some(r as u64 + 1),
+                            ..Default::default()
+                        };
+                        black_box(meshseal::seal_with(&mut m, &keys, p, &opts).unwrap());
                     } else {
                         drop(black_box(verify(&sealed, &keys, p).unwrap()));
                     }
