@@ -500,7 +500,8 @@ fn main() {
             identity,
             ..Default::default()
         };
-        // (A seal checks the budget itself: the pre-seal is for verify only.)
+        // (Verify only: the seal profile seals at the budget given, and
+        // fails rather than falls back.)
         if op == "verify" {
             if let Err(meshseal::Error::SealFailed(why)) = seal(&mut sealed, &keys, &params) {
                 eprintln!(

@@ -1076,10 +1076,12 @@ fn seal_positions(
                 true => moves_of(&twin_edges.borrow(), k),
                 false => Vec::new(),
             };
+            // (A placement with over-read edges left none unplaced, so
+            // twins move only with the repair of the over-read list.)
             let lists = [Some(&over), few.then_some(&unplaced)];
             for list in lists.into_iter().flatten().filter(|_| separate.over_read) {
                 if let Some((mut moved, n)) = repair(list, k) {
-                    if twins_now.is_empty() || !std::ptr::eq(list, &over) {
+                    if twins_now.is_empty() {
                         return Ok(Sealing::Moved(moved, n, false, None));
                     }
                     twins::separate(

@@ -88,10 +88,12 @@ pub(super) fn find(
         // caches, and independent lookups in a tight loop overlap their
         // misses (one at a time, interleaved with the enumeration, they took
         // a sixth of a seal's time).
-        let mut read: Vec<(u64, u32)> = Vec::with_capacity(4 * LOOKUP_BLOCK);
-        let look_up = |read: &mut Vec<(u64, u32)>, found: &mut Vec<usize>| {
-            let slots: Vec<usize> = read.iter().map(|&(k, _)| owners.slot(k)).collect();
-            for (&(_, i), s) in read.iter().zip(slots) {
+        let mut read: Vec<(u64, u32)> = Vec::with_capacity(LOOKUP_BLOCK);
+        let mut slots: Vec<usize> = Vec::with_capacity(LOOKUP_BLOCK);
+        let mut look_up = |read: &mut Vec<(u64, u32)>, found: &mut Vec<usize>| {
+            slots.clear();
+            slots.extend(read.iter().map(|&(k, _)| owners.slot(k)));
+            for (&(_, i), &s) in read.iter().zip(&slots) {
                 // Of a pair the later moves. Every owner of a key but the
                 // first reads that key itself, and so moves on its own
                 // reading: a reader needs only the first owner other than
@@ -109,7 +111,7 @@ pub(super) fn find(
             if !complete {
                 over.push(i);
             }
-            if read.len() >= 4 * LOOKUP_BLOCK {
+            if read.len() >= LOOKUP_BLOCK {
                 look_up(&mut read, &mut found);
             }
         }
@@ -136,8 +138,9 @@ struct Owners {
 
 const EMPTY: u32 = u32::MAX;
 
-/// Keys read per block of lookups in [`find`], over four.
-const LOOKUP_BLOCK: usize = 256;
+/// Keys read per block of lookups in [`find`] (at least; an edge's keys
+/// stay in one block).
+const LOOKUP_BLOCK: usize = 1024;
 
 impl Owners {
     fn new(exact: &[Option<u64>]) -> Owners {

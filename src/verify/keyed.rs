@@ -185,7 +185,8 @@ impl EdgeFrames {
     }
 
     /// The lists of consecutive ranges of edges, in order, as one (their
-    /// frames stay where they are).
+    /// frames stay where they are; each list has a block, so the join has
+    /// at least one).
     fn join(parts: Vec<EdgeFrames>) -> EdgeFrames {
         let edges: usize = parts.iter().map(|p| p.start.len() - 1).sum();
         let mut all = EdgeFrames {
@@ -204,10 +205,6 @@ impl EdgeFrames {
             }
             total = *all.start.last().expect("a start");
             all.symmetric += p.symmetric;
-        }
-        if all.blocks.is_empty() {
-            all.blocks.push(Vec::new());
-            all.base.push(0);
         }
         all
     }
