@@ -278,6 +278,9 @@ pub(super) fn seal(
         0 => (0.0, 0.5),
         r => (1.0 - left(r), 1.0 - left(r + 1)),
     };
+    // What the last pass read and placed, which the next reuses where no
+    // vertex it depends on moved.
+    let mut cache = PassCache::default();
     for round in 0.. {
         let (lo, hi) = window(round);
         tracker.window(lo, hi);
@@ -290,7 +293,7 @@ pub(super) fn seal(
             coarsest: earlier.as_ref().map_or(LEVELS, |e| e.0.step_level + 1),
         };
         let pass = seal_positions(
-            mesh, &topo, pos, keys, params, payload, &mut id, separate, tracker,
+            mesh, &topo, pos, keys, params, payload, &mut id, separate, &mut cache, tracker,
         );
         // Moved twins may leave a mesh near the limits of its storage grid
         // (a thin triangle made thinner) that no level can seal: the
@@ -351,7 +354,7 @@ pub(super) fn seal(
 
 /// The values a placement's edges carry: the header and payload chunks of
 /// the identity's code word, or the anonymous values.
-#[derive(Clone)]
+#[derive(Clone, PartialEq)]
 struct CodeWord {
     values: Vec<u32>,
     layout: Layout,
@@ -424,6 +427,48 @@ enum Sealing {
     ),
 }
 
+/// What one pass read of every edge and the last full placement it made,
+/// for the next pass. A pass moves a few coarse vertices (twins apart, or
+/// over-read edges off their grid lines) and seals the whole mesh again:
+/// the bench's 1.1M-vertex mesh took six passes of 3-4 s each, most of it
+/// reading frames and placing edges that nothing had moved. The next pass
+/// reuses an edge's reads where none of the five vertices they are read
+/// from moved (with its component's new scale: a move shifts every
+/// component scale a little), and its placement where its key and code word
+/// are the same and the verifier still reads the scale step it was placed
+/// at. Every check on the placed mesh (budget readings, twins) is made
+/// afresh.
+#[derive(Default)]
+struct PassCache {
+    /// The positions, edges and orientations the reads were made on.
+    pos: Vec<[f64; 3]>,
+    edges: Vec<CoarseEdge>,
+    tri_comp: Vec<u32>,
+    signs: Vec<i8>,
+    reads: Vec<EdgeReads>,
+    placement: Option<CachedPlacement>,
+}
+
+/// A full placement of a pass, at `level` under a code word: per edge, what
+/// the placement gave (position, whether it needed more than one try, the
+/// scale step) and whether it was placed in its flat frame.
+struct CachedPlacement {
+    level: u32,
+    word: CodeWord,
+    keyed: Vec<(u64, u32)>,
+    placed: Vec<Option<(([f64; 3], bool, u32), bool)>>,
+}
+
+/// Whether edge `e`'s frames read a vertex for which `moved` holds.
+fn reads_moved(e: &CoarseEdge, moved: &impl Fn(u32) -> bool) -> bool {
+    moved(e.a)
+        || moved(e.b)
+        || moved(e.odd)
+        || e.opp
+            .iter()
+            .any(|&o| o != crate::topology::NONE && moved(o))
+}
+
 /// Seal the stored positions `pos` of `mesh`'s triangles; as `separate`
 /// allows, move the twins apart instead where there are any, and the edges
 /// the placed mesh over-reads at the budget where they would coarsen the
@@ -438,6 +483,7 @@ fn seal_positions(
     payload: &[u8],
     identity: &mut Identity,
     separate: Separate,
+    cache: &mut PassCache,
     tracker: &mut Tracker,
 ) -> Result<Sealing> {
     let target = params.target_precision;
@@ -512,7 +558,49 @@ fn seal_positions(
     };
     tracker.phase(0.06, 0.12)?;
     let read = |e: &CoarseEdge| read_on(&pos, e);
-    let edges = crate::parallel::map_tracked(&dec.edges, threads, read, tracker)?;
+    // The last pass's reads, where it decomposed the same connectivity into
+    // the same orientations: those of edges on vertices that moved are read
+    // again, the others take their component's new scale.
+    let same = cache.edges == dec.edges && cache.tri_comp == tri_comp && cache.signs == signs;
+    let clean: Option<Vec<bool>> = same.then(|| {
+        let moved = |v: u32| {
+            let (p, q) = (pos[v as usize], cache.pos[v as usize]);
+            (0..3).any(|k| p[k].to_bits() != q[k].to_bits())
+        };
+        dec.edges.iter().map(|e| !reads_moved(e, &moved)).collect()
+    });
+    let previous_placement = cache.placement.take().filter(|_| same);
+    match &clean {
+        Some(clean) => {
+            let dirty: Vec<usize> = (0..clean.len()).filter(|&i| !clean[i]).collect();
+            let fresh =
+                crate::parallel::map_tracked(&dirty, threads, |&i| read(&dec.edges[i]), tracker)?;
+            for (&i, r) in dirty.iter().zip(fresh) {
+                cache.reads[i] = r;
+            }
+            let kept = cache.reads.iter_mut().zip(&dec.edges).zip(clean);
+            for ((r, e), _) in kept.filter(|x| *x.1) {
+                let lambda = lambda[tri_comp[e.tris[0] as usize] as usize];
+                r.main.scale = lambda / r.main.frame.l;
+                if let Some(f) = r.flat.as_mut() {
+                    f.scale = lambda / f.frame.l;
+                }
+            }
+        }
+        None => {
+            cache.reads = crate::parallel::map_tracked(&dec.edges, threads, read, tracker)?;
+            cache.edges = dec.edges.clone();
+            cache.tri_comp = tri_comp.clone();
+            cache.signs = signs.clone();
+        }
+    }
+    cache.pos = pos.clone();
+    let PassCache {
+        reads: edges,
+        placement: new_placement,
+        ..
+    } = cache;
+    let edges: &[EdgeReads] = edges;
     // The level: the finest at which every edge stays decidable anywhere within
     // the budget even after the seal moved its coefficient (up to REACH cells
     // further out).
@@ -909,8 +997,35 @@ fn seal_positions(
         *code_word.borrow_mut() = Some(word.clone());
         let expected = |desc: u64| word.value(&book, desc);
 
+        // The last pass's placement of an edge whose reads it made on the
+        // same vertices, at this level and under this code word: kept where
+        // the edge keys as it did and the verifier still reads the scale
+        // step it was placed at (the one check of the search that its
+        // component's scale changes). A search now may find another cell
+        // (a nearer one that the old scale put at another step): this one
+        // is as valid, and every later check is made on it.
+        let previous = previous_placement
+            .as_ref()
+            .filter(|c| c.level == level && c.word == word)
+            .zip(clean.as_ref());
+        let reused = |i: usize, r: &EdgeRead, keys: (u64, u32)| {
+            let (c, clean) = previous?;
+            if !clean[i] || c.keyed[i] != keys {
+                return None;
+            }
+            // (The scale also says which frame an edge in the flat band is placed in.)
+            let ((p, retried, j), flat) = c.placed[i]?;
+            if flat != r.frame.flat {
+                return None;
+            }
+            let u = r.frame.coords(DVec3::from_array(p));
+            (steps_at(r, level, u) == j).then_some((p, retried, j))
+        };
         let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
             let (e, r, keys) = (&dec.edges[*i], edges[*i].at(level), keyed[*i]);
+            if let Some(placed) = reused(*i, r, keys) {
+                return Ok(placed);
+            }
             if let Some(placed) = place_read(r, keys, level, expected(keys.0)) {
                 return Ok(placed);
             }
@@ -951,12 +1066,20 @@ fn seal_positions(
             crate::parallel::map(&order, threads, place)
         };
         let unplaced: Vec<usize> = (0..placed.len()).filter(|&i| placed[i].is_err()).collect();
+        *new_placement = Some(CachedPlacement {
+            level,
+            word: word.clone(),
+            keyed: keyed.clone(),
+            placed: (placed.iter().zip(edges))
+                .map(|(p, r)| Some((*p.as_ref().ok()?, r.at(level).frame.flat)))
+                .collect(),
+        });
         let mut out = pos.clone();
         let mut failed = None;
         let (mut resealed, mut symmetric) = (0, 0);
         let stride = sensitivity::stride(dec.edges.len());
         let mut margins = Vec::with_capacity(dec.edges.len() / stride + 1);
-        for (i, ((e, r), p)) in dec.edges.iter().zip(&edges).zip(placed).enumerate() {
+        for (i, ((e, r), p)) in dec.edges.iter().zip(edges).zip(placed).enumerate() {
             let (p, retried, j) = match p {
                 Ok(x) => x,
                 Err(e) => {
