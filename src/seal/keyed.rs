@@ -23,7 +23,9 @@ use crate::codebook::{
     KeyedBook, Spread, DECIDE_SHARE, LEVELS, MAX_READINGS, MAX_SEARCH_RADIUS, SEAL_REACH,
 };
 use crate::error::{Error, Result};
-use crate::frame::{component_scales, edge_frames, orientations_threads, BoxModel, EdgeFrame};
+use crate::frame::{
+    component_scales, edge_frames, orientations_threads, BoxModel, EdgeFrame, FEATURES,
+};
 use crate::identity::{component_parts, encode, parts_digest, vertex_components};
 use crate::identity::{Layout, SealHeader, HEADER_VERSION};
 use crate::keys::KeySet;
@@ -56,6 +58,8 @@ struct EdgeRead {
     growth: f64,
     /// It has two candidate frames.
     symmetric: bool,
+    /// The features' error bounds at the budget (see [`EdgeReads::budget_frames`]).
+    budget_feature_err: [f64; FEATURES],
 }
 
 /// The seal's readings of one edge on its triangle: its full frame (or its
@@ -66,9 +70,42 @@ struct EdgeReads {
     main: EdgeRead,
     flat: Option<Box<EdgeRead>>,
     n_cond: f64,
+    /// Its frames at the budget's vertex errors are those of `main` and
+    /// `flat`, in that order (its two coarse triangles' areas are told
+    /// apart at the budget).
+    simple_at_budget: bool,
 }
 
 impl EdgeReads {
+    /// Where [`EdgeReads::simple_at_budget`] holds, the frames that
+    /// `edge_frames` gives under the budget's vertex errors with the odd
+    /// vertex at `odd`, as the budget reading takes them, bit for bit: a
+    /// frame's features, their conditioning, its length, its normal's
+    /// conditioning and its kind do not depend on the odd vertex (nor, but
+    /// for the features' error bounds, on the vertex errors), and kappa is
+    /// that of the coefficient there. Saves the budget reading's frames
+    /// (about half of its second a pass on the bench's 1.1M-vertex mesh).
+    fn budget_frames<'a>(
+        &self,
+        odd: DVec3,
+        out: &'a mut [EdgeFrame; 2],
+    ) -> Option<&'a [EdgeFrame]> {
+        if !self.simple_at_budget {
+            return None;
+        }
+        let reads = std::iter::once(&self.main).chain(self.flat.as_deref());
+        let mut n = 0;
+        for (slot, r) in out.iter_mut().zip(reads) {
+            let mut f = r.frame;
+            f.feature_err = r.budget_feature_err;
+            f.u = f.coords(odd);
+            f.kappa = f.kappa_at(f.u);
+            *slot = f;
+            n += 1;
+        }
+        Some(&out[..n])
+    }
+
     /// The reading the seal places in at `level`.
     fn at(&self, level: u32) -> &EdgeRead {
         match &self.flat {
@@ -536,24 +573,34 @@ fn seal_positions(
                 .iter()
                 .filter(|b| b.flat == f.flat && b.axes[0].dot(f.axes[0]) > 0.5)
                 .max_by(|a, b| a.err_base.total_cmp(&b.err_base))
-                .unwrap_or(f)
-                .box_model();
+                .unwrap_or(f);
             EdgeRead {
                 frame: *f,
-                budget,
+                budget: budget.box_model(),
                 scale: lambda / f.l,
                 growth: f.kappa_growth(),
                 symmetric,
+                budget_feature_err: budget.feature_err,
             }
         };
         let seals = || frames.iter().filter(|f| f.primary);
         let full = seals().find(|f| !f.flat);
         let flat = seals().find(|f| f.flat);
         let main = full.or(flat).expect("every edge has a frame");
+        // The budget's frames are all on the main triangle (flat or not, as
+        // the exact ones: the kinds depend on no vertex error), in the order
+        // main, flat.
+        let kinds = [Some(main.flat), full.and(flat).map(|f| f.flat)];
+        let simple_at_budget = at_budget.len() == kinds.iter().flatten().count()
+            && at_budget
+                .iter()
+                .zip(kinds.iter().flatten())
+                .all(|(b, &k)| b.primary && b.flat == k);
         EdgeReads {
             main: make(main),
             flat: full.and(flat).map(|f| Box::new(make(f))),
             n_cond: main.n_cond,
+            simple_at_budget,
         }
     };
     tracker.phase(0.06, 0.12)?;
@@ -1116,7 +1163,16 @@ fn seal_positions(
         // only odd vertices moved in this pass).
         let exact: Vec<Option<u64>> = keyed.iter().map(|k| Some(k.0)).collect();
         let readings = |i: usize, on_key: &mut dyn FnMut(u64)| {
-            readings_on(&out, &pos, &dec.edges[i], level, on_key)
+            let e = &dec.edges[i];
+            let mut buf = [edges[i].main.frame; 2];
+            let odd = DVec3::from_array(out[e.odd as usize]);
+            match edges[i].budget_frames(odd, &mut buf) {
+                Some(frames) if !crate::codebook::reference_path() => {
+                    let c = tri_comp[e.tris[0] as usize] as usize;
+                    budget_readings(frames, &book, params, level, lambda[c], windows[c], on_key)
+                }
+                _ => readings_on(&out, &pos, e, level, on_key),
+            }
         };
         // A pair matters where a copy of one's coefficient into the other
         // moves it by a cell or more (in the frames the seal placed them in).
