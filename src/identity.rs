@@ -170,9 +170,10 @@ pub fn vertex_components(vertex_count: usize, triangles: &[[u32; 3]]) -> (Vec<u3
         x
     }
     let mut parent: Vec<u32> = (0..vertex_count as u32).collect();
+    // Two of a triangle's edges join its three corners (the third adds nothing).
     for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (find(&mut parent, t[k]), find(&mut parent, t[(k + 1) % 3]));
+        for k in 0..2 {
+            let (a, b) = (find(&mut parent, t[k]), find(&mut parent, t[k + 1]));
             if a != b {
                 parent[a.max(b) as usize] = a.min(b);
             }
