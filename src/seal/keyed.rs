@@ -493,8 +493,12 @@ struct CachedPlacement {
     level: u32,
     word: CodeWord,
     keyed: Vec<(u64, u32)>,
-    placed: Vec<Option<(([f64; 3], bool, u32), bool)>>,
+    placed: Vec<Option<(Placement, bool)>>,
 }
+
+/// Where a placement put an edge's odd vertex, whether it needed more than
+/// one try, and the scale step it was placed at.
+type Placement = ([f64; 3], bool, u32);
 
 /// Whether edge `e`'s frames read a vertex for which `moved` holds.
 fn reads_moved(e: &CoarseEdge, moved: &impl Fn(u32) -> bool) -> bool {
