@@ -1338,3 +1338,96 @@ fn copies_between_the_edges_of_a_regular_grid_escape_at_most_2_over_m2() {
     assert!(e <= 1, "{e} of {a} copies valid");
     assert!(stats.twin_edges_left * 5 <= stats.edges_sealed);
 }
+
+/// Each coarse edge's component scale over its length (by odd vertex), as
+/// the verifier reads it: public.
+fn scale_over_length(mesh: &Mesh) -> std::collections::HashMap<u32, f64> {
+    let p = mesh.positions();
+    let (dec, fr) = frames(mesh);
+    let (comp, sign) = orientations(p, &dec, &|_| 0.0);
+    let (lambda, _) = meshseal::frame::component_scales(p, &dec, &comp, sign.len());
+    dec.edges
+        .iter()
+        .zip(&fr)
+        .map(|(e, f)| (e.odd, lambda[comp[e.tris[0] as usize] as usize] / f.l))
+        .collect()
+}
+
+/// The scale step of an edge's cells follows its conditioning at the
+/// coefficient (`EdgeFrame::kappa_at`), so a keyless attacker who moves an
+/// odd vertex can also scale the move's coefficient until the edge's q sits
+/// on a public half-octave boundary (`codebook::edge_scale`, `SCALE_BASE`,
+/// the level the verifier reports). The verifier then reads both steps'
+/// code books (it cannot tell which one the seal used: a genuine copy's q
+/// moves within its window), and each is a chance of 1 / M^2. Measured
+/// against the same moves just off the boundary (same edges, the move
+/// scaled 5% or 25% further): about twice the escape, over the issue's
+/// bound (SECURITY.md, "What is still open"). Asserted at 3 / M^2 so that it
+/// cannot grow unseen; the control at the bound.
+#[test]
+fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
+    use meshseal::codebook::{edge_scale, SCALE_BASE};
+    let meshes = sealed_meshes();
+    let (mut n, mut esc, mut n0, mut esc0) = (0, 0, 0, 0);
+    for (mi, (name, mesh)) in meshes.iter().enumerate() {
+        let level = sealed_level(mesh);
+        let scales = scale_over_length(mesh);
+        // A random move of 1e-2..1e-1 L, its coefficient then scaled onto
+        // (or, `on` false, just off) the nearest step boundary it can reach
+        // by a factor in 0.5..2; None where it reaches none.
+        let attack = |on: bool| {
+            let scales = &scales;
+            move |e: &CoarseEdge, f: &EdgeFrame, r: &mut rand_chacha::ChaCha8Rng| {
+                let dir = DVec3::new(unit(r) - 0.5, unit(r) - 0.5, unit(r) - 0.5).normalize();
+                let amount = f.l * 10f64.powf(-2.0 + unit(r));
+                let p = DVec3::from_array(mesh.positions()[e.odd as usize]) + dir * amount;
+                let (u, c) = (f.coords(p), p - f.mid);
+                let q_at = |s: f64| {
+                    let us = u.map(|x| x * s);
+                    edge_scale(f.kappa_at(us), f.kappa_growth(), scales[&e.odd], level)
+                };
+                let half_octaves = (2.0 * (q_at(1.0) / SCALE_BASE).log2()).round();
+                let boundary = SCALE_BASE * 2f64.powf(half_octaves / 2.0);
+                let side = |s: f64| q_at(s) > boundary;
+                let (mut lo, mut hi) = (0.5, 2.0);
+                if side(lo) == side(hi) {
+                    return None;
+                }
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if side(mid) == side(lo) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let s = 0.5 * (lo + hi);
+                let off = |k: f64| (q_at(s * k) / boundary).ln().abs() > 0.02f64.ln_1p();
+                let s = match (on, off(1.05)) {
+                    (true, _) => s,
+                    (false, true) => s * 1.05,
+                    (false, false) => s * 1.25,
+                };
+                Some(f.mid + c * s)
+            }
+        };
+        let (a, e) = odd_attack(mesh, 777 + mi as u64, 0.15, &attack(true));
+        let (a0, e0) = odd_attack(mesh, 777 + mi as u64, 0.15, &attack(false));
+        println!(
+            "{name}: onto a step boundary {e} of {a} valid ({:.2} / M^2); just off it {e0} of {a0} ({:.2} / M^2)",
+            e as f64 / a.max(1) as f64 * M2,
+            e0 as f64 / a0.max(1) as f64 * M2
+        );
+        (n, esc, n0, esc0) = (n + a, esc + e, n0 + a0, esc0 + e0);
+    }
+    let (fa, fe) = take_flat();
+    let (rate, rate0) = (esc as f64 / n as f64, esc0 as f64 / n0 as f64);
+    println!(
+        "moves onto a scale-step boundary: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2); flat or symmetric {fe} of {fa}",
+        rate * M2,
+        rate0 * M2
+    );
+    assert!(n >= 5000 && n0 >= 5000);
+    assert!(rate <= 3.0 / M2, "onto the boundary: {rate:.2e}");
+    assert!(rate0 <= 2.0 / M2, "just off it: {rate0:.2e}");
+}
