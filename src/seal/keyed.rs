@@ -330,7 +330,7 @@ pub(super) fn seal(
             coarsest: earlier.as_ref().map_or(LEVELS, |e| e.0.step_level + 1),
         };
         let pass = seal_positions(
-            mesh, &topo, pos, keys, params, payload, &mut id, separate, &mut cache, tracker,
+            mesh, &topo, &pos, keys, params, payload, &mut id, separate, &mut cache, tracker,
         );
         // Moved twins may leave a mesh near the limits of its storage grid
         // (a thin triangle made thinner) that no level can seal: the
@@ -349,6 +349,7 @@ pub(super) fn seal(
                 restarted = true;
                 separated = 0;
                 (twin_rounds, over_rounds) = (twins::ROUNDS, 0);
+                cache.note_moves(&pos, &stored);
                 pos = stored.clone();
                 continue;
             }
@@ -382,6 +383,7 @@ pub(super) fn seal(
                 } else {
                     over_rounds += 1;
                 }
+                cache.note_moves(&pos, &moved);
                 pos = moved;
             }
         }
@@ -477,11 +479,12 @@ enum Sealing {
 /// afresh.
 #[derive(Default)]
 struct PassCache {
-    /// The positions, edges and orientations the reads were made on.
-    pos: Vec<[f64; 3]>,
-    edges: Vec<CoarseEdge>,
-    tri_comp: Vec<u32>,
-    signs: Vec<i8>,
+    /// The vertices moved since the reads were made (the caller notes the
+    /// moves between passes: [`PassCache::note_moves`]), and the
+    /// fingerprint of the decomposition and orientations they were made on
+    /// ([`layout_fingerprint`]).
+    moved: Vec<bool>,
+    layout: Option<u64>,
     reads: Vec<EdgeReads>,
     placement: Option<CachedPlacement>,
 }
@@ -499,6 +502,38 @@ struct CachedPlacement {
 /// Where a placement put an edge's odd vertex, whether it needed more than
 /// one try, and the scale step it was placed at.
 type Placement = ([f64; 3], bool, u32);
+
+impl PassCache {
+    /// The next pass seals `next` instead of `pos`.
+    fn note_moves(&mut self, pos: &[[f64; 3]], next: &[[f64; 3]]) {
+        if self.moved.len() != pos.len() || pos.len() != next.len() {
+            self.layout = None;
+            return;
+        }
+        for ((m, p), q) in self.moved.iter_mut().zip(pos).zip(next) {
+            *m |= (0..3).any(|k| p[k].to_bits() != q[k].to_bits());
+        }
+    }
+}
+
+/// Edges read again per slice where a pass reuses the last one's reads.
+const DIRTY_SLICE: usize = 1 << 16;
+
+/// A fingerprint of a pass's coarse edges and orientations: passes move
+/// vertices only, and decompose into the same edges unless an ambiguous
+/// component's labeling follows the moved geometry. (A multiply-rotate mix of
+/// every field; it tells apart two decompositions of one mesh, which is all
+/// it is asked.)
+fn layout_fingerprint(edges: &[CoarseEdge], tri_comp: &[u32], signs: &[i8]) -> u64 {
+    let mix = |h: u64, w: u64| (h ^ w).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
+    let mut h = mix(edges.len() as u64, tri_comp.len() as u64);
+    for e in edges {
+        let words = [e.a, e.b, e.odd, e.tris[0], e.tris[1], e.opp[0], e.opp[1]];
+        h = words.iter().fold(h, |h, &w| mix(h, w as u64));
+    }
+    h = tri_comp.iter().fold(h, |h, &c| mix(h, c as u64));
+    signs.iter().fold(h, |h, &s| mix(h, s as u8 as u64))
+}
 
 /// Whether edge `e`'s frames read a vertex for which `moved` holds.
 fn reads_moved(e: &CoarseEdge, moved: &impl Fn(u32) -> bool) -> bool {
@@ -518,7 +553,7 @@ fn reads_moved(e: &CoarseEdge, moved: &impl Fn(u32) -> bool) -> bool {
 fn seal_positions(
     mesh: &Mesh,
     topo: &Topology,
-    pos: Vec<[f64; 3]>,
+    pos: &[[f64; 3]],
     keys: &KeySet,
     params: &Params,
     payload: &[u8],
@@ -533,12 +568,12 @@ fn seal_positions(
     tracker.phase(0.0, 0.02)?;
     let threads = crate::parallel::thread_count(params.threads);
     tracker.phase(0.02, 0.05)?;
-    let dec = decompose_parts_threads(&pos, tris, topo, threads)?;
+    let dec = decompose_parts_threads(pos, tris, topo, threads)?;
     tracker.phase(0.05, 0.06)?;
     let book = KeyedBook::new(keys, params);
     let diagonal = mesh.diagonal();
 
-    let (tri_comp, signs) = orientations_threads(&pos, &dec, &|_| 0.0, threads);
+    let (tri_comp, signs) = orientations_threads(pos, &dec, &|_| 0.0, threads);
     let sigma = |e: &CoarseEdge| {
         if signs[tri_comp[e.tris[0] as usize] as usize] < 0 {
             -1.0
@@ -549,7 +584,7 @@ fn seal_positions(
 
     // The scales, and the verifier's scale windows of an unchanged copy (its
     // coarse lengths are the seal's: no even vertex moves within one pass).
-    let (lambda, windows) = component_scales(&pos, &dec, &tri_comp, signs.len());
+    let (lambda, windows) = component_scales(pos, &dec, &tri_comp, signs.len());
     // Half octaves of an edge's cells above level `k` with its coefficient at
     // `u` (exact: one value). They follow u, so the seal checks them again
     // where it places the coefficient.
@@ -608,26 +643,32 @@ fn seal_positions(
         }
     };
     tracker.phase(0.06, 0.12)?;
-    let read = |e: &CoarseEdge| read_on(&pos, e);
+    let read = |e: &CoarseEdge| read_on(pos, e);
     // The last pass's reads, where it decomposed the same connectivity into
     // the same orientations: those of edges on vertices that moved are read
     // again, the others take their component's new scale.
-    let same = cache.edges == dec.edges && cache.tri_comp == tri_comp && cache.signs == signs;
+    let layout = layout_fingerprint(&dec.edges, &tri_comp, &signs);
+    let same = cache.layout == Some(layout) && cache.reads.len() == dec.edges.len();
     let clean: Option<Vec<bool>> = same.then(|| {
-        let moved = |v: u32| {
-            let (p, q) = (pos[v as usize], cache.pos[v as usize]);
-            (0..3).any(|k| p[k].to_bits() != q[k].to_bits())
-        };
+        let moved = |v: u32| cache.moved[v as usize];
         dec.edges.iter().map(|e| !reads_moved(e, &moved)).collect()
     });
-    let previous_placement = cache.placement.take().filter(|_| same);
+    let mut previous_placement = cache.placement.take().filter(|_| same);
     match &clean {
         Some(clean) => {
+            // Read again in slices, each stored as it is done: the bench's
+            // 1.1M-vertex mesh reads three quarters of its edges again after
+            // its first twins' move, and a list of them all beside the
+            // cache held 300 MB more at the seal's peak.
             let dirty: Vec<usize> = (0..clean.len()).filter(|&i| !clean[i]).collect();
-            let fresh =
-                crate::parallel::map_tracked(&dirty, threads, |&i| read(&dec.edges[i]), tracker)?;
-            for (&i, r) in dirty.iter().zip(fresh) {
-                cache.reads[i] = r;
+            let slices = dirty.chunks(DIRTY_SLICE);
+            let count = slices.len().max(1) as f32;
+            for (k, slice) in slices.enumerate() {
+                let fresh = crate::parallel::map(slice, threads, |&i| read(&dec.edges[i]));
+                for (&i, r) in slice.iter().zip(fresh) {
+                    cache.reads[i] = r;
+                }
+                tracker.at((k + 1) as f32 / count)?;
             }
             let kept = cache.reads.iter_mut().zip(&dec.edges).zip(clean);
             for ((r, e), _) in kept.filter(|x| *x.1) {
@@ -639,13 +680,12 @@ fn seal_positions(
             }
         }
         None => {
+            cache.reads = Vec::new();
             cache.reads = crate::parallel::map_tracked(&dec.edges, threads, read, tracker)?;
-            cache.edges = dec.edges.clone();
-            cache.tri_comp = tri_comp.clone();
-            cache.signs = signs.clone();
+            cache.layout = Some(layout);
         }
     }
-    cache.pos = pos.clone();
+    cache.moved = vec![false; pos.len()];
     let PassCache {
         reads: edges,
         placement: new_placement,
@@ -827,7 +867,7 @@ fn seal_positions(
         edges.iter().filter_map(|&i| reach(i, level)).collect()
     };
     let moved = |moves: &[(usize, f64)]| {
-        let mut moved = pos.clone();
+        let mut moved = pos.to_vec();
         twins::separate(
             &mut moved,
             &dec.edges,
@@ -948,7 +988,7 @@ fn seal_positions(
         if moves.is_empty() {
             return None;
         }
-        let mut work = pos.clone();
+        let mut work = pos.to_vec();
         for &(i, reach) in &moves {
             let draw = |work: &[[f64; 3]], t: u32| {
                 let salt = repair::salt(separate.round, t);
@@ -1018,7 +1058,7 @@ fn seal_positions(
             parts: {
                 let (comp, _) = vertex_components(pos.len(), tris);
                 let odd: Vec<u32> = dec.edges.iter().map(|e| e.odd).collect();
-                let parts = component_parts(&comp, &odd, &dec.coarse_triangles, &pos, &|_| 0.0);
+                let parts = component_parts(&comp, &odd, &dec.coarse_triangles, pos, &|_| 0.0);
                 let exact: Vec<(u32, u32)> = parts.iter().map(|p| (p.edges, p.lo)).collect();
                 parts_digest(&exact, &book)
             },
@@ -1055,7 +1095,9 @@ fn seal_positions(
         // component's scale changes). A search now may find another cell
         // (a nearer one that the old scale put at another step): this one
         // is as valid, and every later check is made on it.
-        let previous = previous_placement
+        // (Taken by the first placement: a later one is at another level.)
+        let last = previous_placement.take();
+        let previous = last
             .as_ref()
             .filter(|c| c.level == level && c.word == word)
             .zip(clean.as_ref());
@@ -1116,28 +1158,40 @@ fn seal_positions(
         } else {
             crate::parallel::map(&order, threads, place)
         };
-        let unplaced: Vec<usize> = (0..placed.len()).filter(|&i| placed[i].is_err()).collect();
-        *new_placement = Some(CachedPlacement {
-            level,
-            word: word.clone(),
-            keyed: keyed.clone(),
-            placed: (placed.iter().zip(edges))
-                .map(|(p, r)| Some((*p.as_ref().ok()?, r.at(level).frame.flat)))
-                .collect(),
-        });
-        let mut out = pos.clone();
+        drop(last);
+        // As the next pass's cache keeps them (with the frame kind), and the
+        // first failure in edge order.
         let mut failed = None;
+        let placed: Vec<Option<(Placement, bool)>> = (placed.into_iter().zip(edges))
+            .map(|(p, r)| match p {
+                Ok(x) => Some((x, r.at(level).frame.flat)),
+                Err(e) => {
+                    failed = failed.take().or(Some(e));
+                    None
+                }
+            })
+            .collect();
+        // (Moved into the cache where this placement ends: not copied.)
+        let stash = |keyed: Vec<(u64, u32)>, placed: Vec<Option<(Placement, bool)>>| {
+            Some(CachedPlacement {
+                level,
+                word: word.clone(),
+                keyed,
+                placed,
+            })
+        };
+        if let Some(e) = failed {
+            let unplaced: Vec<usize> = (0..placed.len()).filter(|&i| placed[i].is_none()).collect();
+            *new_placement = stash(keyed, placed);
+            fail_placing(unplaced, e);
+            return Ok(None);
+        }
+        let mut out = pos.to_vec();
         let (mut resealed, mut symmetric) = (0, 0);
         let stride = sensitivity::stride(dec.edges.len());
         let mut margins = Vec::with_capacity(dec.edges.len() / stride + 1);
-        for (i, ((e, r), p)) in dec.edges.iter().zip(edges).zip(placed).enumerate() {
-            let (p, retried, j) = match p {
-                Ok(x) => x,
-                Err(e) => {
-                    failed = Some(e);
-                    break;
-                }
-            };
+        for (i, ((e, r), p)) in dec.edges.iter().zip(edges).zip(&placed).enumerate() {
+            let ((p, retried, j), _) = p.expect("every edge placed");
             out[e.odd as usize] = p;
             resealed += retried as usize;
             symmetric += r.at(level).symmetric as usize;
@@ -1150,10 +1204,6 @@ fn seal_positions(
                     p,
                 ));
             }
-        }
-        if let Some(e) = failed {
-            fail_placing(unplaced, e);
-            return Ok(None);
         }
         // The verifier tries every frame, descriptor key and scale step a
         // copy's boxes reach, up to a bound, and calls an edge that reaches
@@ -1175,7 +1225,7 @@ fn seal_positions(
                     let c = tri_comp[e.tris[0] as usize] as usize;
                     budget_readings(frames, &book, params, level, lambda[c], windows[c], on_key)
                 }
-                _ => readings_on(&out, &pos, e, level, on_key),
+                _ => readings_on(&out, pos, e, level, on_key),
             }
         };
         // A pair matters where a copy of one's coefficient into the other
@@ -1203,11 +1253,17 @@ fn seal_positions(
                 )),
             ));
             *over_read_edges.borrow_mut() = over;
+            *new_placement = stash(keyed, placed);
             return Ok(None);
         }
         let count_if = |f: &dyn Fn(u64) -> bool| {
             (!anonymous) as usize * keyed.iter().filter(|k| f(book.slot_hash(k.0))).count()
         };
+        let (header_edges, payload_edges) = (
+            count_if(&|s| layout.is_header(s)),
+            count_if(&|s| layout.is_payload(s)),
+        );
+        *new_placement = stash(keyed, placed);
         Ok(Some(Placed {
             level,
             out,
@@ -1216,8 +1272,8 @@ fn seal_positions(
             margins,
             anonymous,
             header,
-            header_edges: count_if(&|s| layout.is_header(s)),
-            payload_edges: count_if(&|s| layout.is_payload(s)),
+            header_edges,
+            payload_edges,
         }))
     };
     // The finest level that fits every edge; should one edge still find no
