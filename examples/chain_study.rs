@@ -73,7 +73,8 @@ fn edges_of(mesh: &Mesh, keys: &KeySet, params: &Params, level: u32) -> (Decompo
     let dec = decompose(mesh).expect("a sealed mesh decomposes");
     let book = KeyedBook::new(keys, params);
     let (tri_comp, signs) = orientations(pos, &dec, &|_| 0.0);
-    let (lambda, window) = component_scales(pos, &dec, &tri_comp, signs.len());
+    let meshseal::frame::ComponentScales { lambda, window, .. } =
+        component_scales(pos, &dec, &tri_comp, signs.len());
     let far = 1.9 * mesh.diagonal();
     let err = Precision::F32.error_model(params.tolerance_factor);
     let norm = |p: [f64; 3]| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();

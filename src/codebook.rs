@@ -46,6 +46,10 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// coordinates buy it. Paper scheme only.
 pub const R_MAX: f64 = 8.0;
 
+/// Domain word of [`EdgeBook::strong`] ("strong"): its hash absorbs one
+/// more word than a block key, and this one first.
+const DOMAIN_STRONG: u64 = 0x7374_726f_6e67;
+
 /// Side of a cell at level 0, in units of the edge's normalisation length.
 pub const CELL_BASE: f64 = 1.0 / 1_048_576.0;
 /// Levels are half octaves: cell_size(k) = CELL_BASE * 2^(k/2).
@@ -69,6 +73,17 @@ pub const SCALE_STEPS: u32 = 48;
 #[inline]
 pub fn scale_steps(q: f64, window: f64) -> std::ops::RangeInclusive<u32> {
     scale_steps_in(q * (1.0 - window), q * (1.0 + window))
+}
+
+/// Whether the verifier reads the scale step of an edge with scale `q` two
+/// ways (its `window` about q crosses a step boundary): there an edge is
+/// valid only in a [`EdgeBook::strong`] cell (header version 4 on). The
+/// boundaries are public, so without that rule a forger could move a
+/// coefficient onto one and try two code books at once.
+#[inline]
+pub fn two_steps(q: f64, window: f64) -> bool {
+    let r = scale_steps(q, window);
+    r.end() > r.start()
 }
 
 /// The steps of every q from `lo` to `hi` ([`scale_steps`]).
@@ -552,6 +567,24 @@ impl EdgeBook {
         cell
     }
 
+    /// Whether `cell` is in the strong half of the cells (a keyed bit of the
+    /// cell, independent of its value): where the verifier reads an edge's
+    /// scale step two ways ([`two_steps`]), only a strong valid cell is
+    /// valid (header version 4 on), so the two code books it reads there
+    /// hold 1/M^2 valid cells between them, not 2/M^2, and a forger who
+    /// aims a coefficient at a public step boundary gains nothing.
+    #[inline]
+    pub fn strong(&self, cell: [i64; 3]) -> bool {
+        self.state
+            .absorb(DOMAIN_STRONG)
+            .absorb(cell[0] as u64)
+            .absorb(cell[1] as u64)
+            .absorb(cell[2] as u64)
+            .finish()
+            & 1
+            == 0
+    }
+
     /// The part of a chunk value this edge can carry.
     #[inline]
     pub fn carried(&self, chunk: u32) -> u32 {
@@ -559,8 +592,15 @@ impl EdgeBook {
     }
 
     /// Whether every, no, or some of the coefficients in the box u +- err
-    /// sit in a valid cell for `expected` (None: every cell is invalid).
-    pub fn judge(&self, u: [f64; 3], err: [f64; 3], expected: Option<u32>) -> Judgement {
+    /// sit in a valid cell for `expected` (None: every cell is invalid);
+    /// with `strong`, a valid cell must also be [`EdgeBook::strong`].
+    pub fn judge(
+        &self,
+        u: [f64; 3],
+        err: [f64; 3],
+        expected: Option<u32>,
+        strong: bool,
+    ) -> Judgement {
         if beyond_range(u, err) {
             return Judgement::Invalid;
         }
@@ -584,7 +624,8 @@ impl EdgeBook {
                 for z in lo[2]..=hi[2] {
                     let cell = [x, y, z];
                     let ok = EdgeBook::usable(cell)
-                        && expected.is_some_and(|e| self.value(cell) == self.carried(e));
+                        && expected.is_some_and(|e| self.value(cell) == self.carried(e))
+                        && (!strong || self.strong(cell));
                     any_valid |= ok;
                     any_invalid |= !ok;
                 }
@@ -615,7 +656,8 @@ impl EdgeBook {
 
     /// The point of a valid cell nearest to `u`, at least `margin` cells inside
     /// it, within the ball |u| <= U_CAP, for which `fits` holds; `skip` cells
-    /// are passed over (a cell whose placement failed after rounding). Cells are
+    /// are passed over (a cell whose placement failed after rounding); `fits`
+    /// is given the point and its cell. Cells are
     /// visited by increasing distance, so the first hit of each distance shell
     /// is the nearest. `fixed_z`: a flat frame (the third coordinate is fixed
     /// and the second is a length).
@@ -628,7 +670,7 @@ impl EdgeBook {
         margin: f64,
         skip: &[[i64; 3]],
         fixed_z: bool,
-        fits: &dyn Fn([f64; 3]) -> bool,
+        fits: &dyn Fn([f64; 3], [i64; 3]) -> bool,
     ) -> Option<([f64; 3], [i64; 3])> {
         // Start from u pulled inside the cap.
         let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
@@ -723,7 +765,7 @@ impl EdgeBook {
                         }
                         debug_assert_eq!(self.value(c), want);
                         // `fits`: the box of the new coefficient stays decidable.
-                        if fits(p) {
+                        if fits(p, c) {
                             best = Some((d2, p, c));
                         }
                     }
@@ -1488,6 +1530,55 @@ mod tests {
         assert!((120..280).contains(&same), "{same}");
     }
 
+    /// Half of the cells are strong, whatever their value, under a keyed
+    /// bit: about half of one value's valid cells, different cells under
+    /// another key or another edge; and a judge that asks for strong cells
+    /// takes a valid cell only when it is strong.
+    #[test]
+    fn strong_cells_are_a_keyed_half_of_the_valid_ones() {
+        let p = Params::default();
+        let a = KeyedBook::new(&KeySet::from_secret([1; 32]), &p).edge_book(7, 3, false);
+        let b = KeyedBook::new(&KeySet::from_secret([2; 32]), &p).edge_book(7, 3, false);
+        let c = KeyedBook::new(&KeySet::from_secret([1; 32]), &p).edge_book(8, 3, false);
+        let n = 200_000i64;
+        let (mut strong, mut same_key, mut same_edge) = (0, 0, 0);
+        let (mut valid, mut valid_strong) = (0, 0);
+        for i in 0..n {
+            let cell = [i % 97, i / 97 % 89, i / 8633];
+            let s = a.strong(cell);
+            strong += s as i64;
+            same_key += (s == b.strong(cell)) as i64;
+            same_edge += (s == c.strong(cell)) as i64;
+            if a.value(cell) == 5 {
+                valid += 1;
+                valid_strong += s as i64;
+                // The judge at the cell's centre, with and without the rule.
+                let u = [0, 1, 2].map(|k| {
+                    let (lo, hi) = a.bounds(cell[k], k);
+                    (lo + hi) / 2.0
+                });
+                let tiny = [a.cell * 1e-3; 3];
+                assert_eq!(a.judge(u, tiny, Some(5), false), Judgement::Valid);
+                let want = if s {
+                    Judgement::Valid
+                } else {
+                    Judgement::Invalid
+                };
+                assert_eq!(a.judge(u, tiny, Some(5), true), want);
+            }
+        }
+        // Binomial(200000, 1/2): sd 224.
+        for x in [strong, same_key, same_edge] {
+            assert!((x - n / 2).abs() < 1500, "{x} of {n}");
+        }
+        // About 195 valid cells, half of them strong.
+        assert!(valid > 120, "{valid}");
+        assert!(
+            (valid_strong * 4 > valid) && (valid_strong * 4 < 3 * valid),
+            "{valid_strong} of {valid}"
+        );
+    }
+
     /// Each block (16 x 8 x 8 cells, or 32 x 32 x 1 flat) holds every value once.
     #[test]
     fn every_block_holds_each_value_once() {
@@ -1533,7 +1624,7 @@ mod tests {
             let eb = book.edge_book(trial, 9, flat);
             let u = [next() - 0.5, next() * 0.4, next() - 0.5].map(|x| x * 40.0 * eb.cell);
             let expected = (next() * 1024.0) as u32;
-            let fits = |q: [f64; 3]| q[0] < 6.0 * eb.cell;
+            let fits = |q: [f64; 3], _: [i64; 3]| q[0] < 6.0 * eb.cell;
             let got = eb.nearest_valid(u, expected, 0.4, &[], flat, &fits);
             // The scan.
             let r = if flat {
@@ -1556,7 +1647,7 @@ mod tests {
                             q[k] = u[k].clamp(a + 0.4 * eb.cell, b - 0.4 * eb.cell);
                         }
                         let d2: f64 = (0..3).map(|k| (q[k] - u[k]).powi(2)).sum();
-                        if fits(q) && best.is_none_or(|b| d2 < b.0) {
+                        if fits(q, c) && best.is_none_or(|b| d2 < b.0) {
                             best = Some((d2, c));
                         }
                     }

@@ -607,12 +607,19 @@ impl PrimaryOf {
 /// `scale_window(usize::MAX)` (rounding), capped at `scale_window(1)` (0.5
 /// where the decomposition is damaged), and capped where the component is
 /// too small for the bound.
+///
+/// Also each component's *base* window: the window of the same lengths read
+/// as undamaged (k = [`EDIT_RANKS`], capped at `scale_window(1)`), the one
+/// the seal saw. The verifier asks for a strong cell
+/// ([`crate::codebook::EdgeBook::strong`]) where that window reads two scale
+/// steps; steps that damage alone adds are read without that rule, so that
+/// damage does not turn the untouched edges near a step invalid.
 pub fn component_scales(
     pos: &[[f64; 3]],
     dec: &Decomposition,
     tri_comp: &[u32],
     count: usize,
-) -> (Vec<f64>, Vec<f64>) {
+) -> ComponentScales {
     let damaged: usize = dec.damage.iter().map(|d| d.vertices.len()).sum();
     let k = EDIT_RANKS + damaged;
     let floor = crate::codebook::scale_window(usize::MAX);
@@ -626,12 +633,33 @@ pub fn component_scales(
         let l = (v3(pos[e.a as usize]) - v3(pos[e.b as usize])).length();
         lens[tri_comp[e.tris[0] as usize] as usize].push(l);
     }
-    lens.into_iter()
-        .map(|mut l| {
-            let scale = interquartile_mean(&mut l);
-            (scale, window_of(&mut l, scale, k).clamp(floor, cap))
-        })
-        .unzip()
+    let undamaged_cap = crate::codebook::scale_window(1);
+    let mut out = ComponentScales {
+        lambda: Vec::with_capacity(count),
+        window: Vec::with_capacity(count),
+        base_window: Vec::with_capacity(count),
+    };
+    for mut l in lens {
+        let scale = interquartile_mean(&mut l);
+        let window = window_of(&mut l, scale, k).clamp(floor, cap);
+        let base = if damaged > 0 {
+            window_of(&mut l, scale, EDIT_RANKS).clamp(floor, undamaged_cap)
+        } else {
+            window
+        };
+        out.lambda.push(scale);
+        out.window.push(window);
+        out.base_window.push(base);
+    }
+    out
+}
+
+/// Per component: its scale, its window, and its base window
+/// ([`component_scales`]).
+pub struct ComponentScales {
+    pub lambda: Vec<f64>,
+    pub window: Vec<f64>,
+    pub base_window: Vec<f64>,
 }
 
 /// Lengths a local edit may change, for [`component_scales`]'s window.

@@ -25,8 +25,15 @@ use crate::params::Precision;
 /// Largest payload in bytes.
 pub const MAX_PAYLOAD: usize = 256;
 /// Version of the header format the seal writes: 3 records the parts' area
-/// shares in [`SealHeader::parts`] ([`parts_digest`]).
-pub const HEADER_VERSION: u64 = 3;
+/// shares in [`SealHeader::parts`] ([`parts_digest`]); 4 also says that an
+/// edge whose scale step the verifier reads two ways was sealed in a strong
+/// cell ([`STRONG_CELLS_VERSION`]).
+pub const HEADER_VERSION: u64 = 4;
+/// The first header version whose seals put every edge that the verifier
+/// may read at two scale steps in a [`crate::codebook::EdgeBook::strong`]
+/// cell: the verifier then asks for one there (an older seal's edges there
+/// are valid in any valid cell, as they were sealed).
+pub const STRONG_CELLS_VERSION: u32 = 4;
 /// The oldest header format read: 2 recorded the parts' coarse-edge counts
 /// alone ([`parts_digest_of_counts`]).
 pub const OLDEST_HEADER_VERSION: u64 = 2;
@@ -707,11 +714,11 @@ mod tests {
             .collect()
     }
 
-    /// Version 2 headers (the parts' counts alone) are still read, and say
-    /// so; unknown versions are not.
+    /// Version 2 headers (the parts' counts alone) and 3 (no strong cells)
+    /// are still read, and say so; unknown versions are not.
     #[test]
-    fn header_versions_two_and_three_are_read() {
-        for v in [2u32, 3] {
+    fn header_versions_two_to_four_are_read() {
+        for v in [2u32, 3, 4] {
             let h = SealHeader {
                 version: v,
                 ..header(0)
@@ -719,7 +726,7 @@ mod tests {
             let back = SealHeader::from_field_bytes(&h.field_bytes()).expect("read");
             assert_eq!(back, h);
         }
-        for v in [1u32, 4] {
+        for v in [1u32, 5] {
             let h = SealHeader {
                 version: v,
                 ..header(0)

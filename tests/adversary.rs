@@ -61,7 +61,8 @@ fn frames_far(mesh: &Mesh, far: f64) -> (Decomposition, Vec<EdgeFrame>) {
     // In the flat band the level says which frame is read (public: the
     // verifier reports it).
     let level = sealed_level(mesh);
-    let (lambda, window) = meshseal::frame::component_scales(pos, &dec, &comp, sign.len());
+    let meshseal::frame::ComponentScales { lambda, window, .. } =
+        meshseal::frame::component_scales(pos, &dec, &comp, sign.len());
     let f = dec
         .edges
         .iter()
@@ -1345,7 +1346,7 @@ fn scale_over_length(mesh: &Mesh) -> std::collections::HashMap<u32, f64> {
     let p = mesh.positions();
     let (dec, fr) = frames(mesh);
     let (comp, sign) = orientations(p, &dec, &|_| 0.0);
-    let (lambda, _) = meshseal::frame::component_scales(p, &dec, &comp, sign.len());
+    let lambda = meshseal::frame::component_scales(p, &dec, &comp, sign.len()).lambda;
     dec.edges
         .iter()
         .zip(&fr)
@@ -1359,11 +1360,13 @@ fn scale_over_length(mesh: &Mesh) -> std::collections::HashMap<u32, f64> {
 /// on a public half-octave boundary (`codebook::edge_scale`, `SCALE_BASE`,
 /// the level the verifier reports). The verifier then reads both steps'
 /// code books (it cannot tell which one the seal used: a genuine copy's q
-/// moves within its window), and each is a chance of 1 / M^2. Measured
-/// against the same moves just off the boundary (same edges, the move
-/// scaled 5% or 25% further): about twice the escape, over the issue's
-/// bound (SECURITY.md, "What is still open"). Asserted at 3 / M^2 so that it
-/// cannot grow unseen; the control at the bound.
+/// moves within its window). Before header version 4 each was a chance of
+/// 1 / M^2 (50 of 21949 valid, 2.33 / M^2, twice the control); now an edge
+/// read at two steps is valid only in a keyed strong half of the valid cells
+/// (`EdgeBook::strong`), where the seal put every such edge, so the two
+/// code books hold 1 / M^2 between them. Measured against the same moves
+/// just off the boundary (same edges, the move scaled 5% or 25% further);
+/// both at the bound.
 #[test]
 fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
     use meshseal::codebook::{edge_scale, SCALE_BASE};
@@ -1428,6 +1431,6 @@ fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
         rate0 * M2
     );
     assert!(n >= 5000 && n0 >= 5000);
-    assert!(rate <= 3.0 / M2, "onto the boundary: {rate:.2e}");
+    assert!(rate <= 2.0 / M2, "onto the boundary: {rate:.2e}");
     assert!(rate0 <= 2.0 / M2, "just off it: {rate0:.2e}");
 }

@@ -27,7 +27,7 @@ use crate::frame::{
     component_scales, edge_frames, orientations_threads, BoxModel, EdgeFrame, FEATURES,
 };
 use crate::identity::{component_parts, encode, parts_digest, vertex_components};
-use crate::identity::{Layout, SealHeader, HEADER_VERSION};
+use crate::identity::{Layout, SealHeader, HEADER_VERSION, STRONG_CELLS_VERSION};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Primitives, Scheme};
@@ -56,6 +56,8 @@ struct EdgeRead {
     /// grows with |u| (see [`edge_scale`]).
     scale: f64,
     growth: f64,
+    /// Its component's scale window ([`component_scales`]).
+    window: f64,
     /// It has two candidate frames.
     symmetric: bool,
     /// The features' error bounds at the budget (see [`EdgeReads::budget_frames`]).
@@ -255,6 +257,51 @@ fn budget_readings(
     total <= MAX_READINGS
 }
 
+/// How much wider than its component's window the seal takes an edge's
+/// scale window when it asks whether a copy may read two steps
+/// ([`needs_strong`]): the verifier reads about its own q, which a local
+/// edit elsewhere (or damage, up to about [`crate::frame::EDIT_RANKS`]
+/// changed lengths) moves by up to one window; past that margin an
+/// untouched edge near a step could need a strong cell it was not given.
+const STRONG_MARGIN: f64 = 2.0;
+
+/// Whether a copy of the edge read `r` with its coefficient at `u` may be
+/// read at two scale steps at `level` (the verifier's
+/// [`crate::codebook::two_steps`] under its base window, for every copy
+/// within the budget and a margin, [`STRONG_MARGIN`]): a v4 seal puts such
+/// an edge in a strong cell.
+fn needs_strong(r: &EdgeRead, level: u32, u: [f64; 3], params: &Params) -> bool {
+    let kappa = r.frame.kappa_at(u);
+    let q = edge_scale(kappa, r.growth, r.scale, level);
+    let w = step_window(STRONG_MARGIN * r.window, kappa, r.growth, r.scale, level);
+    let p = params.target_precision;
+    let copies = Spread::Copies(p.unit_roundoff() / p.tolerance(params.tolerance_factor));
+    let (lo, hi) = copies.bounds(q, w, w);
+    scale_steps_in(lo, hi).count() > 1
+}
+
+/// The header version this library's seals write. Tests also seal version
+/// 3 (no strong cells), to check that older seals are still judged as they
+/// were sealed.
+fn sealed_version() -> u32 {
+    #[cfg(test)]
+    if SEAL_VERSION_3.with(std::cell::Cell::get) {
+        return 3;
+    }
+    HEADER_VERSION as u32
+}
+
+#[cfg(test)]
+thread_local! {
+    static SEAL_VERSION_3: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Seal as header version 3 on this thread (tests).
+#[cfg(test)]
+pub(crate) fn set_seal_version_3(on: bool) {
+    SEAL_VERSION_3.with(|c| c.set(on));
+}
+
 /// Cells tried per edge before giving up.
 const MAX_CELL_TRIES: usize = 6;
 
@@ -399,6 +446,10 @@ struct CodeWord {
     layout: Layout,
     anonymous: bool,
     id: u64,
+    /// Its edges that a copy may read at two scale steps go in strong cells
+    /// (a header of [`STRONG_CELLS_VERSION`] on; the verifier asks for one
+    /// there).
+    strong: bool,
 }
 
 impl CodeWord {
@@ -584,7 +635,8 @@ fn seal_positions(
 
     // The scales, and the verifier's scale windows of an unchanged copy (its
     // coarse lengths are the seal's: no even vertex moves within one pass).
-    let (lambda, windows) = component_scales(pos, &dec, &tri_comp, signs.len());
+    let scales = component_scales(pos, &dec, &tri_comp, signs.len());
+    let (lambda, windows) = (&scales.lambda, &scales.window);
     // Half octaves of an edge's cells above level `k` with its coefficient at
     // `u` (exact: one value). They follow u, so the seal checks them again
     // where it places the coefficient.
@@ -605,7 +657,8 @@ fn seal_positions(
         let mut at_budget = Vec::with_capacity(2);
         edge_frames(p, e, sigma(e), &|v| budget_delta_on(p, v), &mut at_budget);
         let symmetric = crate::frame::read_twice(&frames);
-        let lambda = lambda[tri_comp[e.tris[0] as usize] as usize];
+        let c = tri_comp[e.tris[0] as usize] as usize;
+        let (lambda, window) = (lambda[c], windows[c]);
         let make = |f: &EdgeFrame| {
             // The budget frame of the same triangle and kind (worst box when unsure).
             let budget = at_budget
@@ -618,6 +671,7 @@ fn seal_positions(
                 budget: budget.box_model(),
                 scale: lambda / f.l,
                 growth: f.kappa_growth(),
+                window,
                 symmetric,
                 budget_feature_err: budget.feature_err,
             }
@@ -672,10 +726,12 @@ fn seal_positions(
             }
             let kept = cache.reads.iter_mut().zip(&dec.edges).zip(clean);
             for ((r, e), _) in kept.filter(|x| *x.1) {
-                let lambda = lambda[tri_comp[e.tris[0] as usize] as usize];
-                r.main.scale = lambda / r.main.frame.l;
+                let c = tri_comp[e.tris[0] as usize] as usize;
+                r.main.scale = lambda[c] / r.main.frame.l;
+                r.main.window = windows[c];
                 if let Some(f) = r.flat.as_mut() {
-                    f.scale = lambda / f.frame.l;
+                    f.scale = lambda[c] / f.frame.l;
+                    f.window = windows[c];
                 }
             }
         }
@@ -916,26 +972,31 @@ fn seal_positions(
     // the nearest valid cells all cross to the next step (a coefficient whose
     // scale sits just at a step), the neighbouring steps' code books are tried.
     // The position, whether it needed more than the first try, and the step.
-    let place_read = |r: &EdgeRead, (desc, steps): (u64, u32), level: u32, value: u32| {
-        let tries = [
-            Some(steps),
-            Some(steps + 1),
-            Some(steps + 2),
-            steps.checked_sub(1),
-        ];
-        for j in tries.into_iter().flatten() {
-            let eb = book.edge_book(desc, level + j, r.frame.flat);
-            // The box fits, and the verifier reads the same scale step there.
-            let fits = |u: [f64; 3]| {
-                let limit = LIMIT * eb.cell;
-                r.budget.err_at(u).iter().all(|&x| x <= limit) && steps_at(r, level, u) == j
-            };
-            if let Some((p, retried)) = place_edge(&r.frame, &eb, value, target, &fits) {
-                return Some((p, retried || j != steps, j));
+    // With `strong` (a v4 code word), a cell must also be strong where a
+    // copy may read two scale steps ([`needs_strong`]).
+    let place_read =
+        |r: &EdgeRead, (desc, steps): (u64, u32), level: u32, value: u32, strong: bool| {
+            let tries = [
+                Some(steps),
+                Some(steps + 1),
+                Some(steps + 2),
+                steps.checked_sub(1),
+            ];
+            for j in tries.into_iter().flatten() {
+                let eb = book.edge_book(desc, level + j, r.frame.flat);
+                // The box fits, and the verifier reads the same scale step there.
+                let fits = |u: [f64; 3], cell: [i64; 3]| {
+                    let limit = LIMIT * eb.cell;
+                    r.budget.err_at(u).iter().all(|&x| x <= limit)
+                        && steps_at(r, level, u) == j
+                        && (!strong || eb.strong(cell) || !needs_strong(r, level, u, params))
+                };
+                if let Some((p, retried)) = place_edge(&r.frame, &eb, value, target, &fits) {
+                    return Some((p, retried || j != steps, j));
+                }
             }
-        }
-        None
-    };
+            None
+        };
     // What the verifier reads of edge `e` at the budget on positions `p`
     // (its placed odd vertex among them; the error bounds of `stored`'s);
     // false where it reads too much.
@@ -972,7 +1033,7 @@ fn seal_positions(
                 let Some(keys) = key_of(r, level) else {
                     return false;
                 };
-                let Some((p, _, _)) = place_read(r, keys, level, value(keys.0)) else {
+                let Some((p, _, _)) = place_read(r, keys, level, value(keys.0), word.strong) else {
                     return false;
                 };
                 placed.push((e.odd, p));
@@ -1063,7 +1124,7 @@ fn seal_positions(
                 parts_digest(&exact, &book)
             },
             payload_len: payload.len() as u32,
-            version: HEADER_VERSION as u32,
+            version: sealed_version(),
         };
         let layout = Layout::new(header.payload_len, book.bits);
         // The header needs enough independent carriers per chunk; a mesh too small
@@ -1084,6 +1145,7 @@ fn seal_positions(
             layout,
             anonymous,
             id: header.id,
+            strong: !anonymous && header.version >= STRONG_CELLS_VERSION,
         };
         *code_word.borrow_mut() = Some(word.clone());
         let expected = |desc: u64| word.value(&book, desc);
@@ -1112,14 +1174,19 @@ fn seal_positions(
                 return None;
             }
             let u = r.frame.coords(DVec3::from_array(p));
-            (steps_at(r, level, u) == j).then_some((p, retried, j))
+            let strong_ok = || {
+                let eb = book.edge_book(keys.0, level + j, r.frame.flat);
+                let cell = [0, 1, 2].map(|k| eb.index(u[k], k));
+                eb.strong(cell) || !needs_strong(r, level, u, params)
+            };
+            (steps_at(r, level, u) == j && (!word.strong || strong_ok())).then_some((p, retried, j))
         };
         let place = |i: &usize| -> Result<([f64; 3], bool, u32)> {
             let (e, r, keys) = (&dec.edges[*i], edges[*i].at(level), keyed[*i]);
             if let Some(placed) = reused(*i, r, keys) {
                 return Ok(placed);
             }
-            if let Some(placed) = place_read(r, keys, level, expected(keys.0)) {
+            if let Some(placed) = place_read(r, keys, level, expected(keys.0), word.strong) {
                 return Ok(placed);
             }
             Err(Error::SealFailed(format!(
@@ -1496,7 +1563,7 @@ fn place_edge(
     eb: &EdgeBook,
     expected: u32,
     target: crate::params::Precision,
-    fits: &dyn Fn([f64; 3]) -> bool,
+    fits: &dyn Fn([f64; 3], [i64; 3]) -> bool,
 ) -> Option<([f64; 3], bool)> {
     let mut skip: Vec<[i64; 3]> = Vec::new();
     for attempt in 0..MAX_CELL_TRIES {

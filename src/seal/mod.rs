@@ -18,6 +18,8 @@ use crate::progress::Tracker;
 use crate::report::SealStats;
 use crate::wavelet::v3;
 
+#[cfg(test)]
+pub(crate) use keyed::set_seal_version_3;
 pub(crate) use paper::ladder_position;
 
 /// Largest move, over the bounding-box diagonal, that rounding the input to the

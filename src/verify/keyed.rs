@@ -12,14 +12,14 @@
 //!    large, or the edge has too many candidates). Any candidate valid: valid.
 
 use crate::codebook::{
-    cell_size, edge_scale, flat_readings, scale_steps, step_window, Judgement, KeyedBook, Spread,
-    DECIDE_SHARE, LEVELS, MAX_READINGS, SCALE_BASE,
+    cell_size, edge_scale, flat_readings, scale_steps, step_window, two_steps, Judgement,
+    KeyedBook, Spread, DECIDE_SHARE, LEVELS, MAX_READINGS, SCALE_BASE,
 };
 use crate::error::Result;
 use crate::frame::{
     component_scales, edge_frames, orientations, orientations_threads, EdgeFrame, FEATURES,
 };
-use crate::identity::{decode, decode_beside, Layout, Recovered, Tally};
+use crate::identity::{decode, decode_beside, Layout, Recovered, Tally, STRONG_CELLS_VERSION};
 use crate::keys::KeySet;
 use crate::mesh::Mesh;
 use crate::params::{Params, Precision, VertexError};
@@ -46,6 +46,10 @@ struct Candidate {
     /// readings' random values (identical across congruent edges) cannot
     /// outvote the code word.
     central: bool,
+    /// Its frame reads two scale steps under its base window
+    /// ([`Frame::reads_two_steps`]): a v4 seal's edge is valid there only in
+    /// a strong cell.
+    strong: bool,
 }
 
 /// The candidates of every edge (CSR), for one orientation per component.
@@ -82,6 +86,9 @@ struct Frame {
     growth: f64,
     scale: f64,
     window: f64,
+    /// Its component's base window ([`component_scales`]): where it reads
+    /// two scale steps, a v4 seal's edge is valid only in a strong cell.
+    base_window: f64,
     features: [f64; FEATURES],
     feature_err: [f64; FEATURES],
     feature_cond: [f64; FEATURES],
@@ -93,7 +100,20 @@ struct Frame {
 }
 
 impl Frame {
-    fn of(f: &EdgeFrame, lambda: f64, window: f64) -> Frame {
+    /// Whether this frame's scale step is read two ways at `level` under its
+    /// component's base window ([`two_steps`]): the seal of a v4 header put
+    /// such an edge in a strong cell, so only a strong valid cell is valid
+    /// (a forger who moves q onto a public step boundary reads two code books
+    /// at half the density each).
+    fn reads_two_steps(&self, level: u32) -> bool {
+        let q = edge_scale(self.kappa, self.growth, self.scale, level);
+        two_steps(
+            q,
+            step_window(self.base_window, self.kappa, self.growth, self.scale, level),
+        )
+    }
+
+    fn of(f: &EdgeFrame, (lambda, window, base_window): (f64, f64, f64)) -> Frame {
         Frame {
             u: f.u,
             err: f.err,
@@ -101,6 +121,7 @@ impl Frame {
             growth: f.kappa_growth(),
             scale: lambda / f.l,
             window,
+            base_window,
             features: f.features,
             feature_err: f.feature_err,
             feature_cond: f.feature_cond,
@@ -216,7 +237,7 @@ fn edge_frame_lists(
     pos: &[[f64; 3]],
     edges: &[CoarseEdge],
     sigma: &(dyn Fn(&CoarseEdge) -> f64 + Sync),
-    scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
+    scale: &(dyn Fn(&CoarseEdge) -> (f64, f64, f64) + Sync),
     params: &Params,
     delta: &(impl Fn(u32) -> f64 + Sync),
     tracker: &mut Tracker,
@@ -232,9 +253,9 @@ fn edge_frame_lists(
         for e in &edges[r] {
             frames.clear();
             edge_frames(pos, e, sigma(e), delta, &mut frames);
-            let (lambda, window) = scale(e);
+            let scale = scale(e);
             acc.symmetric += crate::frame::read_twice(&frames) as usize;
-            acc.push_edge(frames.iter().map(|f| Frame::of(f, lambda, window)));
+            acc.push_edge(frames.iter().map(|f| Frame::of(f, scale)));
         }
     };
     let mut parts = crate::parallel::fold_ranges_tracked(
@@ -346,6 +367,7 @@ fn candidates_of<'a>(
             let seals = f.primary && f.flat == reads.seal_flat;
             let q = edge_scale(f.kappa, f.growth, f.scale, level);
             let j0 = *scale_steps(q, 0.0).start();
+            let strong = f.reads_two_steps(level);
             let nf = f.feature_count as usize;
             let exact = || {
                 book.exact_desc_key(
@@ -364,6 +386,7 @@ fn candidates_of<'a>(
                         kappa_steps: j0,
                         flat: f.flat,
                         central: true,
+                        strong,
                     });
                 }
                 continue;
@@ -395,6 +418,7 @@ fn candidates_of<'a>(
                         kappa_steps: j,
                         flat: f.flat,
                         central: exact && j == j0,
+                        strong,
                     });
                 }
             }
@@ -450,12 +474,22 @@ fn votes(cands: &[&Candidates], book: &KeyedBook, level: u32, threads: usize) ->
 
 /// Per candidate of a central-only set ([`candidates`] with `central_only`),
 /// its [`vote`], which the judge reads again (one keyed edge book per edge
-/// instead of two).
-type CentralValues = Vec<Option<(u64, u32)>>;
+/// instead of two), and, where the candidate reads two scale steps
+/// ([`Candidate::strong`]), whether that one cell is strong (true elsewhere).
+type CentralValues = Vec<Option<(u64, u32, bool)>>;
 
 fn central_values(c: &Candidates, book: &KeyedBook, level: u32, threads: usize) -> CentralValues {
     let in_range = |r: std::ops::Range<usize>| -> CentralValues {
-        c.list[r].iter().map(|k| vote(c, book, level, k)).collect()
+        c.list[r]
+            .iter()
+            .map(|k| {
+                let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
+                let (u, err) = c.coefficient(k);
+                let v = eb.value_of_box(u, err)?;
+                let strong = !k.strong || eb.strong([0, 1, 2].map(|j| eb.index(u[j], j)));
+                Some((book.slot_hash(k.desc_key), v, strong))
+            })
+            .collect()
     };
     crate::parallel::map_ranges(c.list.len(), threads, in_range).concat()
 }
@@ -499,6 +533,23 @@ impl Expect<'_> {
             Expect::Header(rec) => rec.expected(slot(), book),
         }
     }
+
+    /// Whether the seal put its edges that read two scale steps in strong
+    /// cells ([`STRONG_CELLS_VERSION`] on): then only those are valid there.
+    /// Anonymous seals carry no version and keep the old rule.
+    fn strong_rule(&self) -> bool {
+        match self {
+            Expect::Header(rec) => {
+                rec.header.version >= STRONG_CELLS_VERSION || strong_rule_forced()
+            }
+            Expect::Anonymous => false,
+        }
+    }
+
+    /// Whether candidate `k` must sit in a strong cell to be valid.
+    fn needs_strong(&self, k: &Candidate) -> bool {
+        k.strong && self.strong_rule()
+    }
 }
 
 /// Edges (of a sample) with a candidate in one cell carrying its anonymous value.
@@ -517,6 +568,21 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32) -> usize 
         }
     }
     hits
+}
+
+/// Tests judge an older seal by the strong-cell rule too, to show that the
+/// rule matters (on the calling thread: run them with one thread).
+fn strong_rule_forced() -> bool {
+    #[cfg(test)]
+    if FORCE_STRONG_RULE.with(std::cell::Cell::get) {
+        return true;
+    }
+    false
+}
+
+#[cfg(test)]
+thread_local! {
+    static FORCE_STRONG_RULE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
 /// Every edge judged at `level`: valid where a central reading (`central`
@@ -558,9 +624,10 @@ fn judge(
         let first = central.start[i] as usize;
         !reference
             && central.of(i).iter().enumerate().any(|(j, k)| {
-                values[first + j].is_some_and(|(slot, v)| {
+                values[first + j].is_some_and(|(slot, v, strong)| {
                     let (u, err) = central.coefficient(k);
                     expect.at_slot(book, k, || slot).flatten().map(|e| e & mask) == Some(v)
+                        && (strong || !expect.needs_strong(k))
                         && !crate::codebook::beyond_range(u, err)
                 })
             })
@@ -618,7 +685,7 @@ fn judge_edge(
         let (u, err) = cands.coefficient(k);
         match book
             .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
-            .judge(u, err, expected)
+            .judge(u, err, expected, expect.needs_strong(k))
         {
             Judgement::Valid => return EdgeState::Valid,
             Judgement::Undecidable => seen_undecidable = true,
@@ -892,10 +959,10 @@ fn valid_edges_at(
     expect: &Expect,
 ) -> usize {
     let (tri_comp, signs) = orientations(pos, dec, delta);
-    let (lambda, window) = component_scales(pos, dec, &tri_comp, signs.len());
+    let scales = component_scales(pos, dec, &tri_comp, signs.len());
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
-        (lambda[c], window[c])
+        (scales.lambda[c], scales.window[c], scales.base_window[c])
     };
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
     let mut per_sign = Vec::with_capacity(2);
@@ -959,10 +1026,10 @@ fn judge_decomposition(
     let (tri_comp, signs) = orientations_threads(pos, dec, delta, threads);
     tracker.phase(0.17, 0.4)?;
     let sign_of = |e: &CoarseEdge| signs[tri_comp[e.tris[0] as usize] as usize];
-    let (lambda, window) = component_scales(pos, dec, &tri_comp, signs.len());
+    let scales = component_scales(pos, dec, &tri_comp, signs.len());
     let scale = |e: &CoarseEdge| {
         let c = tri_comp[e.tris[0] as usize] as usize;
-        (lambda[c], window[c])
+        (scales.lambda[c], scales.window[c], scales.base_window[c])
     };
     let plus = edge_frame_lists(
         pos,
@@ -1076,7 +1143,12 @@ fn judge_decomposition(
             .iter()
             .map(|set| central_values(set, book, k, threads))
             .collect();
-        let all_votes: Vec<(u64, u32)> = values.iter().flatten().flatten().copied().collect();
+        let all_votes: Vec<(u64, u32)> = values
+            .iter()
+            .flatten()
+            .flatten()
+            .map(|&(slot, v, _)| (slot, v))
+            .collect();
         let share = all_votes.len() as f64 / (c.len() * n).max(1) as f64;
         best_share = best_share.max(share);
         if k == level {
@@ -1372,7 +1444,7 @@ mod reference {
         pos: &[[f64; 3]],
         edges: &[CoarseEdge],
         sigma: &(dyn Fn(&CoarseEdge) -> f64 + Sync),
-        scale: &(dyn Fn(&CoarseEdge) -> (f64, f64) + Sync),
+        scale: &(dyn Fn(&CoarseEdge) -> (f64, f64, f64) + Sync),
         params: &Params,
         delta: &(impl Fn(u32) -> f64 + Sync),
         tracker: &mut Tracker,
@@ -1380,13 +1452,10 @@ mod reference {
         let per_edge = |e: &CoarseEdge| -> (bool, Vec<Frame>) {
             let mut frames = Vec::with_capacity(2);
             edge_frames(pos, e, sigma(e), delta, &mut frames);
-            let (lambda, window) = scale(e);
+            let scale = scale(e);
             (
                 crate::frame::read_twice(&frames),
-                frames
-                    .iter()
-                    .map(|f| Frame::of(f, lambda, window))
-                    .collect(),
+                frames.iter().map(|f| Frame::of(f, scale)).collect(),
             )
         };
         let threads = crate::parallel::thread_count(params.threads);
@@ -1428,6 +1497,7 @@ mod reference {
                     let seals = f.primary && f.flat == reads.seal_flat;
                     let q = edge_scale(f.kappa, f.growth, f.scale, level);
                     let j0 = *scale_steps(q, 0.0).start();
+                    let strong = f.reads_two_steps(level);
                     let nf = f.feature_count as usize;
                     keys.clear();
                     let exact = || {
@@ -1447,6 +1517,7 @@ mod reference {
                                 kappa_steps: j0,
                                 flat: f.flat,
                                 central: true,
+                                strong,
                             });
                         }
                         continue;
@@ -1476,6 +1547,7 @@ mod reference {
                                 kappa_steps: j,
                                 flat: f.flat,
                                 central: exact == Some(k) && j == j0,
+                                strong,
                             });
                         }
                     }
@@ -1525,6 +1597,55 @@ mod tests {
             })
             .collect();
         Some(Mesh::new(pos, tris, Precision::F64).expect("mesh"))
+    }
+
+    /// A seal of header version 4 puts every edge that a copy may read at two
+    /// scale steps in a strong cell, so it verifies under the rule that asks
+    /// for one there; a version 3 seal (no strong cells) still verifies, by
+    /// the rule it was sealed under; and the rule matters: the version 3
+    /// seal judged by the strong-cell rule loses edges (those it put in the
+    /// other half of the cells).
+    #[test]
+    fn two_step_edges_sit_in_strong_cells_from_version_four() {
+        let keys = KeySet::from_secret([3; 32]);
+        let params = Params {
+            threads: 1,
+            ..Params::calibrated()
+        };
+        let mesh = shapes::icosphere(5, 0.05, 11);
+        let opts = SealOptions {
+            payload: Vec::new(),
+            identity: Some(0x0005_7e09),
+        };
+        let seal_as = |v3: bool| {
+            let mut m = mesh.clone();
+            crate::seal::set_seal_version_3(v3);
+            let sealed = seal_with(&mut m, &keys, &params, &opts);
+            crate::seal::set_seal_version_3(false);
+            sealed.expect("seal");
+            m
+        };
+        let judged = |m: &Mesh, forced: bool| {
+            super::FORCE_STRONG_RULE.with(|c| c.set(forced));
+            let r = verify(m, &keys, &params).expect("verify");
+            super::FORCE_STRONG_RULE.with(|c| c.set(false));
+            let invalid = r
+                .edge_state
+                .iter()
+                .filter(|s| **s != crate::EdgeState::Valid)
+                .count();
+            (r.authentic, invalid, r.edge_state.len())
+        };
+        let v4 = seal_as(false);
+        let v3 = seal_as(true);
+        assert_ne!(v4.positions(), v3.positions(), "the versions seal alike");
+        let (ok4, bad4, n) = judged(&v4, false);
+        assert!(ok4, "the v4 seal is not authentic ({bad4} of {n} edges)");
+        let (ok3, bad3, _) = judged(&v3, false);
+        assert!(ok3, "the v3 seal is not authentic ({bad3} of {n} edges)");
+        let (forced3, lost, _) = judged(&v3, true);
+        eprintln!("v3 seal under the strong rule: {lost} of {n} edges not valid");
+        assert!(!forced3 && lost > 0, "no v3 edge needed a strong cell");
     }
 
     /// `mesh` with every `every`-th vertex moved by about `amp` of its size.
