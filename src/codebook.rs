@@ -511,6 +511,12 @@ impl EdgeBook {
         t.clamp(-(1i64 << 52) as f64, (1i64 << 52) as f64) as i64
     }
 
+    /// The cell holding `u`.
+    #[inline]
+    pub fn cell(&self, u: [f64; 3]) -> [i64; 3] {
+        [0, 1, 2].map(|k| self.index(u[k], k))
+    }
+
     /// Bounds of cell `i` on axis k.
     #[inline]
     pub fn bounds(&self, i: i64, k: usize) -> (f64, f64) {
@@ -1632,7 +1638,7 @@ mod tests {
             } else {
                 MAX_SEARCH_RADIUS
             };
-            let home = [eb.index(u[0], 0), eb.index(u[1], 1), eb.index(u[2], 2)];
+            let home = eb.cell(u);
             let mut best: Option<(f64, [i64; 3])> = None;
             for dx in -r..=r {
                 for dy in -r..=r {

@@ -218,9 +218,7 @@ fn budget_readings(
     window: f64,
     on_key: &mut dyn FnMut(u64),
 ) -> bool {
-    // A copy's rounding over the tolerance: how much further its boxes reach.
-    let p = params.target_precision;
-    let copies = Spread::Copies(p.unit_roundoff() / p.tolerance(params.tolerance_factor));
+    let copies = copies_spread(params);
     let mut total = 0;
     for f in frames {
         let n = f.feature_count;
@@ -247,14 +245,35 @@ fn budget_readings(
         ) {
             return false;
         }
-        // A copy's steps are read about its own rounded q (within the window's
-        // rounding part, at most the window, of this one's).
-        let q = edge_scale(f.kappa, f.kappa_growth(), scale, level);
-        let w = step_window(window, f.kappa, f.kappa_growth(), scale, level);
-        let (lo, hi) = copies.bounds(q, w, w);
-        total += scale_steps_in(lo, hi).count() * keys;
+        let steps = copy_steps(f.kappa, f.kappa_growth(), scale, window, level, copies);
+        total += steps.count() * keys;
     }
     total <= MAX_READINGS
+}
+
+/// A copy's rounding over the tolerance: how much further its boxes reach.
+fn copies_spread(params: &Params) -> Spread {
+    let p = params.target_precision;
+    Spread::Copies(p.unit_roundoff() / p.tolerance(params.tolerance_factor))
+}
+
+/// The scale steps that copies within the budget may read of an edge with
+/// conditioning `kappa` growing at `growth`, scale over length `scale`
+/// and component window `window`, at `level`: a copy's steps are read about
+/// its own rounded q (within the window's rounding part, at most the
+/// window, of this one's).
+fn copy_steps(
+    kappa: f64,
+    growth: f64,
+    scale: f64,
+    window: f64,
+    level: u32,
+    copies: Spread,
+) -> std::ops::RangeInclusive<u32> {
+    let q = edge_scale(kappa, growth, scale, level);
+    let w = step_window(window, kappa, growth, scale, level);
+    let (lo, hi) = copies.bounds(q, w, w);
+    scale_steps_in(lo, hi)
 }
 
 /// How much wider than its component's window the seal takes an edge's
@@ -270,14 +289,23 @@ const STRONG_MARGIN: f64 = 2.0;
 /// [`crate::codebook::two_steps`] under its base window, for every copy
 /// within the budget and a margin, [`STRONG_MARGIN`]): a v4 seal puts such
 /// an edge in a strong cell.
-fn needs_strong(r: &EdgeRead, level: u32, u: [f64; 3], params: &Params) -> bool {
+fn needs_strong(r: &EdgeRead, level: u32, u: [f64; 3], copies: Spread) -> bool {
     let kappa = r.frame.kappa_at(u);
-    let q = edge_scale(kappa, r.growth, r.scale, level);
-    let w = step_window(STRONG_MARGIN * r.window, kappa, r.growth, r.scale, level);
-    let p = params.target_precision;
-    let copies = Spread::Copies(p.unit_roundoff() / p.tolerance(params.tolerance_factor));
-    let (lo, hi) = copies.bounds(q, w, w);
-    scale_steps_in(lo, hi).count() > 1
+    let window = STRONG_MARGIN * r.window;
+    copy_steps(kappa, r.growth, r.scale, window, level, copies).count() > 1
+}
+
+/// Whether `cell` of `eb` may hold edge read `r` with its coefficient at
+/// `u` under a code word whose two-step edges go in strong cells.
+fn strong_enough(
+    r: &EdgeRead,
+    eb: &EdgeBook,
+    cell: [i64; 3],
+    level: u32,
+    u: [f64; 3],
+    copies: Spread,
+) -> bool {
+    eb.strong(cell) || !needs_strong(r, level, u, copies)
 }
 
 /// The header version this library's seals write. Tests also seal version
@@ -646,6 +674,7 @@ fn seal_positions(
     // The level: every edge decidable anywhere within the budget.
     let far = params.translation_budget * diagonal;
     let err = target.error_model(params.tolerance_factor);
+    let copies = copies_spread(params);
     let budget_delta_on = |p: &[[f64; 3]], v: u32| err.at(v3(p[v as usize]).length() + far);
     let threads = crate::parallel::thread_count(params.threads);
     // Each edge's exact frames on its triangle (the one it is placed in
@@ -989,7 +1018,7 @@ fn seal_positions(
                     let limit = LIMIT * eb.cell;
                     r.budget.err_at(u).iter().all(|&x| x <= limit)
                         && steps_at(r, level, u) == j
-                        && (!strong || eb.strong(cell) || !needs_strong(r, level, u, params))
+                        && (!strong || strong_enough(r, &eb, cell, level, u, copies))
                 };
                 if let Some((p, retried)) = place_edge(&r.frame, &eb, value, target, &fits) {
                     return Some((p, retried || j != steps, j));
@@ -1176,8 +1205,7 @@ fn seal_positions(
             let u = r.frame.coords(DVec3::from_array(p));
             let strong_ok = || {
                 let eb = book.edge_book(keys.0, level + j, r.frame.flat);
-                let cell = [0, 1, 2].map(|k| eb.index(u[k], k));
-                eb.strong(cell) || !needs_strong(r, level, u, params)
+                strong_enough(r, &eb, eb.cell(u), level, u, copies)
             };
             (steps_at(r, level, u) == j && (!word.strong || strong_ok())).then_some((p, retried, j))
         };

@@ -486,7 +486,7 @@ fn central_values(c: &Candidates, book: &KeyedBook, level: u32, threads: usize) 
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
                 let (u, err) = c.coefficient(k);
                 let v = eb.value_of_box(u, err)?;
-                let strong = !k.strong || eb.strong([0, 1, 2].map(|j| eb.index(u[j], j)));
+                let strong = !k.strong || eb.strong(eb.cell(u));
                 Some((book.slot_hash(k.desc_key), v, strong))
             })
             .collect()
