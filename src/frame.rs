@@ -612,8 +612,11 @@ impl PrimaryOf {
 /// as undamaged (k = [`EDIT_RANKS`], capped at `scale_window(1)`), the one
 /// the seal saw. The verifier asks for a strong cell
 /// ([`crate::codebook::EdgeBook::strong`]) where that window reads two scale
-/// steps; steps that damage alone adds are read without that rule, so that
-/// damage does not turn the untouched edges near a step invalid.
+/// steps. The steps that damage alone adds (the window beyond the base one)
+/// are read too, but a valid cell there makes an edge undecidable, never
+/// valid: each is one more code book a forger who damages the mesh could try,
+/// and an untouched edge whose scale the damage moved across a step is
+/// neither proven changed nor proven intact.
 pub fn component_scales(
     pos: &[[f64; 3]],
     dec: &Decomposition,

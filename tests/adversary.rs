@@ -50,8 +50,15 @@ fn frames_at(mesh: &Mesh, far: f64) -> Vec<EdgeFrame> {
     frames_far(mesh, far).1
 }
 
+/// The decomposition a verifier reads: partial where the connectivity is
+/// damaged (the same as `decompose` where it is intact).
+fn decomposition(mesh: &Mesh) -> Decomposition {
+    let topo = meshseal::topology::Topology::build(mesh.vertex_count(), mesh.triangles()).unwrap();
+    decompose_partial(mesh.positions(), mesh.triangles(), &topo)
+}
+
 fn frames_far(mesh: &Mesh, far: f64) -> (Decomposition, Vec<EdgeFrame>) {
-    let dec = decompose(mesh).unwrap();
+    let dec = decomposition(mesh);
     let pos = mesh.positions();
     let (comp, sign) = orientations(pos, &dec, &|_| 0.0);
     // The verifier's tolerance at this placement: where it sees two candidate
@@ -1340,18 +1347,86 @@ fn copies_between_the_edges_of_a_regular_grid_escape_at_most_2_over_m2() {
     assert!(stats.twin_edges_left * 5 <= stats.edges_sealed);
 }
 
-/// Each coarse edge's component scale over its length (by odd vertex), as
-/// the verifier reads it: public.
-fn scale_over_length(mesh: &Mesh) -> std::collections::HashMap<u32, f64> {
+/// Each coarse edge's component scale over its length, and its component's
+/// window and base window (by odd vertex), as the verifier reads them: public.
+struct EdgeScale {
+    over_l: f64,
+    window: f64,
+    base_window: f64,
+}
+
+fn edge_scales(mesh: &Mesh) -> std::collections::HashMap<u32, EdgeScale> {
     let p = mesh.positions();
     let (dec, fr) = frames(mesh);
     let (comp, sign) = orientations(p, &dec, &|_| 0.0);
-    let lambda = meshseal::frame::component_scales(p, &dec, &comp, sign.len()).lambda;
+    let s = meshseal::frame::component_scales(p, &dec, &comp, sign.len());
     dec.edges
         .iter()
         .zip(&fr)
-        .map(|(e, f)| (e.odd, lambda[comp[e.tris[0] as usize] as usize] / f.l))
+        .map(|(e, f)| {
+            let c = comp[e.tris[0] as usize] as usize;
+            let scale = EdgeScale {
+                over_l: s.lambda[c] / f.l,
+                window: s.window[c],
+                base_window: s.base_window[c],
+            };
+            (e.odd, scale)
+        })
         .collect()
+}
+
+/// A random move of 1e-2..1e-1 L of the odd vertex of `e`, as the point and
+/// its edge's q as a function of a factor on the move's coefficient (about
+/// the edge's midpoint), from its conditioning there (`EdgeFrame::kappa_at`).
+fn random_move<'a>(
+    mesh: &Mesh,
+    e: &CoarseEdge,
+    f: &'a EdgeFrame,
+    over_l: f64,
+    level: u32,
+    r: &mut rand_chacha::ChaCha8Rng,
+) -> (DVec3, impl Fn(f64) -> f64 + 'a) {
+    use meshseal::codebook::edge_scale;
+    let dir = DVec3::new(unit(r) - 0.5, unit(r) - 0.5, unit(r) - 0.5).normalize();
+    let amount = f.l * 10f64.powf(-2.0 + unit(r));
+    let p = DVec3::from_array(mesh.positions()[e.odd as usize]) + dir * amount;
+    let u = f.coords(p);
+    let q_at = move |s: f64| {
+        edge_scale(
+            f.kappa_at(u.map(|x| x * s)),
+            f.kappa_growth(),
+            over_l,
+            level,
+        )
+    };
+    (p, q_at)
+}
+
+/// The factor in 0.5..2 on which `q_at` crosses `target` (bisection), None
+/// where it does not cross it there.
+fn factor_onto(q_at: &dyn Fn(f64) -> f64, target: f64) -> Option<f64> {
+    let side = |s: f64| q_at(s) > target;
+    let (mut lo, mut hi) = (0.5, 2.0);
+    if side(lo) == side(hi) {
+        return None;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if side(mid) == side(lo) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// The public scale-step boundary nearest to q (`codebook::SCALE_BASE`
+/// times a power of sqrt 2).
+fn nearest_step_boundary(q: f64) -> f64 {
+    use meshseal::codebook::SCALE_BASE;
+    let half_octaves = (2.0 * (q / SCALE_BASE).log2()).round();
+    SCALE_BASE * 2f64.powf(half_octaves / 2.0)
 }
 
 /// The scale step of an edge's cells follows its conditioning at the
@@ -1369,49 +1444,27 @@ fn scale_over_length(mesh: &Mesh) -> std::collections::HashMap<u32, f64> {
 /// both at the bound.
 #[test]
 fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
-    use meshseal::codebook::{edge_scale, SCALE_BASE};
     let meshes = sealed_meshes();
     let (mut n, mut esc, mut n0, mut esc0) = (0, 0, 0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
         let level = sealed_level(mesh);
-        let scales = scale_over_length(mesh);
+        let scales = edge_scales(mesh);
         // A random move of 1e-2..1e-1 L, its coefficient then scaled onto
         // (or, `on` false, just off) the nearest step boundary it can reach
         // by a factor in 0.5..2; None where it reaches none.
         let attack = |on: bool| {
             let scales = &scales;
             move |e: &CoarseEdge, f: &EdgeFrame, r: &mut rand_chacha::ChaCha8Rng| {
-                let dir = DVec3::new(unit(r) - 0.5, unit(r) - 0.5, unit(r) - 0.5).normalize();
-                let amount = f.l * 10f64.powf(-2.0 + unit(r));
-                let p = DVec3::from_array(mesh.positions()[e.odd as usize]) + dir * amount;
-                let (u, c) = (f.coords(p), p - f.mid);
-                let q_at = |s: f64| {
-                    let us = u.map(|x| x * s);
-                    edge_scale(f.kappa_at(us), f.kappa_growth(), scales[&e.odd], level)
-                };
-                let half_octaves = (2.0 * (q_at(1.0) / SCALE_BASE).log2()).round();
-                let boundary = SCALE_BASE * 2f64.powf(half_octaves / 2.0);
-                let side = |s: f64| q_at(s) > boundary;
-                let (mut lo, mut hi) = (0.5, 2.0);
-                if side(lo) == side(hi) {
-                    return None;
-                }
-                for _ in 0..60 {
-                    let mid = 0.5 * (lo + hi);
-                    if side(mid) == side(lo) {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                let s = 0.5 * (lo + hi);
+                let (p, q_at) = random_move(mesh, e, f, scales[&e.odd].over_l, level, r);
+                let boundary = nearest_step_boundary(q_at(1.0));
+                let s = factor_onto(&q_at, boundary)?;
                 let off = |k: f64| (q_at(s * k) / boundary).ln().abs() > 0.02f64.ln_1p();
                 let s = match (on, off(1.05)) {
                     (true, _) => s,
                     (false, true) => s * 1.05,
                     (false, false) => s * 1.25,
                 };
-                Some(f.mid + c * s)
+                Some(f.mid + (p - f.mid) * s)
             }
         };
         let (a, e) = odd_attack(mesh, 777 + mi as u64, 0.15, &attack(true));
@@ -1433,4 +1486,72 @@ fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
     assert!(n >= 5000 && n0 >= 5000);
     assert!(rate <= 2.0 / M2, "onto the boundary: {rate:.2e}");
     assert!(rate0 <= 2.0 / M2, "just off it: {rate0:.2e}");
+}
+
+/// Connectivity damage widens the scale window of its component (an edit of
+/// k lengths moves the interquartile mean by more than an edit of
+/// `frame::EDIT_RANKS`), and the verifier then reads every scale step within
+/// the wider window. A keyless forger can cut a hole somewhere (the mesh is
+/// tampered there, but the damage is all that shows) and aim the edits he
+/// wants hidden at the steps that only the wider window reads: each is one
+/// more code book to try, up to five at the widest window (0.5). Those steps
+/// decide nothing valid: a valid cell there makes the edge undecidable
+/// (`Candidate::widened`). Measured on a hole of four rings in every test
+/// mesh, random moves of 1e-2..1e-1 L scaled into the band of q that the
+/// widened window reads two steps of and the base window one, on either side
+/// of the nearest boundary.
+#[test]
+fn moves_onto_steps_that_only_damage_widens_to_decide_nothing_valid() {
+    use meshseal::codebook::{step_window, two_steps};
+    let meshes = sealed_meshes();
+    let (mut n, mut esc, mut read) = (0, 0, 0);
+    for (mi, (name, sealed)) in meshes.iter().enumerate() {
+        let mesh = common::attacks::hole(sealed, 4, 61 + mi as u64).mesh;
+        let level = sealed_level(&mesh);
+        let scales = edge_scales(&mesh);
+        let widest = scales
+            .values()
+            .map(|s| s.window / s.base_window)
+            .fold(1.0, f64::max);
+        let attack = |e: &CoarseEdge, f: &EdgeFrame, r: &mut rand_chacha::ChaCha8Rng| {
+            let sc = &scales[&e.odd];
+            let (p, q_at) = random_move(&mesh, e, f, sc.over_l, level, r);
+            let windows = |s: f64| {
+                let kappa = f.kappa_at(f.coords(f.mid + (p - f.mid) * s));
+                let w = |w: f64| step_window(w, kappa, f.kappa_growth(), sc.over_l, level);
+                (w(sc.base_window), w(sc.window))
+            };
+            let boundary = nearest_step_boundary(q_at(1.0));
+            let (wb, ww) = windows(1.0);
+            // The middle of the band, below or above the boundary.
+            let w = 0.5 * (wb + ww);
+            let target = if unit(r) < 0.5 {
+                boundary / (1.0 + w)
+            } else {
+                boundary / (1.0 - w)
+            };
+            let s = factor_onto(&q_at, target)?;
+            let (wb, ww) = windows(s);
+            let q = q_at(s);
+            (two_steps(q, ww) && !two_steps(q, wb)).then(|| f.mid + (p - f.mid) * s)
+        };
+        let (a, e) = odd_attack(&mesh, 991 + mi as u64, 0.15, &attack);
+        let report = verify(&mesh, &keys(), &Params::default()).unwrap();
+        println!(
+            "{name}: hole of 4 rings (window up to {widest:.2}x the base), moves onto a step only the damage reads: {e} of {a} valid ({:.2} / M^2); verdict of the hole alone {:?}",
+            e as f64 / a.max(1) as f64 * M2,
+            report.verdict
+        );
+        assert!(!report.authentic);
+        (n, esc) = (n + a, esc + e);
+        read += (widest > 1.0) as usize;
+    }
+    let (fa, fe) = take_flat();
+    let rate = esc as f64 / n as f64;
+    println!(
+        "moves onto steps only damage reads: {esc} of {n} valid ({:.2} / M^2) on {read} meshes; flat or symmetric {fe} of {fa}",
+        rate * M2
+    );
+    assert!(n >= 5000, "only {n} edges attacked");
+    assert!(rate <= 2.0 / M2, "{rate:.2e}");
 }

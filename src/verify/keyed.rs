@@ -50,6 +50,10 @@ struct Candidate {
     /// ([`Frame::reads_two_steps`]): a v4 seal's edge is valid there only in
     /// a strong cell.
     strong: bool,
+    /// Its scale step is read only because connectivity damage widened the
+    /// component's window beyond its base window ([`Frame::base_steps`]): a
+    /// valid cell there makes the edge undecidable, never valid.
+    widened: bool,
 }
 
 /// The candidates of every edge (CSR), for one orientation per component.
@@ -108,6 +112,21 @@ impl Frame {
     fn reads_two_steps(&self, level: u32) -> bool {
         let q = edge_scale(self.kappa, self.growth, self.scale, level);
         two_steps(
+            q,
+            step_window(self.base_window, self.kappa, self.growth, self.scale, level),
+        )
+    }
+
+    /// The scale steps this frame reads at `level` under its component's base
+    /// window: the steps an undamaged copy of the seal may read. Damage
+    /// widens the window (an edit of k lengths moves the scale by more), and
+    /// each step it adds would be one more code book to try: a forger who
+    /// damages the connectivity somewhere and aims q at a step boundary would
+    /// try up to five at the widest window. Only these steps may make an edge
+    /// valid.
+    fn base_steps(&self, level: u32) -> std::ops::RangeInclusive<u32> {
+        let q = edge_scale(self.kappa, self.growth, self.scale, level);
+        scale_steps(
             q,
             step_window(self.base_window, self.kappa, self.growth, self.scale, level),
         )
@@ -387,6 +406,7 @@ fn candidates_of<'a>(
                         flat: f.flat,
                         central: true,
                         strong,
+                        widened: false,
                     });
                 }
                 continue;
@@ -410,6 +430,7 @@ fn candidates_of<'a>(
                 overflow[o] = true;
                 continue;
             }
+            let base = f.base_steps(level);
             for j in scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level)) {
                 for &(k, exact) in &descs {
                     list.push(Candidate {
@@ -419,6 +440,7 @@ fn candidates_of<'a>(
                         flat: f.flat,
                         central: exact && j == j0,
                         strong,
+                        widened: !base.contains(&j),
                     });
                 }
             }
@@ -687,6 +709,9 @@ fn judge_edge(
             .edge_book(k.desc_key, level + k.kappa_steps, k.flat)
             .judge(u, err, expected, expect.needs_strong(k))
         {
+            // A genuine edge whose scale damage moved across a step may sit
+            // there, but so may a forger's second (or fifth) try.
+            Judgement::Valid if k.widened => seen_undecidable = true,
             Judgement::Valid => return EdgeState::Valid,
             Judgement::Undecidable => seen_undecidable = true,
             Judgement::Invalid => {}
@@ -1518,6 +1543,7 @@ mod reference {
                                 flat: f.flat,
                                 central: true,
                                 strong,
+                                widened: false,
                             });
                         }
                         continue;
@@ -1537,6 +1563,7 @@ mod reference {
                         continue;
                     }
                     let exact = seals.then(exact).flatten();
+                    let base = f.base_steps(level);
                     for j in
                         scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level))
                     {
@@ -1548,6 +1575,7 @@ mod reference {
                                 flat: f.flat,
                                 central: exact == Some(k) && j == j0,
                                 strong,
+                                widened: !base.contains(&j),
                             });
                         }
                     }
