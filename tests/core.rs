@@ -265,6 +265,97 @@ fn one_odd_vertex_moved_by_1e3_of_its_edge_is_flagged_with_its_ends() {
     );
 }
 
+/// Odd-vertex changes counted as [`odd_vertex_trials`] counts them, but
+/// `per_round` at a time on distinct random edges, verified once per round:
+/// no other edge reads an odd vertex (its coefficient is its own edge's
+/// alone; frames, descriptors and scales come from the coarse mesh), so a
+/// round counts what its single changes would, at a verify per round
+/// instead of one per change (a 642-vertex keyed verify is most of its
+/// level search: 5000 single verifies took about 100 s of CI). Each round:
+/// every changed edge is valid (escaped) or invalid with both its ends
+/// flagged, and every other edge stays valid. Returns (changes, escapes).
+fn odd_vertex_rounds(
+    mesh: &Mesh,
+    p: &Params,
+    trials: usize,
+    per_round: usize,
+    rel: (f64, f64),
+    seed: u64,
+) -> (usize, usize) {
+    let mut sealed = mesh.clone();
+    seal(&mut sealed, &key(), p).unwrap();
+    let dec = decompose(&sealed).unwrap();
+    let n = dec.edges.len();
+    assert!(
+        per_round * 4 <= n,
+        "{per_round} changes a round on {n} edges"
+    );
+    let index_of_odd: std::collections::HashMap<u32, usize> = dec
+        .edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (e.odd, i))
+        .collect();
+    let rounds: Vec<Vec<(usize, f64, [f64; 3])>> = {
+        let mut r = rng(seed);
+        (0..trials.div_ceil(per_round))
+            .map(|_| {
+                let mut picked = permutation(&mut r, n);
+                picked.truncate(per_round);
+                picked
+                    .into_iter()
+                    .map(|i| {
+                        let e = &dec.edges[i as usize];
+                        let l = len(
+                            sealed.positions()[e.a as usize],
+                            sealed.positions()[e.b as usize],
+                        );
+                        let amount = l * (rel.0 + (rel.1 - rel.0) * unit(&mut r));
+                        let d = [unit(&mut r) - 0.5, unit(&mut r) - 0.5, unit(&mut r) - 0.5];
+                        (i as usize, amount, d)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let escapes = |part: &[Vec<(usize, f64, [f64; 3])>]| {
+        let mut escaped = 0;
+        for round in part {
+            let mut pos = sealed.positions().to_vec();
+            let mut changed = vec![false; n];
+            for &(i, amount, d) in round {
+                let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let v = dec.edges[i].odd as usize;
+                for k in 0..3 {
+                    pos[v][k] += amount * d[k] / norm;
+                }
+                changed[i] = true;
+            }
+            let mut m = sealed.clone();
+            m.set_positions(pos, Precision::F64).unwrap();
+            let rep = verify(&m, &key(), p).unwrap();
+            assert_eq!(rep.edges.len(), n);
+            for (i, e) in rep.edges.iter().enumerate() {
+                let valid = rep.edge_state[i] == meshseal::EdgeState::Valid;
+                if !changed[index_of_odd[&e.odd]] {
+                    assert!(valid, "an unchanged edge was flagged");
+                } else if valid {
+                    escaped += 1;
+                } else {
+                    assert!(!rep.vertex_valid[e.a as usize] && !rep.vertex_valid[e.b as usize]);
+                }
+            }
+        }
+        escaped
+    };
+    let (first, second) = rounds.split_at(rounds.len() / 2);
+    let escaped = std::thread::scope(|s| {
+        let other = s.spawn(|| escapes(second));
+        escapes(first) + other.join().unwrap()
+    });
+    (rounds.len() * per_round, escaped)
+}
+
 #[test]
 fn miss_rate_of_single_odd_vertex_changes_is_about_1_over_m() {
     // The paper's scheme (two primitives): escape probability ~ 1/M. The keyed
@@ -290,8 +381,8 @@ fn miss_rate_of_single_odd_vertex_changes_is_about_1_over_m() {
     // SECURITY.md), each one more chance for a random move; measured 0.36%.
     // The 2/M^2 bound of the forgery issue is asserted on dense meshes in
     // tests/adversary.rs.
-    let trials3 = 5000;
-    let esc3 = odd_vertex_trials(&mesh, &p, trials3, (1e-2, 1e-1), 7) as f64;
+    let (trials3, esc3) = odd_vertex_rounds(&mesh, &p, 5000, 40, (1e-2, 1e-1), 7);
+    let esc3 = esc3 as f64;
     eprintln!(
         "keyed code book: {esc3} of {trials3} escaped ({:.3}%, 1/M^2 = {:.3}%)",
         100.0 * esc3 / trials3 as f64,
