@@ -52,8 +52,13 @@ find_package(Threads REQUIRED)
 set(_warn_c -Wall -Wextra -Wpedantic -Werror -Wno-unused-function)
 set(_warn_cxx -Wall -Wextra -Werror -Wno-maybe-uninitialized)
 set(_san_flags)
+set(_san_compile_flags)
 if(MESHSEAL_SANITIZE)
   set(_san_flags -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  # -O1 (what the AddressSanitizer docs advise) and line tables only: the
+  # OpenMesh harness compiles in 18 s instead of 44 s at -O2 -g, and reports
+  # keep file:line.
+  set(_san_compile_flags -O1 -g1)
 endif()
 set(_san_env "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1"
              "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1"
@@ -61,7 +66,7 @@ set(_san_env "ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1"
 
 function(meshseal_test_target name)
   target_compile_definitions(${name} PRIVATE MESHSEAL_TEST_PANIC)
-  target_compile_options(${name} PRIVATE ${_san_flags})
+  target_compile_options(${name} PRIVATE ${_san_flags} ${_san_compile_flags})
   target_link_options(${name} PRIVATE ${_san_flags})
 endfunction()
 
