@@ -23,27 +23,69 @@ fn keys() -> KeySet {
 
 /// Every test mesh, sealed (fixed identity). Small or symmetric meshes get
 /// an anonymous seal (congruent edges share code books there): the transplant
-/// tests skip them and say so.
+/// tests skip them and say so. Sealed once per test binary: every test reads
+/// the same seals.
 fn sealed_meshes() -> Vec<(String, Mesh)> {
-    let mut out = Vec::new();
-    let mut all = shared_meshes();
-    all.push(("icosphere_6".into(), shapes::icosphere(6, 0.05, 11)));
-    for (name, mesh) in all {
-        let mut s = mesh.clone();
-        let opts = SealOptions {
-            payload: vec![],
-            identity: Some(0xadc0_ffee),
-        };
-        seal_with(&mut s, &keys(), &Params::default(), &opts).unwrap();
-        out.push((name, s));
+    static SEALED: std::sync::OnceLock<Vec<(String, Mesh)>> = std::sync::OnceLock::new();
+    SEALED
+        .get_or_init(|| {
+            let mut all = shared_meshes();
+            all.push(("icosphere_6".into(), shapes::icosphere(6, 0.05, 11)));
+            let opts = SealOptions {
+                payload: vec![],
+                identity: Some(0xadc0_ffee),
+            };
+            all.into_iter()
+                .map(|(name, mut s)| {
+                    seal_with(&mut s, &keys(), &Params::default(), &opts).unwrap();
+                    (name, s)
+                })
+                .collect()
+        })
+        .clone()
+}
+
+/// A hash of a mesh's exact positions and triangles.
+fn content_hash(mesh: &Mesh) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for p in mesh.positions() {
+        p.map(f64::to_bits).hash(&mut h);
     }
-    out
+    mesh.triangles().hash(&mut h);
+    h.finish()
 }
 
 /// The canonical frame of each coarse edge of a sealed mesh, as any verifier
 /// (and so any attacker) computes it from public facts.
+/// The frames of the meshes of [`sealed_meshes`] are kept (the attacks
+/// start from them again and again); those of attacked copies are not.
 fn frames(mesh: &Mesh) -> (Decomposition, Vec<EdgeFrame>) {
-    frames_far(mesh, 0.0)
+    type Frames = std::sync::Arc<(Decomposition, Vec<EdgeFrame>)>;
+    static SEALED: std::sync::OnceLock<std::collections::HashSet<u64>> = std::sync::OnceLock::new();
+    static KEPT: std::sync::Mutex<Vec<(u64, Frames)>> = std::sync::Mutex::new(Vec::new());
+    let sealed = SEALED.get_or_init(|| {
+        sealed_meshes()
+            .iter()
+            .map(|(_, m)| content_hash(m))
+            .collect()
+    });
+    let h = content_hash(mesh);
+    if !sealed.contains(&h) {
+        return frames_far(mesh, 0.0);
+    }
+    let kept = KEPT
+        .lock()
+        .unwrap()
+        .iter()
+        .find(|k| k.0 == h)
+        .map(|k| k.1.clone());
+    let f = kept.unwrap_or_else(|| {
+        let f: Frames = std::sync::Arc::new(frames_far(mesh, 0.0));
+        KEPT.lock().unwrap().push((h, f.clone()));
+        f
+    });
+    (f.0.clone(), f.1.clone())
 }
 
 fn frames_at(mesh: &Mesh, far: f64) -> Vec<EdgeFrame> {
