@@ -465,6 +465,11 @@ const ANONYMOUS_RECOUNT: usize = 3;
 /// Up to this many edges decide the level.
 const LEVEL_SAMPLE: usize = 4096;
 
+/// Up to this many edges scout every level; the best [`SCOUT_KEEP`] are
+/// scored again on [`LEVEL_SAMPLE`] edges.
+const SCOUT_SAMPLE: usize = 1024;
+const SCOUT_KEEP: usize = 4;
+
 /// The (slot, value) vote of candidate `k` of `c`: where its box sits in one
 /// usable cell.
 #[inline]
@@ -1138,17 +1143,56 @@ fn judge_decomposition(
     // share code books, so agreement alone cannot tell).
     let threads = crate::parallel::thread_count(params.threads);
     tracker.phase(0.4, 0.6)?;
-    let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
-    for k in 0..LEVELS {
-        let c = at(k, stride, true);
+    let score_at = |k: u32, c: &[Candidates]| {
         let refs: Vec<&Candidates> = c.iter().collect();
-        let score = level_score(&votes(&refs, book, k, threads), book.bits);
+        level_score(&votes(&refs, book, k, threads), book.bits)
+    };
+    let by_score = |a: &(u32, u32), b: &(u32, u32)| b.0.cmp(&a.0).then(a.1.cmp(&b.1));
+    // A scout first, on a mesh with more than a scout's sample: every level
+    // on SCOUT_SAMPLE edges, then the best SCOUT_KEEP on the whole sample,
+    // the rest in the scout's order. The sealed level's agreement is about
+    // ten times any other's at 1024 edges (the shared meshes: 250-263
+    // against at most 23), so the scout keeps it and the whole sample only
+    // orders what it kept; a quarter of the work on meshes of 8K-1M edges.
+    let scout_stride = (n / SCOUT_SAMPLE).max(1);
+    // The reference path (test builds) scores every level on the whole
+    // sample, as before the scout: the reports must not differ.
+    let scouted = scout_stride > stride && !crate::codebook::reference_path();
+    let scout: Vec<u32> = if scouted {
+        let sampled: Vec<usize> = (0..n).step_by(scout_stride).collect();
+        let sets: Vec<EdgeFrames> = frame_sets.iter().map(|f| f.subset(&sampled)).collect();
+        let mut s: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
+        for k in 0..LEVELS {
+            let c: Vec<Candidates> = sets
+                .iter()
+                .map(|f| candidates(f, book, params, k, 1, true))
+                .collect();
+            s.push((score_at(k, &c), k));
+            tracker.at((k + 1) as f32 / LEVELS as f32 * 0.5)?;
+        }
+        s.sort_unstable_by(by_score);
+        s.iter().filter(|x| x.0 > 0).map(|x| x.1).collect()
+    } else {
+        (0..LEVELS).collect()
+    };
+    let (rescored, rest) = if scouted {
+        scout.split_at(scout.len().min(SCOUT_KEEP))
+    } else {
+        (&scout[..], &[][..])
+    };
+    let base = if scouted { 0.5 } else { 0.0 };
+    let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
+    for (t, &k) in rescored.iter().enumerate() {
+        let score = score_at(k, &at(k, stride, true));
         if score > 0 {
             scored.push((score, k));
         }
-        tracker.at((k + 1) as f32 / LEVELS as f32)?;
+        tracker.at(base + (1.0 - base) * (t + 1) as f32 / rescored.len() as f32)?;
     }
-    scored.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    scored.sort_unstable_by(by_score);
+    // Below the rescored ones, with a score of zero to keep them there (only
+    // the order and the first level are read).
+    scored.extend(rest.iter().map(|&k| (0, k)));
     let mut level = scored.first().map_or(0, |s| s.1);
     let mut found = None;
     let mut decidable_share = 0.0;
