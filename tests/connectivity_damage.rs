@@ -264,6 +264,69 @@ fn a_hole_is_tampered_and_located() {
     run_case("hole", &default_meshes(), &[1], |m, s| hole(m, 3, s), 0.8);
 }
 
+/// A small hole in a regular region (every vertex of valence 6: a torus)
+/// can leave a rim that a wrong labeling takes for a coarse boundary, the
+/// only labeling that explains every face. The verifier then read no seal:
+/// it named the right key as wrong, did not locate the hole, and on the
+/// 768-vertex torus said indeterminate instead of tampered (holes of two
+/// rings, seeds 0-4 on the regular tori, before the labelings that explain
+/// most of a bordered component were judged too).
+#[test]
+fn a_small_hole_in_a_regular_torus_is_located_with_the_right_key() {
+    // Regular tori of 192 and 768 vertices (48 coarse, one and two levels),
+    // and the test meshes' tori (the generated one is skewed: irregular).
+    let regular = seal_each(
+        vec![
+            (
+                "regular torus 192".into(),
+                shapes::torus(8, 6, 1, 0.05, 3, false),
+            ),
+            (
+                "regular torus 768".into(),
+                shapes::torus(8, 6, 2, 0.05, 5, false),
+            ),
+        ],
+        "regular tori",
+    );
+    let tori: Vec<&Named> = regular
+        .iter()
+        .chain(sealed().iter().filter(|(name, _)| name.contains("torus")))
+        .collect();
+    let mut failures = Vec::new();
+    let mut trials = 0;
+    for (name, mesh) in tori {
+        for seed in 0..6 {
+            let at = hole(mesh, 2, seed);
+            let r = verify(&at.mesh, &keys(), &Params::default()).unwrap();
+            let f = figures(&at, &r);
+            let damage = in_damage_region(&r);
+            let at_damage = at.changed.iter().any(|&v| damage[v as usize]);
+            eprintln!(
+                "{name} seed {seed}: {:?}, {} of {} rim vertices flagged, damage region at the rim: {at_damage}, wrong key named: {}",
+                r.verdict, f.covered, f.changed, r.likely_wrong_key
+            );
+            // Where the hole follows coarse edges its rim is a coarse
+            // boundary of the sealed labeling: no structural damage, the
+            // rim's edges are invalid instead (every rim vertex flagged).
+            if r.verdict != Verdict::Tampered
+                || r.likely_wrong_key
+                || r.settings_mismatch.is_some()
+                || !(at_damage || f.covered == f.changed)
+                || (f.covered as f64) < 0.8 * f.changed as f64
+            {
+                failures.push(format!("{name} seed {seed}: {:?}", r.reason));
+            }
+            trials += 1;
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {trials}:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
 #[test]
 fn a_remeshed_patch_is_tampered_and_located() {
     run_case(

@@ -257,7 +257,7 @@ pub fn decompose_parts_threads(
     topo: &Topology,
     threads: usize,
 ) -> Result<Decomposition> {
-    let (role, ncomp, alternatives) = roles(positions, tris, topo, false, threads)?;
+    let (role, ncomp, alternatives) = roles(positions, tris, topo, Mode::Strict, threads)?;
     build_output(positions, tris, topo, role, ncomp, alternatives)
 }
 
@@ -294,13 +294,52 @@ pub fn decompose_partial_threads(
     topo: &Topology,
     threads: usize,
 ) -> Decomposition {
-    let (role, ncomp, alternatives) = match roles(positions, tris, topo, true, threads) {
+    partial_in_mode(positions, tris, topo, Mode::Partial, threads)
+}
+
+/// [`decompose_partial_threads`], doubting every border: a component with a
+/// border is labeled by the partial labeler even where a labeling explains
+/// all of it, and the labelings that explain most of it are kept as
+/// alternatives. A hole cut into a regular region (every vertex of valence
+/// 6: a torus) can leave a rim that another labeling takes for a coarse
+/// boundary, and that labeling is then the only one that explains every
+/// face; the sealed one is among the alternatives. For the verifier, when
+/// no seal reads under [`decompose_partial`]: the alternatives are judged
+/// with the key.
+pub(crate) fn decompose_partial_doubting_borders(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    threads: usize,
+) -> Decomposition {
+    partial_in_mode(positions, tris, topo, Mode::DoubtBorders, threads)
+}
+
+fn partial_in_mode(
+    positions: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    topo: &Topology,
+    mode: Mode,
+    threads: usize,
+) -> Decomposition {
+    let (role, ncomp, alternatives) = match roles(positions, tris, topo, mode, threads) {
         Ok(r) => r,
         Err(_) => unreachable!("the partial labeling never fails"),
     };
     let mut dec = build_partial(positions, tris, topo, role, ncomp, alternatives);
     dec.partial = true;
     dec
+}
+
+/// How [`roles`] labels.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Mode {
+    /// An error where a component has no valid labeling.
+    Strict,
+    /// The partial labeler where a component has no valid labeling.
+    Partial,
+    /// The partial labeler also on every component with a border.
+    DoubtBorders,
 }
 
 /// The role of every face: the single valid labeling of each component, the
@@ -311,13 +350,13 @@ fn roles(
     positions: &[[f64; 3]],
     tris: &[[u32; 3]],
     topo: &Topology,
-    partial: bool,
+    mode: Mode,
     threads: usize,
 ) -> Result<(Vec<u8>, usize, Vec<Alternative>)> {
     let can_be_odd = can_be_odd(positions.len(), tris, topo);
     let lab = labels::labels(tris, topo, &can_be_odd, threads);
     let ncomp = lab.valid.len();
-    if !partial {
+    if mode == Mode::Strict {
         if let Some(c) = lab.valid.iter().position(|&m| m == 0) {
             return Err(reference_error(positions.len(), tris, topo, c));
         }
@@ -330,12 +369,20 @@ fn roles(
         mut role,
     } = lab;
     let mut alternatives = Vec::new();
-    if chosen.contains(&labels::LISTED) {
+    let doubt = mode == Mode::DoubtBorders;
+    if chosen.contains(&labels::LISTED) || doubt {
         let comps = Components::new(&comp, ncomp);
+        let doubted = |c: usize| {
+            doubt
+                && comps
+                    .of(c)
+                    .iter()
+                    .any(|&f| topo.adj[f as usize].contains(&NONE))
+        };
         let mut labeler = partial::Labeler::default();
-        for c in (0..ncomp).filter(|&c| chosen[c] == labels::LISTED) {
+        for c in (0..ncomp).filter(|&c| chosen[c] == labels::LISTED || doubted(c)) {
             let faces = comps.of(c);
-            let roles = if valid[c] != 0 {
+            let roles = if valid[c] != 0 && !doubted(c) {
                 let options: Vec<Vec<u8>> = (0..4u8)
                     .filter(|&s| valid[c] >> s & 1 == 1)
                     .map(|s| {
@@ -983,13 +1030,25 @@ mod tests {
                 for partial in [false, true] {
                     let reference = reference_roles(pos, &tris, &topo, partial);
                     for threads in [1, 2, 3] {
-                        let fast = roles(pos, &tris, &topo, partial, threads);
+                        let mode = if partial { Mode::Partial } else { Mode::Strict };
+                        let fast = roles(pos, &tris, &topo, mode, threads);
                         assert_eq!(
                             fast, reference,
                             "flips {flips}, partial {partial}, {threads} threads"
                         );
                     }
                     checked += 1;
+                }
+                // Doubting borders: the same for every thread count, and the
+                // partial result where there is no border.
+                let doubted = roles(pos, &tris, &topo, Mode::DoubtBorders, 1).unwrap();
+                for threads in [2, 3] {
+                    let again = roles(pos, &tris, &topo, Mode::DoubtBorders, threads).unwrap();
+                    assert_eq!(doubted, again, "flips {flips}, doubting, {threads} threads");
+                }
+                if !topo.adj.iter().any(|a| a.contains(&NONE)) {
+                    let partial = roles(pos, &tris, &topo, Mode::Partial, 1).unwrap();
+                    assert_eq!(doubted, partial, "flips {flips}, doubting without a border");
                 }
             }
         }

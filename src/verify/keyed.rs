@@ -25,7 +25,9 @@ use crate::mesh::Mesh;
 use crate::params::{Params, Precision, VertexError};
 use crate::progress::Tracker;
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
-use crate::subdivision::{decompose_partial_threads, CoarseEdge, Decomposition};
+use crate::subdivision::{
+    decompose_partial_doubting_borders, decompose_partial_threads, CoarseEdge, Decomposition,
+};
 use crate::topology::Topology;
 use crate::wavelet::v3;
 
@@ -811,7 +813,26 @@ pub(super) fn verify(
     let mut judge =
         |d: &Decomposition| judge_decomposition(pos, d, &book, params, &delta, &mut *tracker);
     let base = judge(&dec)?;
-    let (dec, best) = tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, err)?;
+    let (mut dec, mut best) =
+        tie_by_component(dec, mesh, &topo, base, &mut judge, &book, params, err)?;
+    if best.recovered.is_none() && !best.anonymous {
+        // No seal reads. A hole in a regular region can leave a rim that a
+        // wrong labeling takes for a coarse boundary, the only labeling that
+        // explains every face: the labelings that explain most of each
+        // bordered component are judged too. Kept only where a seal reads
+        // (its damage, the rim, is then located and the verdict stays
+        // tampered); a wrong key still finds none.
+        let doubted =
+            decompose_partial_doubting_borders(mesh.positions(), mesh.triangles(), &topo, threads);
+        if doubted.alternatives.len() > dec.alternatives.len() {
+            let base = judge(&doubted)?;
+            let (d, b) =
+                tie_by_component(doubted, mesh, &topo, base, &mut judge, &book, params, err)?;
+            if b.recovered.is_some() || b.anonymous {
+                (dec, best) = (d, b);
+            }
+        }
+    }
     let structure = best.recovered.as_ref().map_or_else(Vec::new, |rec| {
         super::structure::changes(mesh, &dec, &best.state, &rec.header, &book, &delta)
     });
