@@ -270,9 +270,12 @@ fn a_hole_is_tampered_and_located() {
 /// it named the right key as wrong, did not locate the hole, and on the
 /// 768-vertex torus said indeterminate instead of tampered (holes of two
 /// rings, seeds 0-4 on the regular tori, before the labelings that explain
-/// most of a bordered component were judged too).
+/// most of a bordered component were judged too). A remeshed patch of five
+/// rings on a 192-vertex torus left a wrong labeling explaining the most,
+/// with less than half of the torus explained, and the right key was named
+/// as wrong too (the ignored sweep, seed 3).
 #[test]
-fn a_small_hole_in_a_regular_torus_is_located_with_the_right_key() {
+fn small_holes_and_large_remeshes_of_a_regular_torus_are_located_with_the_right_key() {
     // Regular tori of 192 and 768 vertices (48 coarse, one and two levels),
     // and the test meshes' tori (the generated one is skewed: irregular).
     let regular = seal_each(
@@ -292,31 +295,40 @@ fn a_small_hole_in_a_regular_torus_is_located_with_the_right_key() {
         .iter()
         .chain(sealed().iter().filter(|(name, _)| name.contains("torus")))
         .collect();
+    type Case = fn(&Mesh, u64) -> Attack;
+    let cases: [(&str, Case); 2] = [
+        ("hole of 2 rings", |m, s| hole(m, 2, s)),
+        ("remeshed patch of 2-5 rings", |m, s| {
+            remesh(m, 2 + (s % 4) as usize, s)
+        }),
+    ];
     let mut failures = Vec::new();
     let mut trials = 0;
     for (name, mesh) in tori {
-        for seed in 0..6 {
-            let at = hole(mesh, 2, seed);
-            let r = verify(&at.mesh, &keys(), &Params::default()).unwrap();
-            let f = figures(&at, &r);
-            let damage = in_damage_region(&r);
-            let at_damage = at.changed.iter().any(|&v| damage[v as usize]);
-            eprintln!(
-                "{name} seed {seed}: {:?}, {} of {} rim vertices flagged, damage region at the rim: {at_damage}, wrong key named: {}",
-                r.verdict, f.covered, f.changed, r.likely_wrong_key
-            );
-            // Where the hole follows coarse edges its rim is a coarse
-            // boundary of the sealed labeling: no structural damage, the
-            // rim's edges are invalid instead (every rim vertex flagged).
-            if r.verdict != Verdict::Tampered
-                || r.likely_wrong_key
-                || r.settings_mismatch.is_some()
-                || !(at_damage || f.covered == f.changed)
-                || (f.covered as f64) < 0.8 * f.changed as f64
-            {
-                failures.push(format!("{name} seed {seed}: {:?}", r.reason));
+        for (case, attack) in cases {
+            for seed in 0..6 {
+                let at = attack(mesh, seed);
+                let r = verify(&at.mesh, &keys(), &Params::default()).unwrap();
+                let f = figures(&at, &r);
+                let damage = in_damage_region(&r);
+                let at_damage = at.changed.iter().any(|&v| damage[v as usize]);
+                eprintln!(
+                    "{name}, {case}, seed {seed}: {:?}, {} of {} changed vertices flagged, damage region at the change: {at_damage}, wrong key named: {}",
+                    r.verdict, f.covered, f.changed, r.likely_wrong_key
+                );
+                // Where a hole follows coarse edges its rim is a coarse
+                // boundary of the sealed labeling: no structural damage, the
+                // rim's edges are invalid instead (every rim vertex flagged).
+                if r.verdict != Verdict::Tampered
+                    || r.likely_wrong_key
+                    || r.settings_mismatch.is_some()
+                    || !(at_damage || f.covered == f.changed)
+                    || (f.covered as f64) < 0.8 * f.changed as f64
+                {
+                    failures.push(format!("{name}, {case}, seed {seed}: {:?}", r.reason));
+                }
+                trials += 1;
             }
-            trials += 1;
         }
     }
     assert!(

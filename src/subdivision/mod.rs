@@ -297,22 +297,24 @@ pub fn decompose_partial_threads(
     partial_in_mode(positions, tris, topo, Mode::Partial, threads)
 }
 
-/// [`decompose_partial_threads`], doubting every border: a component with a
-/// border is labeled by the partial labeler even where a labeling explains
-/// all of it, and the labelings that explain most of it are kept as
-/// alternatives. A hole cut into a regular region (every vertex of valence
-/// 6: a torus) can leave a rim that another labeling takes for a coarse
-/// boundary, and that labeling is then the only one that explains every
-/// face; the sealed one is among the alternatives. For the verifier, when
-/// no seal reads under [`decompose_partial`]: the alternatives are judged
-/// with the key.
-pub(crate) fn decompose_partial_doubting_borders(
+/// [`decompose_partial_threads`], doubting borders and damage: a component
+/// with a border is labeled by the partial labeler even where a labeling
+/// explains all of it, and a damaged component keeps the labelings that
+/// explain at least half as much as the best as alternatives, however
+/// little of it the best explains. A hole cut into a regular region (every
+/// vertex of valence 6: a torus) can leave a rim that another labeling
+/// takes for a coarse boundary, and that labeling is then the only one
+/// that explains every face; a large remeshed patch there can leave a wrong
+/// labeling explaining the most. The sealed one is among the alternatives.
+/// For the verifier, when no seal reads under [`decompose_partial`]: the
+/// alternatives are judged with the key.
+pub(crate) fn decompose_partial_doubting(
     positions: &[[f64; 3]],
     tris: &[[u32; 3]],
     topo: &Topology,
     threads: usize,
 ) -> Decomposition {
-    partial_in_mode(positions, tris, topo, Mode::DoubtBorders, threads)
+    partial_in_mode(positions, tris, topo, Mode::Doubt, threads)
 }
 
 fn partial_in_mode(
@@ -338,8 +340,9 @@ enum Mode {
     Strict,
     /// The partial labeler where a component has no valid labeling.
     Partial,
-    /// The partial labeler also on every component with a border.
-    DoubtBorders,
+    /// The partial labeler also on every component with a border, its
+    /// alternatives kept however little the best labeling explains.
+    Doubt,
 }
 
 /// The role of every face: the single valid labeling of each component, the
@@ -369,7 +372,7 @@ fn roles(
         mut role,
     } = lab;
     let mut alternatives = Vec::new();
-    let doubt = mode == Mode::DoubtBorders;
+    let doubt = mode == Mode::Doubt;
     if chosen.contains(&labels::LISTED) || doubt {
         let comps = Components::new(&comp, ncomp);
         let doubted = |c: usize| {
@@ -380,6 +383,7 @@ fn roles(
                     .any(|&f| topo.adj[f as usize].contains(&NONE))
         };
         let mut labeler = partial::Labeler::default();
+        labeler.doubt = doubt;
         for c in (0..ncomp).filter(|&c| chosen[c] == labels::LISTED || doubted(c)) {
             let faces = comps.of(c);
             let roles = if valid[c] != 0 && !doubted(c) {
@@ -1039,16 +1043,20 @@ mod tests {
                     }
                     checked += 1;
                 }
-                // Doubting borders: the same for every thread count, and the
-                // partial result where there is no border.
-                let doubted = roles(pos, &tris, &topo, Mode::DoubtBorders, 1).unwrap();
+                // Doubting: the same for every thread count, and the partial
+                // roles where there is no border (only alternatives added).
+                let doubted = roles(pos, &tris, &topo, Mode::Doubt, 1).unwrap();
                 for threads in [2, 3] {
-                    let again = roles(pos, &tris, &topo, Mode::DoubtBorders, threads).unwrap();
+                    let again = roles(pos, &tris, &topo, Mode::Doubt, threads).unwrap();
                     assert_eq!(doubted, again, "flips {flips}, doubting, {threads} threads");
                 }
                 if !topo.adj.iter().any(|a| a.contains(&NONE)) {
                     let partial = roles(pos, &tris, &topo, Mode::Partial, 1).unwrap();
-                    assert_eq!(doubted, partial, "flips {flips}, doubting without a border");
+                    assert_eq!(
+                        (&doubted.0, doubted.1),
+                        (&partial.0, partial.1),
+                        "flips {flips}, doubting without a border"
+                    );
                 }
             }
         }

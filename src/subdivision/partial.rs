@@ -162,6 +162,9 @@ pub(super) struct Labeler {
     /// Per vertex: on a border.
     border: Vec<bool>,
     fan: Vec<(u32, [u8; 4])>,
+    /// Keep the alternatives of a component however little of it is
+    /// explained (the verifier's second look, when no seal reads).
+    pub(super) doubt: bool,
 }
 
 impl Labeler {
@@ -419,9 +422,9 @@ impl Labeler {
         }
         let chosen = tied[0].1;
         // Alternatives (other labelings of an ambiguous component) only where
-        // the component is mostly explained: clusters scoring at least half
-        // the best (at most 8 of them).
-        if 2 * best >= n {
+        // the component is mostly explained, or when doubting: clusters
+        // scoring at least half the best.
+        if 2 * best >= n || self.doubt {
             let mut alts: Vec<(f64, usize)> = (0..n)
                 .filter(|&r| r != chosen && 2 * score(r) >= best)
                 .map(|r| (energy(r), r))

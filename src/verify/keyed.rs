@@ -26,7 +26,7 @@ use crate::params::{Params, Precision, VertexError};
 use crate::progress::Tracker;
 use crate::report::{EdgeState, Report, SealedMode, StructureChange, Verdict};
 use crate::subdivision::{
-    decompose_partial_doubting_borders, decompose_partial_threads, CoarseEdge, Decomposition,
+    decompose_partial_doubting, decompose_partial_threads, CoarseEdge, Decomposition,
 };
 use crate::topology::Topology;
 use crate::wavelet::v3;
@@ -818,12 +818,13 @@ pub(super) fn verify(
     if best.recovered.is_none() && !best.anonymous {
         // No seal reads. A hole in a regular region can leave a rim that a
         // wrong labeling takes for a coarse boundary, the only labeling that
-        // explains every face: the labelings that explain most of each
-        // bordered component are judged too. Kept only where a seal reads
+        // explains every face, and a large remeshed patch there a wrong
+        // labeling that explains the most: the other labelings of bordered
+        // and damaged components are judged too. Kept only where a seal reads
         // (its damage, the rim, is then located and the verdict stays
         // tampered); a wrong key still finds none.
         let doubted =
-            decompose_partial_doubting_borders(mesh.positions(), mesh.triangles(), &topo, threads);
+            decompose_partial_doubting(mesh.positions(), mesh.triangles(), &topo, threads);
         if doubted.alternatives.len() > dec.alternatives.len() {
             let base = judge(&doubted)?;
             let (d, b) =
