@@ -106,6 +106,9 @@ const ANCHOR_WEIGHT: usize = 64;
 /// How many layers of valid non-core blocks a cluster's labeling extends by.
 const EXTENSION_LAYERS: usize = 2;
 
+/// Rounds of erosion of the clusters that join two labelings.
+const ERODE_ROUNDS: usize = 4;
+
 /// State s of a face: 0 central, 1 + m corner with its even vertex at corner m;
 /// its role is s + 1.
 ///
@@ -223,7 +226,7 @@ impl Labeler {
         const BORDER: u32 = NONE;
         const MISSING: u32 = NONE - 1;
         let local = &self.local;
-        let around = |i: usize| -> [u32; 6] {
+        let around_of = |i: usize| -> [u32; 6] {
             let f = faces[i] as usize;
             let mut out = [MISSING; 6];
             for k in 0..3 {
@@ -248,25 +251,11 @@ impl Labeler {
             }
             out
         };
-        // Core blocks: valid, and every block across their coarse edges valid
-        // too. Clusters of core blocks joined across coarse edges: each is one
-        // consistent labeling, away from anything suspicious.
-        let mut core = vec![false; n];
-        let mut parent: Vec<u32> = (0..n as u32).collect();
-        for i in 0..n {
-            if valid[i] {
-                core[i] = around(i).iter().all(|&j| j != MISSING);
-            }
-        }
-        for i in 0..n {
-            if core[i] {
-                for j in around(i) {
-                    if j != BORDER && core[j as usize] {
-                        union(&mut parent, i as u32, j);
-                    }
-                }
-            }
-        }
+        // Read by every pass below (joining, erosion, extension): once.
+        let arounds: Vec<[u32; 6]> = (0..n)
+            .map(|i| if valid[i] { around_of(i) } else { [MISSING; 6] })
+            .collect();
+        let around = |i: usize| arounds[i];
         // The blocks a face can be in: its own (as centre), or a neighbour's
         // (as a corner).
         let blocks_of = |i: usize| -> [u32; 4] {
@@ -283,6 +272,72 @@ impl Labeler {
             }
             b
         };
+        // Core blocks: valid, and every block across their coarse edges valid
+        // too. Clusters of core blocks joined across coarse edges: each is one
+        // consistent labeling, away from anything suspicious.
+        let mut core = vec![false; n];
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        for i in 0..n {
+            if valid[i] {
+                core[i] = around(i).iter().all(|&j| j != MISSING);
+            }
+        }
+        let join = |core: &[bool], parent: &mut Vec<u32>| {
+            parent.clear();
+            parent.extend(0..n as u32);
+            for i in 0..n {
+                if core[i] {
+                    for j in around(i) {
+                        if j != BORDER && core[j as usize] {
+                            union(parent, i as u32, j);
+                        }
+                    }
+                }
+            }
+        };
+        join(&core, &mut parent);
+        // A cluster holding two blocks of one face joins two labelings. The
+        // wrong labelings of a mesh with irregular vertices always join so
+        // (around such a vertex one turns into another), but the sealed one
+        // joins them only through a bridge of consistent blocks, e.g. across
+        // a stitched-in patch with irregular vertices of its own, and then
+        // nothing of it is explained. Such clusters are eroded, a core block
+        // staying core only where every block across its coarse edges is
+        // core too, and joined again, up to ERODE_ROUNDS times; a cluster of
+        // one labeling is left as it is.
+        for round in 0..ERODE_ROUNDS {
+            let mut mixed = vec![false; n];
+            for i in 0..n {
+                let b = blocks_of(i);
+                let mut roots = [NONE; 4];
+                for x in 0..4 {
+                    if b[x] != NONE && core[b[x] as usize] {
+                        roots[x] = find(&mut parent, b[x]);
+                    }
+                }
+                for x in 0..4 {
+                    if roots[x] != NONE && roots[x + 1..].contains(&roots[x]) {
+                        mixed[roots[x] as usize] = true;
+                    }
+                }
+            }
+            if std::env::var("DBG_PARTIAL").is_ok() {
+                eprintln!(
+                    "DBG round {round}: mixed clusters {}",
+                    mixed.iter().filter(|&&m| m).count()
+                );
+            }
+            if !mixed.contains(&true) {
+                break;
+            }
+            let was = core.clone();
+            for i in 0..n {
+                if was[i] && mixed[find(&mut parent, i as u32) as usize] {
+                    core[i] = around(i).iter().all(|&j| j == BORDER || was[j as usize]);
+                }
+            }
+            join(&core, &mut parent);
+        }
         // The role face i has in block b (b one of its blocks).
         let role_in = |i: usize, b: u32| -> u8 {
             if b as usize == i {
