@@ -264,6 +264,32 @@ fn a_hole_is_tampered_and_located() {
     run_case("hole", &default_meshes(), &[1], |m, s| hole(m, 3, s), 0.8);
 }
 
+/// Foreign patches of five rings stitched in, on every seed of the sweep: a
+/// patch with irregular vertices of its own can be a bridge of consistent
+/// blocks from the sealed labeling to the wrong ones (seed 3 on
+/// wtt_dragon_32000 and elephant_holes_butterfly_22k made the whole mesh
+/// one damage region, and the right key was named as wrong, before the
+/// partial labeler eroded clusters that join two labelings).
+#[test]
+fn large_stitched_patches_stay_local() {
+    let other = shapes::icosphere(4, 0.05, 99);
+    let seeds: Vec<u64> = (0..6).collect();
+    // A patch of five rings holds 100-130 vertices: most of wtt_torus_192
+    // (then even the right key reads too little to tell it) and a fifth of
+    // wtt_cut_ico_645; the sweep stitches smaller patches into those.
+    let meshes: Vec<&Named> = default_meshes()
+        .into_iter()
+        .filter(|(_, m)| m.vertex_count() >= 2000)
+        .collect();
+    run_case(
+        "stitch of 5 rings",
+        &meshes,
+        &seeds,
+        |m, s| stitch(m, &other, 5, s),
+        0.8,
+    );
+}
+
 /// A small hole in a regular region (every vertex of valence 6: a torus)
 /// can leave a rim that a wrong labeling takes for a coarse boundary, the
 /// only labeling that explains every face. The verifier then read no seal:
@@ -365,7 +391,7 @@ fn a_patch_from_another_mesh_is_tampered_and_located() {
 /// The sweep behind the figures in the docs: every case on every mesh (the
 /// largest shared ones too) on seeds 0..6, holes, remeshed and stitched
 /// patches of 2 to 5 rings; the flip with a noise patch and the wrong key and
-/// preset on every mesh. About 15 minutes:
+/// preset on every mesh. About 65 s on 2 cores:
 /// `cargo test --release --test connectivity_damage -- --ignored --nocapture`.
 #[test]
 #[ignore]
