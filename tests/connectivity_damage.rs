@@ -391,7 +391,7 @@ fn a_patch_from_another_mesh_is_tampered_and_located() {
 /// The sweep behind the figures in the docs: every case on every mesh (the
 /// largest shared ones too) on seeds 0..6, holes, remeshed and stitched
 /// patches of 2 to 5 rings; the flip with a noise patch and the wrong key and
-/// preset on every mesh. About 65 s on 2 cores:
+/// preset on every mesh. About 35-65 s on 2 cores:
 /// `cargo test --release --test connectivity_damage -- --ignored --nocapture`.
 #[test]
 #[ignore]

@@ -305,27 +305,26 @@ impl Labeler {
         // staying core only where every block across its coarse edges is
         // core too, and joined again, up to ERODE_ROUNDS times; a cluster of
         // one labeling is left as it is.
-        for round in 0..ERODE_ROUNDS {
+        // The cluster of each core block face i can be in (NONE elsewhere).
+        let roots_of = |i: usize, core: &[bool], parent: &mut [u32]| -> [u32; 4] {
+            let b = blocks_of(i);
+            let mut roots = [NONE; 4];
+            for x in 0..4 {
+                if b[x] != NONE && core[b[x] as usize] {
+                    roots[x] = find(parent, b[x]);
+                }
+            }
+            roots
+        };
+        for _ in 0..ERODE_ROUNDS {
             let mut mixed = vec![false; n];
             for i in 0..n {
-                let b = blocks_of(i);
-                let mut roots = [NONE; 4];
-                for x in 0..4 {
-                    if b[x] != NONE && core[b[x] as usize] {
-                        roots[x] = find(&mut parent, b[x]);
-                    }
-                }
+                let roots = roots_of(i, &core, &mut parent);
                 for x in 0..4 {
                     if roots[x] != NONE && roots[x + 1..].contains(&roots[x]) {
                         mixed[roots[x] as usize] = true;
                     }
                 }
-            }
-            if std::env::var("DBG_PARTIAL").is_ok() {
-                eprintln!(
-                    "DBG round {round}: mixed clusters {}",
-                    mixed.iter().filter(|&&m| m).count()
-                );
             }
             if !mixed.contains(&true) {
                 break;
@@ -355,12 +354,7 @@ impl Labeler {
         let mut member: Vec<(u32, u32, u8)> = Vec::new(); // (root, face index, role)
         for i in 0..n {
             let b = blocks_of(i);
-            let mut roots = [NONE; 4];
-            for x in 0..4 {
-                if b[x] != NONE && core[b[x] as usize] {
-                    roots[x] = find(&mut parent, b[x]);
-                }
-            }
+            let roots = roots_of(i, &core, &mut parent);
             for x in 0..4 {
                 let r = roots[x];
                 if r != NONE && roots.iter().filter(|&&y| y == r).count() == 1 {
