@@ -375,18 +375,21 @@ fn roles(
     let doubt = mode == Mode::Doubt;
     if chosen.contains(&labels::LISTED) || doubt {
         let comps = Components::new(&comp, ncomp);
-        let doubted = |c: usize| {
-            doubt
-                && comps
-                    .of(c)
-                    .iter()
-                    .any(|&f| topo.adj[f as usize].contains(&NONE))
-        };
+        // Components relabeled as damaged: those with a border, when doubting.
+        let doubted: Vec<bool> = (0..ncomp)
+            .map(|c| {
+                doubt
+                    && comps
+                        .of(c)
+                        .iter()
+                        .any(|&f| topo.adj[f as usize].contains(&NONE))
+            })
+            .collect();
         let mut labeler = partial::Labeler::default();
         labeler.doubt = doubt;
-        for c in (0..ncomp).filter(|&c| chosen[c] == labels::LISTED || doubted(c)) {
+        for c in (0..ncomp).filter(|&c| chosen[c] == labels::LISTED || doubted[c]) {
             let faces = comps.of(c);
-            let roles = if valid[c] != 0 && !doubted(c) {
+            let roles = if valid[c] != 0 && !doubted[c] {
                 let options: Vec<Vec<u8>> = (0..4u8)
                     .filter(|&s| valid[c] >> s & 1 == 1)
                     .map(|s| {

@@ -106,32 +106,30 @@ struct Frame {
 }
 
 impl Frame {
-    /// Whether this frame's scale step is read two ways at `level` under its
-    /// component's base window ([`two_steps`]): the seal of a v4 header put
-    /// such an edge in a strong cell, so only a strong valid cell is valid
-    /// (a forger who moves q onto a public step boundary reads two code books
-    /// at half the density each).
-    fn reads_two_steps(&self, level: u32) -> bool {
-        let q = edge_scale(self.kappa, self.growth, self.scale, level);
-        two_steps(
-            q,
-            step_window(self.base_window, self.kappa, self.growth, self.scale, level),
-        )
+    /// The step window of its component's base window at `level` (the
+    /// window an undamaged copy of the seal reads).
+    fn base_step_window(&self, level: u32) -> f64 {
+        step_window(self.base_window, self.kappa, self.growth, self.scale, level)
     }
 
-    /// The scale steps this frame reads at `level` under its component's base
-    /// window: the steps an undamaged copy of the seal may read. Damage
-    /// widens the window (an edit of k lengths moves the scale by more), and
-    /// each step it adds would be one more code book to try: a forger who
-    /// damages the connectivity somewhere and aims q at a step boundary would
-    /// try up to five at the widest window. Only these steps may make an edge
-    /// valid.
-    fn base_steps(&self, level: u32) -> std::ops::RangeInclusive<u32> {
-        let q = edge_scale(self.kappa, self.growth, self.scale, level);
-        scale_steps(
-            q,
-            step_window(self.base_window, self.kappa, self.growth, self.scale, level),
-        )
+    /// Whether this frame's scale step `q` (at `level`) is read two ways
+    /// under its component's base window ([`two_steps`]): the seal of a v4
+    /// header put such an edge in a strong cell, so only a strong valid cell
+    /// is valid (a forger who moves q onto a public step boundary reads two
+    /// code books at half the density each).
+    fn reads_two_steps(&self, q: f64, level: u32) -> bool {
+        two_steps(q, self.base_step_window(level))
+    }
+
+    /// The scale steps this frame's `q` (at `level`) takes under its
+    /// component's base window: the steps an undamaged copy of the seal may
+    /// read. Damage widens the window (an edit of k lengths moves the scale
+    /// by more), and each step it adds would be one more code book to try: a
+    /// forger who damages the connectivity somewhere and aims q at a step
+    /// boundary would try up to five at the widest window. Only these steps
+    /// may make an edge valid.
+    fn base_steps(&self, q: f64, level: u32) -> std::ops::RangeInclusive<u32> {
+        scale_steps(q, self.base_step_window(level))
     }
 
     fn of(f: &EdgeFrame, (lambda, window, base_window): (f64, f64, f64)) -> Frame {
@@ -388,7 +386,7 @@ fn candidates_of<'a>(
             let seals = f.primary && f.flat == reads.seal_flat;
             let q = edge_scale(f.kappa, f.growth, f.scale, level);
             let j0 = *scale_steps(q, 0.0).start();
-            let strong = f.reads_two_steps(level);
+            let strong = f.reads_two_steps(q, level);
             let nf = f.feature_count as usize;
             let exact = || {
                 book.exact_desc_key(
@@ -432,7 +430,7 @@ fn candidates_of<'a>(
                 overflow[o] = true;
                 continue;
             }
-            let base = f.base_steps(level);
+            let base = f.base_steps(q, level);
             for j in scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level)) {
                 for &(k, exact) in &descs {
                     list.push(Candidate {
@@ -1203,7 +1201,7 @@ fn judge_decomposition(
         (&scout[..], &[][..])
     };
     let base = if scouted { 0.5 } else { 0.0 };
-    let mut scored: Vec<(u32, u32)> = Vec::with_capacity(LEVELS as usize);
+    let mut scored: Vec<(u32, u32)> = Vec::with_capacity(rescored.len());
     for (t, &k) in rescored.iter().enumerate() {
         let score = score_at(k, &at(k, stride, true));
         if score > 0 {
@@ -1212,10 +1210,14 @@ fn judge_decomposition(
         tracker.at(base + (1.0 - base) * (t + 1) as f32 / rescored.len() as f32)?;
     }
     scored.sort_unstable_by(by_score);
-    // Below the rescored ones, with a score of zero to keep them there (only
-    // the order and the first level are read).
-    scored.extend(rest.iter().map(|&k| (0, k)));
-    let mut level = scored.first().map_or(0, |s| s.1);
+    // The levels in the order they are tried: the rescored ones, then the
+    // rest in the scout's order.
+    let order: Vec<u32> = scored
+        .iter()
+        .map(|s| s.1)
+        .chain(rest.iter().copied())
+        .collect();
+    let mut level = order.first().copied().unwrap_or(0);
     let mut found = None;
     let mut decidable_share = 0.0;
     // The best share over the levels tried: a wrong key's best-agreeing level
@@ -1224,7 +1226,7 @@ fn judge_decomposition(
     let mut sets_owned = std::rc::Rc::new(Vec::new());
     let mut values_owned: Vec<CentralValues> = Vec::new();
     tracker.phase(0.6, 0.9)?;
-    for (t, &(_, k)) in scored.iter().take(LEVEL_TRIES).enumerate() {
+    for (t, &k) in order.iter().take(LEVEL_TRIES).enumerate() {
         // Most headers decode at the first try; the others share what is left.
         tracker.at(1.0 - 0.5f32.powi(t as i32))?;
         // The central readings alone: only they vote, and the judge
@@ -1588,7 +1590,7 @@ mod reference {
                     let seals = f.primary && f.flat == reads.seal_flat;
                     let q = edge_scale(f.kappa, f.growth, f.scale, level);
                     let j0 = *scale_steps(q, 0.0).start();
-                    let strong = f.reads_two_steps(level);
+                    let strong = f.reads_two_steps(q, level);
                     let nf = f.feature_count as usize;
                     keys.clear();
                     let exact = || {
@@ -1629,7 +1631,7 @@ mod reference {
                         continue;
                     }
                     let exact = seals.then(exact).flatten();
-                    let base = f.base_steps(level);
+                    let base = f.base_steps(q, level);
                     for j in
                         scale_steps(q, step_window(f.window, f.kappa, f.growth, f.scale, level))
                     {
