@@ -365,6 +365,93 @@ fn small_holes_and_large_remeshes_of_a_regular_torus_are_located_with_the_right_
     );
 }
 
+/// The keyless attacker's use of the second look: a hole of two rings cut
+/// into a sealed regular torus (so that, on some seeds, no seal reads under
+/// the first labeling and the verifier tries the others), and sparse moves
+/// of 1e-2..1e-1 of the mean edge length elsewhere, each at least three
+/// rings from the rim and from each other. The second look picks a labeling
+/// by the key; it must not let a moved vertex pass more often than 2 / M^2,
+/// and the mesh is never authentic.
+#[test]
+fn moves_beside_a_hole_that_brings_the_second_look_stay_caught() {
+    let tori = seal_each(
+        vec![
+            (
+                "regular torus 768".into(),
+                shapes::torus(8, 6, 2, 0.05, 5, false),
+            ),
+            (
+                "regular torus 3072".into(),
+                shapes::torus(16, 12, 2, 0.05, 6, false),
+            ),
+        ],
+        "regular tori",
+    );
+    let (mut moved, mut escaped, mut second_looks, mut trials) = (0usize, 0usize, 0, 0);
+    for (name, mesh) in &tori {
+        for seed in 0..24u64 {
+            let at = hole(mesh, 2, seed);
+            let m = &at.mesh;
+            let tris = m.triangles();
+            let mean_edge = tris
+                .iter()
+                .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+                .map(|(a, b)| {
+                    let (p, q) = (m.positions()[a as usize], m.positions()[b as usize]);
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+                })
+                .sum::<f64>()
+                / (3 * tris.len()) as f64;
+            let mut blocked: Vec<bool> = ring_distance(m, &at.changed)
+                .iter()
+                .map(|&d| d <= 3)
+                .collect();
+            let mut r = rng(4100 + seed);
+            let mut pos = m.positions().to_vec();
+            let mut chosen = Vec::new();
+            for v in 0..m.vertex_count() {
+                if blocked[v] || unit(&mut r) > 0.2 {
+                    continue;
+                }
+                for (w, &d) in ring_distance(m, &[v as u32]).iter().enumerate() {
+                    blocked[w] |= d <= 3;
+                }
+                let dir = [unit(&mut r) - 0.5, unit(&mut r) - 0.5, unit(&mut r) - 0.5];
+                let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+                let amount = mean_edge * 10f64.powf(-2.0 + unit(&mut r));
+                for k in 0..3 {
+                    pos[v][k] += dir[k] / len * amount;
+                }
+                chosen.push(v);
+            }
+            let mut attacked = m.clone();
+            let stored = pos.iter().map(|p| p.map(|x| x as f32 as f64)).collect();
+            attacked.set_positions(stored, Precision::F32).unwrap();
+            let r = verify(&attacked, &keys(), &Params::default()).unwrap();
+            assert!(!r.authentic, "{name} seed {seed}: authentic");
+            let topo = meshseal::topology::Topology::build(m.vertex_count(), tris).unwrap();
+            let first = meshseal::decompose_partial(m.positions(), tris, &topo);
+            if first.damage.is_empty() && r.regions.iter().any(|g| g.damage.is_some()) {
+                second_looks += 1;
+            }
+            moved += chosen.len();
+            escaped += chosen
+                .iter()
+                .filter(|&&v| r.vertex_state[v] == EdgeState::Valid)
+                .count();
+            trials += 1;
+        }
+    }
+    let rate = escaped as f64 / moved.max(1) as f64;
+    eprintln!(
+        "moves beside a hole in a regular torus: {escaped} of {moved} moved vertices unflagged ({:.2} / M^2); the second look located the hole in {second_looks} of {trials} trials",
+        rate * 1024.0
+    );
+    assert!(second_looks > 0, "no trial took the second look");
+    assert!(moved >= 3000, "only {moved} moves");
+    assert!(rate <= 2.0 / 1024.0, "{escaped} of {moved} moves unflagged");
+}
+
 #[test]
 fn a_remeshed_patch_is_tampered_and_located() {
     run_case(
