@@ -1173,7 +1173,9 @@ fn judge_decomposition(
     // the rest in the scout's order. The sealed level's agreement is about
     // ten times any other's at 1024 edges (the shared meshes: 250-263
     // against at most 23), so the scout keeps it and the whole sample only
-    // orders what it kept; a quarter of the work on meshes of 8K-1M edges.
+    // orders what it kept: about a third of the work (40 x 1024 + 4 x 4096
+    // readings instead of 40 x 4096) from 8K edges, more between 2K and 8K,
+    // where every edge was read at every level.
     let scout_stride = (n / SCOUT_SAMPLE).max(1);
     // The reference path (test builds) scores every level on the whole
     // sample, as before the scout: the reports must not differ.
