@@ -2,7 +2,8 @@
 # The MeshLab plugin and the vcglib adapter, end to end, in the real MeshLab 2020.09
 # (Debian's meshlab package) run headless on an Xvfb server:
 #   1. plugins/meshlab/make-prefix.sh builds the plugin and the private prefix
-#      (cached in <cargo target dir>/meshlab/prefix; as root it installs its apt packages)
+#      (cached in <cargo target dir>/meshlab/prefix; as root it installs its apt packages);
+#      the plugin's JSON number formatter writes the CLI's digits for 200000 doubles
 #   2. meshlabserver lists the three filters; Generate Key writes a 0600 key and refuses
 #      to overwrite it
 #   3. per mesh (wtt_bunny_16386 and wtt_cut_ico_645 from $MESHSEAL_MESHES, default
@@ -44,7 +45,7 @@ src=$(sed -n 's/^MESHLAB_SOURCE=//p' "$base/make-prefix.log")
 (cd "$repo" && cargo build --release -q -p meshseal-cli --bin meshseal)
 cli=$target/release/meshseal
 tool=$base/meshtool
-if [ ! -x "$tool" ] || [ "$repo/plugins/meshlab/tools/meshtool.cpp" -nt "$tool" ]; then
+if [ ! -x "$tool" ] || [ "$repo/plugins/meshlab/tools/meshtool.cpp" -nt "$tool" ] || [ "$repo/plugins/meshlab/json_number.hpp" -nt "$tool" ]; then
     g++ -O2 -std=c++17 -Wall -Wextra -Werror -o "$tool" "$repo/plugins/meshlab/tools/meshtool.cpp"
 fi
 rm -rf "$work"
@@ -118,6 +119,19 @@ compare_reports() { # PLUGIN CLI NAME
 }
 red() { "$tool" red-vertices "$1" 2>"$1.counts"; }
 cli_invalid() { sed -n 's/^  "invalid_vertices": \[\(.*\)\],$/\1/p' "$1"; }
+
+# The plugin's JSON numbers must be the CLI's digit for digit (a float32 coordinate
+# whose exact value is a tie at 16 digits once printed ...312 in the plugin and ...313
+# in the CLI, and the report comparison below failed on one run in a few dozen).
+(cd "$repo" && cargo build --release -q -p meshseal-cli --example json_numbers)
+"$tool" json-bits 200000 >"$base/json.bits"
+"$tool" json-numbers <"$base/json.bits" >"$base/json.plugin"
+"$target/release/examples/json_numbers" <"$base/json.bits" >"$base/json.cli"
+cmp -s "$base/json.plugin" "$base/json.cli" || {
+    paste -d ' ' "$base/json.bits" "$base/json.cli" "$base/json.plugin" | awk '$2 != $3' | head -5
+    die "the plugin's JSON numbers differ from the CLI's ($(paste -d ' ' "$base/json.cli" "$base/json.plugin" | awk '$1 != $2' | wc -l) of 200000)"
+}
+echo "  JSON numbers: the plugin's formatter writes the CLI's digits for 200000 doubles (float32 ties, random bits, powers of two)"
 
 step "2. filters and keys"
 ml dump.log -d filters.txt

@@ -1,5 +1,6 @@
 /* meshseal filter plugin for MeshLab 2020.09 (see filter_meshseal.h and README.md). */
 #include "filter_meshseal.h"
+#include "json_number.hpp"
 
 #include <meshseal.h>
 #include <meshseal_vcg.hpp>
@@ -65,39 +66,7 @@ mv::Keys read_key(const QString& path) {
     return mv::Keys(k);
 }
 
-// Rust's `{}` for a finite f64 (the CLI's JSON numbers): the shortest digits that
-// read back to the same double, written without an exponent.
-std::string json_number(double x) {
-    if (!std::isfinite(x)) return "null";
-    if (x == 0) return std::signbit(x) ? "-0" : "0";
-    char buf[64];
-    for (int p = 1; p <= 17; ++p) {
-        std::snprintf(buf, sizeof buf, "%.*e", p - 1, x);
-        if (std::strtod(buf, nullptr) == x) break;
-    }
-    std::string s(buf), sign, digits;
-    size_t i = 0;
-    if (s[0] == '-') {
-        sign = "-";
-        i = 1;
-    }
-    const size_t e = s.find('e');
-    for (size_t k = i; k < e; ++k)
-        if (s[k] != '.') digits += s[k];
-    const int exp10 = std::atoi(s.c_str() + e + 1);
-    while (digits.size() > 1 && digits.back() == '0') digits.pop_back();
-    std::string out;
-    if (exp10 >= 0) {
-        const size_t int_len = size_t(exp10) + 1;
-        if (digits.size() <= int_len)
-            out = digits + std::string(int_len - digits.size(), '0');
-        else
-            out = digits.substr(0, int_len) + "." + digits.substr(int_len);
-    } else {
-        out = "0." + std::string(size_t(-exp10 - 1), '0') + digits;
-    }
-    return sign + out;
-}
+std::string json_number(double x) { return meshseal_json::number(x); }
 
 std::string json_string(const std::string& t) {
     std::string s = "\"";

@@ -17,6 +17,16 @@
 //   meshtool faces IN.ply
 //       prints the vertex and face counts, then one line per face (its vertex indices):
 //       the connectivity, to compare two files whose positions differ.
+//   meshtool json-bits N
+//       prints N doubles as 16 hex digits of their bits, one per line, from a fixed
+//       generator: float32 values (many with the low mantissa bits clear, whose exact
+//       decimal expansions end in a tie at 16 or 17 digits), random doubles and powers
+//       of two (lopsided rounding intervals).
+//   meshtool json-numbers
+//       reads such lines on stdin and prints the plugin's JSON number for each
+//       (../json_number.hpp), to compare with the CLI's (cli/examples/json_numbers.rs).
+#include "../json_number.hpp"
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -354,12 +364,63 @@ static int red_vertices(const char* in) {
     return 0;
 }
 
+static int json_bits(long n) {
+    uint64_t s = 0x9e3779b97f4a7c15ull;  // xorshift64
+    auto next = [&s] {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        return s;
+    };
+    for (long i = 0; i < n;) {
+        const uint64_t r = next();
+        double x = 0;
+        switch (i % 4) {
+            case 0: {
+                const uint32_t b = uint32_t(r) & ~uint32_t(0x7f);
+                float f;
+                std::memcpy(&f, &b, 4);
+                x = f;
+                break;
+            }
+            case 1: {
+                const uint32_t b = uint32_t(r);
+                float f;
+                std::memcpy(&f, &b, 4);
+                x = f;
+                break;
+            }
+            case 2: std::memcpy(&x, &r, 8); break;
+            default: x = std::ldexp((r >> 40) & 1 ? -1.0 : 1.0, int(r % 2000) - 1000); break;
+        }
+        if (!std::isfinite(x)) continue;
+        uint64_t b;
+        std::memcpy(&b, &x, 8);
+        std::printf("%016llx\n", (unsigned long long)b);
+        ++i;
+    }
+    return 0;
+}
+
+static int json_numbers() {
+    std::string line;
+    while (std::getline(std::cin, line)) {
+        const uint64_t b = std::strtoull(line.c_str(), nullptr, 16);
+        double x;
+        std::memcpy(&x, &b, 8);
+        std::cout << meshseal_json::number(x) << "\n";
+    }
+    return 0;
+}
+
 int main(int argc, char** argv) {
     const std::string mode = argc > 1 ? argv[1] : "";
     if (mode == "move-patch" && argc == 7) return move_patch(argv[2], argv[3], argv[4], std::atoi(argv[5]), std::atof(argv[6]));
     if (mode == "add-junk" && argc == 5) return add_junk(argv[2], argv[3], std::atol(argv[4]));
     if (mode == "red-vertices" && argc == 3) return red_vertices(argv[2]);
     if (mode == "faces" && argc == 3) return faces(argv[2]);
-    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | add-junk IN.off OUT.off K | red-vertices IN.ply | faces IN.ply\n";
+    if (mode == "json-bits" && argc == 3) return json_bits(std::atol(argv[2]));
+    if (mode == "json-numbers" && argc == 2) return json_numbers();
+    std::cerr << "usage: meshtool move-patch IN.off OUT.off SEED RINGS FRACTION | add-junk IN.off OUT.off K | red-vertices IN.ply | faces IN.ply | json-bits N | json-numbers\n";
     return 2;
 }
