@@ -1487,6 +1487,26 @@ fn nearest_step_boundary(q: f64) -> f64 {
 #[test]
 fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
     let meshes = sealed_meshes();
+    let (n, esc, n0, esc0) = moves_onto_step_boundaries(&meshes, 777);
+    let (fa, fe) = take_flat();
+    let (rate, rate0) = (esc as f64 / n as f64, esc0 as f64 / n0 as f64);
+    println!(
+        "moves onto a scale-step boundary: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2); flat or symmetric {fe} of {fa}",
+        rate * M2,
+        rate0 * M2
+    );
+    assert!(n >= 5000 && n0 >= 5000);
+    assert!(rate <= 2.0 / M2, "onto the boundary: {rate:.2e}");
+    assert!(rate0 <= 2.0 / M2, "just off it: {rate0:.2e}");
+}
+
+/// The step-boundary moves of the test above on each of `meshes` (about
+/// 15% of the edges), on and just off the boundary: (attacked, valid) for
+/// both.
+fn moves_onto_step_boundaries(
+    meshes: &[(String, Mesh)],
+    seed: u64,
+) -> (usize, usize, usize, usize) {
     let (mut n, mut esc, mut n0, mut esc0) = (0, 0, 0, 0);
     for (mi, (name, mesh)) in meshes.iter().enumerate() {
         let level = sealed_level(mesh);
@@ -1509,8 +1529,8 @@ fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
                 Some(f.mid + (p - f.mid) * s)
             }
         };
-        let (a, e) = odd_attack(mesh, 777 + mi as u64, 0.15, &attack(true));
-        let (a0, e0) = odd_attack(mesh, 777 + mi as u64, 0.15, &attack(false));
+        let (a, e) = odd_attack(mesh, seed + mi as u64, 0.15, &attack(true));
+        let (a0, e0) = odd_attack(mesh, seed + mi as u64, 0.15, &attack(false));
         println!(
             "{name}: onto a step boundary {e} of {a} valid ({:.2} / M^2); just off it {e0} of {a0} ({:.2} / M^2)",
             e as f64 / a.max(1) as f64 * M2,
@@ -1518,10 +1538,41 @@ fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
         );
         (n, esc, n0, esc0) = (n + a, esc + e, n0 + a0, esc0 + e0);
     }
-    let (fa, fe) = take_flat();
+    (n, esc, n0, esc0)
+}
+
+/// An anonymous seal (a mesh too small or too symmetric for a header) has no
+/// version to say that its two-step edges sit in strong cells, so it used to
+/// be judged by the old rule: two code books at 1 / M^2 each where q sits on
+/// a public step boundary. Anonymous seals now put those edges in strong
+/// cells too and are judged by the strong rule. Measured with the moves of
+/// the test above on 72 small bumpy skewed tori (576 edges each; irregular
+/// vertices, so one decomposition; the first 72 seeds that get an anonymous
+/// seal). A small component's window is wide, so many of their edges read
+/// two steps, also just off a boundary: 6 of 5272 valid on it (1.17 / M^2)
+/// and 10 of 5276 just off it (1.94), against 20 (3.88) and 21 (4.08) under
+/// the old rule.
+#[test]
+fn moves_onto_a_step_boundary_of_an_anonymous_seal_read_two_code_books() {
+    let opts = SealOptions {
+        payload: vec![],
+        identity: Some(0xadc0_ffee),
+    };
+    // Most such tori are too small for a header; the few that carry one
+    // are left out.
+    let meshes: Vec<(String, Mesh)> = (0..200u64)
+        .filter_map(|i| {
+            let mut m = shapes::torus(16, 12, 1, 0.05, 100 + i, true);
+            seal_with(&mut m, &keys(), &Params::default(), &opts).unwrap();
+            anonymous(&m).then(|| (format!("torus {i}"), m))
+        })
+        .take(72)
+        .collect();
+    assert_eq!(meshes.len(), 72);
+    let (n, esc, n0, esc0) = moves_onto_step_boundaries(&meshes, 1777);
     let (rate, rate0) = (esc as f64 / n as f64, esc0 as f64 / n0 as f64);
     println!(
-        "moves onto a scale-step boundary: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2); flat or symmetric {fe} of {fa}",
+        "anonymous seals, moves onto a scale-step boundary: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2)",
         rate * M2,
         rate0 * M2
     );

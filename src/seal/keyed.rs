@@ -1174,7 +1174,9 @@ fn seal_positions(
             layout,
             anonymous,
             id: header.id,
-            strong: !anonymous && header.version >= STRONG_CELLS_VERSION,
+            // Anonymous seals too: the verifier, with no version to read,
+            // judges every anonymous seal by the strong rule.
+            strong: header.version >= STRONG_CELLS_VERSION,
         };
         *code_word.borrow_mut() = Some(word.clone());
         let expected = |desc: u64| word.value(&book, desc);

@@ -563,13 +563,17 @@ impl Expect<'_> {
 
     /// Whether the seal put its edges that read two scale steps in strong
     /// cells ([`STRONG_CELLS_VERSION`] on): then only those are valid there.
-    /// Anonymous seals carry no version and keep the old rule.
+    /// Anonymous seals carry no version: every one this library writes uses
+    /// strong cells, so they are judged by the strong rule too (an anonymous
+    /// seal written before that, by a tree of header version 4 or older,
+    /// loses its two-step edges in weak cells: tampered there, never
+    /// authentic by accident).
     fn strong_rule(&self) -> bool {
         match self {
             Expect::Header(rec) => {
                 rec.header.version >= STRONG_CELLS_VERSION || strong_rule_forced()
             }
-            Expect::Anonymous => false,
+            Expect::Anonymous => true,
         }
     }
 
