@@ -177,14 +177,16 @@ fn invalid_80k_fans_are_refused_with_their_error_in_under_50_ms_per_80k_faces() 
 /// judge the whole mesh once per labeling: 1.36 s for 100 tori, 4x per
 /// doubling). Sealing reorders many tori's near-equal labelings, so no code
 /// word reads under the first ones: the verifier judges every torus locally
-/// and the whole mesh twice. The target is 1 s: measured 577 ms of
-/// thread CPU (best of 3) on an earlier 2-core machine (1.2-1.5 s in earlier
-/// rounds; tens of seconds at the old cost), 990-1030 ms on this stop's
-/// before the strong cells and 1150-1180 ms with them (their seal moves the
-/// tori's coefficients further, and more default labelings then miss the
-/// sealed one: 28032 of 36000 edges judged past their central reading, not
-/// 24777). The bound is 1.5 s, over the target, so that a slower machine
-/// does not fail it; the target is reported as missed (BENCHMARKS.md).
+/// and the whole mesh twice. The target is 1 s. Measured (thread
+/// CPU, best of 3): 577 ms on an earlier 2-core machine, 990-1030 ms on a
+/// slower one before the strong cells and 1150-1180 ms with them (their
+/// seal moves the tori's coefficients further, and more default labelings
+/// then miss the sealed one: 28032 of 36000 edges judged past their central
+/// reading, not 24777); on this stop's machine 762 ms, and 365 ms since a
+/// component's labelings are ranked by their exact readings alone (the
+/// wrong ones read almost nothing there, and enumerating their other
+/// readings was most of the work; the one chosen is judged in full). The
+/// bound is the target.
 #[test]
 fn a_thousand_ambiguous_tori_verify_in_linear_time() {
     let (mut pos, mut tris) = (Vec::new(), Vec::new());
@@ -211,7 +213,7 @@ fn a_thousand_ambiguous_tori_verify_in_linear_time() {
     );
     let (r, ms) = best_ms(&what, || verify(&m, &key, &p).unwrap());
     assert!(r.authentic, "{:?}", r.reason);
-    check_bound(&what, ms, 1500.0);
+    check_bound(&what, ms, 1000.0);
     // Every torus touched (one odd vertex moved 5% of the diagonal): each
     // component's labelings are judged again.
     let mut pos = m.positions().to_vec();
@@ -227,6 +229,7 @@ fn a_thousand_ambiguous_tori_verify_in_linear_time() {
     let (r, ms) = best_ms(&what, || verify(&touched, &key, &p).unwrap());
     assert!(!r.authentic);
     // Not authentic: the verifier also probes the paper scheme's settings
-    // (its own tie rule capped at 16 whole-mesh passes); measured 696 ms.
+    // (its own tie rule capped at 16 whole-mesh passes); measured 696 ms on
+    // an earlier machine, 880 -> 439 ms here with the exact-reading ranking.
     check_bound(&what, ms, 2000.0);
 }

@@ -1001,8 +1001,9 @@ fn local_choice(
     }
 }
 
-/// Valid edges of `dec` judged at `level` against `expect` (each component in
-/// its better orientation where the orientation is not decided).
+/// Edges of `dec` valid at `level` against `expect` under their exact (the
+/// seal's) readings alone (each component in its better orientation where
+/// the orientation is not decided).
 fn valid_edges_at(
     pos: &[[f64; 3]],
     dec: &Decomposition,
@@ -1040,8 +1041,18 @@ fn valid_edges_at(
         ) else {
             return 0;
         };
+        // The seal's exact readings alone: they tell the sealed labeling
+        // (almost every edge valid) from the others (almost none), and
+        // the judge's enumeration of every other reading, most of its work,
+        // is spent where the labeling is wrong. The labeling chosen is then
+        // judged in full.
         let cands = candidates(&frames, book, params, level, 1, true);
-        per_sign.push(judge(&cands, None, book, params, level, expect, 1).state);
+        let n = cands.start.len() - 1;
+        per_sign.push(
+            (0..n)
+                .map(|i| judge_edge(&cands, book, level, expect, i))
+                .collect::<Vec<_>>(),
+        );
     }
     // Per component, the orientation with more valid edges.
     let mut score = vec![[0usize; 2]; signs.len()];
