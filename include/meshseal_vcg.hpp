@@ -194,6 +194,7 @@ struct Verdict {
     std::vector<uint32_t> invalid_vertices;   ///< ascending meshseal indices
     std::vector<uint8_t> payload;             ///< the recovered payload (summary.payload_len bytes)
     std::vector<Region> regions;
+    std::string reason;                       ///< meshseal_report_reason(): "" when none
     IndexMap map;
     VertexState state(size_t meshseal_index) const {
         return static_cast<VertexState>(vertex_state[meshseal_index]);
@@ -315,6 +316,14 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
         v.payload.resize(v.summary.payload_len);
         check(meshseal_report_payload(report, v.payload.data(), v.payload.size(), nullptr));
     }
+    // A size query: the NUL counts, so it always reports "too small".
+    size_t n = 0;
+    const int32_t rc = meshseal_report_reason(report, nullptr, 0, &n);
+    if (rc != MESHSEAL_E_BUFFER_TOO_SMALL) check(rc);
+    std::string reason(n, '\0');
+    check(meshseal_report_reason(report, &reason[0], reason.size(), nullptr));
+    reason.resize(n - 1);
+    v.reason = std::move(reason);
     for (size_t g = 0; g < v.summary.region_count; ++g) {
         meshseal_region info{};
         info.struct_size = sizeof info;

@@ -105,16 +105,45 @@ const char* verdict_name(int32_t v) {
     }
 }
 
-// The report of `meshseal verify --json` (cli/src/commands.rs, report_json), same fields,
-// order and layout. Vertex indices are meshseal indices: the live vertices in order,
-// which is the vertex order of the file MeshLab saves.
+// The CLI's names of a settings mismatch and of a region's damage (cli/src/commands.rs,
+// mismatch_name and damage_name); "" for none.
+const char* mismatch_name(int32_t m) {
+    switch (m) {
+        case MESHSEAL_SETTINGS_SEALED_KEYED: return "sealed_keyed";
+        case MESHSEAL_SETTINGS_SEALED_PAPER_TWO: return "sealed_paper_2";
+        case MESHSEAL_SETTINGS_SEALED_PAPER_THREE: return "sealed_paper_3";
+        case MESHSEAL_SETTINGS_SEALED_KEYED_DEFAULTS: return "sealed_keyed_defaults";
+        case MESHSEAL_SETTINGS_SEALED_THREE_PRIMITIVES: return "sealed_3_primitives";
+        case MESHSEAL_SETTINGS_SEALED_TWO_PRIMITIVES: return "sealed_2_primitives";
+        default: return "";
+    }
+}
+
+const char* damage_name(int32_t d) {
+    switch (d) {
+        case MESHSEAL_DAMAGE_FACES_MISSING: return "faces_missing";
+        case MESHSEAL_DAMAGE_IRREGULAR_PATCH: return "irregular_patch";
+        case MESHSEAL_DAMAGE_CONNECTIVITY_CHANGED: return "connectivity_changed";
+        case MESHSEAL_DAMAGE_DEGENERATE_EDGE: return "degenerate_edge";
+        default: return "";
+    }
+}
+
+// A JSON string, or null for "".
+std::string json_string_or_null(const std::string& t) { return t.empty() ? "null" : json_string(t); }
+
+// The report of `meshseal verify --json` (cli/src/commands.rs, report_json): the fields the
+// C API carries, in the CLI's order and layout. Vertex indices are meshseal indices: the
+// live vertices in order, which is the vertex order of the file MeshLab saves.
 std::string report_json(const mv::Verdict& v, const std::string& file) {
     const meshseal_report_summary& s = v.summary;
     std::string j = "{\n";
     j += "  \"file\": " + json_string(file) + ",\n";
     j += std::string("  \"authentic\": ") + (v.authentic ? "true" : "false") + ",\n";
     j += std::string("  \"verdict\": \"") + verdict_name(s.verdict) + "\",\n";
+    j += "  \"reason\": " + json_string_or_null(v.reason) + ",\n";
     j += std::string("  \"likely_wrong_key\": ") + (s.likely_wrong_key ? "true" : "false") + ",\n";
+    j += "  \"settings_mismatch\": " + json_string_or_null(mismatch_name(s.settings_mismatch)) + ",\n";
     if (s.has_identity) {
         char id[32];
         std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(s.identity));
@@ -135,6 +164,14 @@ std::string report_json(const mv::Verdict& v, const std::string& file) {
     }
     j += std::string("  \"payload_damaged\": ") + (s.payload_damaged ? "true" : "false") + ",\n";
     j += "  \"undecidable_edge_count\": " + std::to_string(s.undecidable_edge_count) + ",\n";
+    j += "  \"undecidable_vertices\": [";
+    bool first = true;
+    for (size_t i = 0; i < v.vertex_state.size(); ++i) {
+        if (v.vertex_state[i] != MESHSEAL_STATE_UNDECIDABLE) continue;
+        j += (first ? "" : ", ") + std::to_string(i);
+        first = false;
+    }
+    j += "],\n";
     j += "  \"vertex_count\": " + std::to_string(s.vertex_count) + ",\n";
     j += "  \"invalid_vertex_count\": " + std::to_string(s.invalid_vertex_count) + ",\n";
     j += "  \"coarse_edge_count\": " + std::to_string(s.coarse_edge_count) + ",\n";
@@ -152,7 +189,8 @@ std::string report_json(const mv::Verdict& v, const std::string& file) {
         j += "      \"bbox_min\": [" + json_number(r.bbox_min[0]) + ", " + json_number(r.bbox_min[1]) + ", " +
              json_number(r.bbox_min[2]) + "],\n";
         j += "      \"bbox_max\": [" + json_number(r.bbox_max[0]) + ", " + json_number(r.bbox_max[1]) + ", " +
-             json_number(r.bbox_max[2]) + "]\n    }";
+             json_number(r.bbox_max[2]) + "],\n";
+        j += "      \"reason\": " + json_string_or_null(damage_name(r.damage)) + "\n    }";
     }
     j += v.regions.empty() ? "]\n}\n" : "\n  ]\n}\n";
     return j;
