@@ -1487,11 +1487,22 @@ fn nearest_step_boundary(q: f64) -> f64 {
 #[test]
 fn random_moves_onto_a_public_scale_step_boundary_read_two_code_books() {
     let meshes = sealed_meshes();
-    let (n, esc, n0, esc0) = moves_onto_step_boundaries(&meshes, 777);
+    let figures = moves_onto_step_boundaries(&meshes, 777);
     let (fa, fe) = take_flat();
+    assert_step_boundary_moves(
+        "moves onto a scale-step boundary",
+        figures,
+        &format!("; flat or symmetric {fe} of {fa}"),
+    );
+}
+
+/// Prints `figures` (attacked and valid on a boundary, then just off it)
+/// and asserts at least 5000 moves of each kind, each at most 2 / M^2.
+fn assert_step_boundary_moves(what: &str, figures: (usize, usize, usize, usize), extra: &str) {
+    let (n, esc, n0, esc0) = figures;
     let (rate, rate0) = (esc as f64 / n as f64, esc0 as f64 / n0 as f64);
     println!(
-        "moves onto a scale-step boundary: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2); flat or symmetric {fe} of {fa}",
+        "{what}: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2){extra}",
         rate * M2,
         rate0 * M2
     );
@@ -1569,16 +1580,11 @@ fn moves_onto_a_step_boundary_of_an_anonymous_seal_read_two_code_books() {
         .take(72)
         .collect();
     assert_eq!(meshes.len(), 72);
-    let (n, esc, n0, esc0) = moves_onto_step_boundaries(&meshes, 1777);
-    let (rate, rate0) = (esc as f64 / n as f64, esc0 as f64 / n0 as f64);
-    println!(
-        "anonymous seals, moves onto a scale-step boundary: {esc} of {n} valid ({:.2} / M^2); just off it {esc0} of {n0} ({:.2} / M^2)",
-        rate * M2,
-        rate0 * M2
+    assert_step_boundary_moves(
+        "anonymous seals, moves onto a scale-step boundary",
+        moves_onto_step_boundaries(&meshes, 1777),
+        "",
     );
-    assert!(n >= 5000 && n0 >= 5000);
-    assert!(rate <= 2.0 / M2, "onto the boundary: {rate:.2e}");
-    assert!(rate0 <= 2.0 / M2, "just off it: {rate0:.2e}");
 }
 
 /// Connectivity damage widens the scale window of its component (an edit of
