@@ -88,6 +88,11 @@ static void round_trip(const Mesh& sealed, const std::string& path, OpenMesh::IO
     ms::Verdict v = ms::verify(back, keys);
     EXPECT(v.authentic, "%s: %zu of %zu vertices invalid after the round trip", what, invalid_count(v),
            v.vertex_valid.size());
+    // A seal with an identity reads back as the one seal seen, every edge valid under it.
+    EXPECT(v.summary.has_identity ? v.provenance.size() == 1 && v.provenance[0].identity == v.summary.identity &&
+                                        v.provenance[0].edges == v.summary.coarse_edge_count
+                                  : v.provenance.empty(),
+           "%s: %zu identities seen", what, v.provenance.size());
     std::printf("  %-28s authentic=%d (%zu edges needed the tolerance)\n", what, v.authentic,
                 v.summary.edges_needing_tolerance);
 }

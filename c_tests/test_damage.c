@@ -4,8 +4,10 @@
  * at the change whose damage code says why, nothing flagged beyond 2 fine
  * rings of the change outside the damage regions, and neither a wrong key nor
  * other settings named. Also: the settings the seal was made with
- * (settings_mismatch, meshseal_report_reason()) and the struct_size rule of
- * the fields appended to meshseal_report_summary and meshseal_region.
+ * (settings_mismatch, meshseal_report_reason()), what the seal recorded
+ * (sealed_precision, structure_changes, meshseal_report_provenance()) and the
+ * struct_size rule of the fields appended to meshseal_report_summary and
+ * meshseal_region.
  * Exit status 0 when every check passes; each failed check prints its line. */
 #include "common/check.h"
 #include "common/test_sphere.h"
@@ -106,6 +108,8 @@ static void check_damage(const char *what, const float *xyz, size_t nv, const ui
         meshseal_region reg = {.struct_size = sizeof reg};
         OK(meshseal_report_region(r, g, &reg));
         CHECK(reg.damage >= MESHSEAL_DAMAGE_NONE && reg.damage <= MESHSEAL_DAMAGE_DEGENERATE_EDGE);
+        /* Stored as float32, sealed for it: nothing is undecidable here. */
+        CHECK(!reg.undecidable);
         uint32_t *rv = (uint32_t *)malloc((reg.vertex_count ? reg.vertex_count : 1) * sizeof(uint32_t));
         OK(meshseal_report_region_vertices(r, g, rv, reg.vertex_count, NULL));
         int at_change = 0;
@@ -214,6 +218,104 @@ static void check_settings(const float *xyz, size_t nv, const uint32_t *tris, si
     FREED(meshseal_mesh_free(m));
 }
 
+/* Two spheres side by side as one mesh (the second moved 4 along x), float64. */
+static meshseal_mesh *two_spheres(const test_sphere *s) {
+    const size_t nv = s->vertex_count, nf = s->face_count;
+    double *xyz = (double *)malloc(6 * nv * sizeof(double));
+    uint32_t *tris = (uint32_t *)malloc(6 * nf * sizeof(uint32_t));
+    for (size_t i = 0; i < 3 * nv; ++i) xyz[i] = xyz[3 * nv + i] = s->xyz[i];
+    for (size_t v = 0; v < nv; ++v) xyz[3 * (nv + v)] += 4.0;
+    for (size_t i = 0; i < 3 * nf; ++i) {
+        tris[i] = s->indices[i];
+        tris[3 * nf + i] = s->indices[i] + (uint32_t)nv;
+    }
+    meshseal_mesh *m = NULL;
+    OK(meshseal_mesh_new_f64(xyz, 2 * nv, tris, 2 * nf, &m));
+    free(xyz), free(tris);
+    return m;
+}
+
+/* What the seal recorded, read back through the summary's 0.2 fields and
+ * meshseal_report_provenance(): a seal with a header (two 2562-vertex spheres)
+ * names its precision and its one identity, with every edge valid under it;
+ * the same mesh with one sphere deleted is tampered with the
+ * COMPONENTS_REMOVED bit. A wrong key recovers no header. */
+static void check_provenance(const meshseal_keys *k) {
+    test_sphere s;
+    CHECK(test_sphere_make(4, &s) == 0);
+    const size_t nv = s.vertex_count, nf = s.face_count;
+    meshseal_mesh *m = two_spheres(&s);
+    OK(meshseal_seal(m, k, NULL, NULL));
+    float *xyz = (float *)malloc(6 * nv * sizeof(float));
+    OK(meshseal_mesh_positions_f32(m, xyz, 6 * nv, NULL));
+    FREED(meshseal_mesh_free(m));
+    uint32_t *tris = (uint32_t *)malloc(6 * nf * sizeof(uint32_t));
+    for (size_t i = 0; i < 3 * nf; ++i) {
+        tris[i] = s.indices[i];
+        tris[3 * nf + i] = s.indices[i] + (uint32_t)nv;
+    }
+
+    OK(meshseal_mesh_new_f32(xyz, 2 * nv, tris, 2 * nf, &m));
+    meshseal_report *r = NULL;
+    OK(meshseal_verify(m, k, NULL, &r));
+    meshseal_report_summary sum = {.struct_size = sizeof sum};
+    OK(meshseal_report_get_summary(r, &sum));
+    CHECK(sum.authentic && sum.has_identity);
+    CHECK(sum.sealed_precision == MESHSEAL_PRECISION_F32);
+    CHECK(sum.structure_changes == 0);
+    CHECK(sum.symmetric_edge_count <= sum.coarse_edge_count);
+    CHECK(sum.provenance_count == 1);
+    uint64_t id = 0;
+    size_t edges = 0;
+    OK(meshseal_report_provenance(r, 0, &id, &edges));
+    CHECK(id == sum.identity && edges == sum.coarse_edge_count);
+    id = 7, edges = 7;
+    EXPECT(meshseal_report_provenance(r, 1, &id, &edges), MESHSEAL_E_INVALID_ARGUMENT);
+    CHECK(id == 7 && edges == 7); /* nothing written */
+    EXPECT(meshseal_report_provenance(r, 0, NULL, &edges), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_provenance(r, 0, &id, NULL), MESHSEAL_E_NULL_POINTER);
+    EXPECT(meshseal_report_provenance(NULL, 0, &id, &edges), MESHSEAL_E_NULL_POINTER);
+    /* A caller of the struct up to settings_mismatch: written up to its end only. */
+    meshseal_report_summary older;
+    memset(&older, 0x5a, sizeof older);
+    older.struct_size = offsetof(meshseal_report_summary, symmetric_edge_count);
+    OK(meshseal_report_get_summary(r, &older));
+    size_t canary;
+    memset(&canary, 0x5a, sizeof canary);
+    CHECK(older.settings_mismatch == sum.settings_mismatch && older.symmetric_edge_count == canary);
+    printf("two sealed spheres: identity %016llx, sealed precision %d, %zu symmetric of %zu edges, provenance %zu\n",
+           (unsigned long long)sum.identity, sum.sealed_precision, sum.symmetric_edge_count, sum.coarse_edge_count,
+           sum.provenance_count);
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_mesh_free(m));
+
+    /* The second sphere deleted: the first alone, every edge of it valid. */
+    OK(meshseal_mesh_new_f32(xyz, nv, tris, nf, &m));
+    OK(meshseal_verify(m, k, NULL, &r));
+    OK(meshseal_report_get_summary(r, &sum));
+    CHECK(!sum.authentic && sum.verdict == MESHSEAL_VERDICT_TAMPERED);
+    CHECK(sum.structure_changes & MESHSEAL_STRUCTURE_COMPONENTS_REMOVED);
+    CHECK(sum.invalid_edge_count == 0);
+    printf("one sphere deleted: verdict %d, structure changes 0x%x (COMPONENTS_REMOVED=%d)\n", sum.verdict,
+           sum.structure_changes, MESHSEAL_STRUCTURE_COMPONENTS_REMOVED);
+    FREED(meshseal_report_free(r));
+
+    /* Another key: no header, so no sealed precision and no identity. */
+    meshseal_keys *other = NULL;
+    uint8_t sec[32] = {9};
+    OK(meshseal_keys_from_secret(sec, 32, &other));
+    OK(meshseal_verify(m, other, NULL, &r));
+    OK(meshseal_report_get_summary(r, &sum));
+    CHECK(!sum.authentic && !sum.has_identity);
+    CHECK(sum.sealed_precision == MESHSEAL_PRECISION_UNKNOWN && sum.provenance_count == 0);
+    CHECK(sum.structure_changes == 0);
+    FREED(meshseal_report_free(r));
+    FREED(meshseal_keys_free(other));
+    FREED(meshseal_mesh_free(m));
+    free(xyz), free(tris);
+    test_sphere_free(&s);
+}
+
 int main(void) {
     test_sphere s;
     CHECK(test_sphere_make(3, &s) == 0);
@@ -227,6 +329,7 @@ int main(void) {
     FREED(meshseal_mesh_free(m));
 
     check_settings(xyz, nv, s.indices, nf, k);
+    check_provenance(k);
 
     /* One flipped edge. */
     uint32_t *tris = (uint32_t *)malloc(3 * nf * sizeof(uint32_t));

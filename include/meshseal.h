@@ -95,6 +95,11 @@
 #define MESHSEAL_PRECISION_DIGITS_BASE 100
 
 /**
+ * Not known: a report whose seal header was not recovered (its sealed_precision).
+ */
+#define MESHSEAL_PRECISION_UNKNOWN -1
+
+/**
  * r = |c| / |e_i| (the paper).
  */
 #define MESHSEAL_NORMALIZATION_EDGE_LENGTH 0
@@ -323,6 +328,35 @@
  * A coarse edge of zero length (its two even vertices coincide): it cannot be judged.
  */
 #define MESHSEAL_DAMAGE_DEGENERATE_EDGE 4
+
+/**
+ * Fewer connected components than sealed (a part deleted).
+ */
+#define MESHSEAL_STRUCTURE_COMPONENTS_REMOVED 1
+
+/**
+ * More components than sealed, some of which do not carry the seal (a part
+ * added: unsealed, or sealed under another identity).
+ */
+#define MESHSEAL_STRUCTURE_COMPONENTS_ADDED 2
+
+/**
+ * More components carry the seal than it recorded (a part duplicated).
+ */
+#define MESHSEAL_STRUCTURE_COMPONENTS_DUPLICATED 4
+
+/**
+ * As many components, but another number of coarse edges (faces deleted or
+ * added, or a part deleted and another of another size duplicated).
+ */
+#define MESHSEAL_STRUCTURE_EDGES_CHANGED 8
+
+/**
+ * As many components and coarse edges, but other parts than sealed (coarse
+ * edges moved from one part to another, or a part deleted and another of the
+ * same size duplicated).
+ */
+#define MESHSEAL_STRUCTURE_COMPONENTS_REPLACED 16
 
 /**
  * Every coarse edge decided valid: authentic.
@@ -557,6 +591,29 @@ typedef struct meshseal_report_summary {
      * check weaker: the report is the seal's own check, or not authentic.
      */
     int32_t settings_mismatch;
+    /**
+     * Coarse edges read in two frames (their two coarse triangles have equal
+     * areas within the error bound): a symmetric configuration where a mirror
+     * of c cannot be told from c (keyed scheme).
+     */
+    size_t symmetric_edge_count;
+    /**
+     * The precision the mesh was sealed for (MESHSEAL_PRECISION_*), from the
+     * seal's recovered header; ::MESHSEAL_PRECISION_UNKNOWN when none was
+     * recovered (an anonymous seal, the paper scheme, a wrong key).
+     */
+    int32_t sealed_precision;
+    /**
+     * Structure changes against what the seal recorded (MESHSEAL_STRUCTURE_*
+     * bits; 0 when none, or when no record was recovered). Any bit makes the
+     * verdict ::MESHSEAL_VERDICT_TAMPERED.
+     */
+    uint32_t structure_changes;
+    /**
+     * Seal identities seen in the mesh, the recovered one first: see
+     * meshseal_report_provenance() (0 when no identity was recovered).
+     */
+    size_t provenance_count;
 } meshseal_report_summary;
 
 /**
@@ -588,6 +645,12 @@ typedef struct meshseal_region {
      * edge). Either way the region is tampered.
      */
     int32_t damage;
+    /**
+     * True when no vertex of the region is invalid, only undecidable (the
+     * stored precision cannot carry the seal there): not authentic, no
+     * tampering shown there.
+     */
+    bool undecidable;
 } meshseal_region;
 
 /**
@@ -1391,6 +1454,23 @@ int32_t meshseal_params_get_precision_aware(const struct meshseal_params *params
  * Get the tolerance factor.
  */
 int32_t meshseal_params_get_tolerance_factor(const struct meshseal_params *params, double *out);
+
+/**
+ * One seal identity seen in the verified mesh (keyed scheme) and how many
+ * coarse edges are valid under it: the provenance of a collage's parts.
+ * Index 0 is the recovered seal (its valid edges); the others are other
+ * seals of the same key found among the invalid edges.
+ *
+ * @param report   a live report handle. Not NULL.
+ * @param index    below provenance_count of the summary.
+ * @param identity receives the seal's identity. Not NULL.
+ * @param edges    receives the number of coarse edges valid under it. Not NULL.
+ * @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (index out of range; nothing written).
+ */
+int32_t meshseal_report_provenance(const struct meshseal_report *report,
+                                   size_t index,
+                                   uint64_t *identity,
+                                   size_t *edges);
 
 /**
  * Free a report. NULL is a no-op.

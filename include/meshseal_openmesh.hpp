@@ -219,6 +219,14 @@ struct Region {
     double bbox_min[3];
     double bbox_max[3];
     int32_t damage = MESHSEAL_DAMAGE_NONE;
+    bool undecidable = false;  ///< no vertex invalid, only undecidable
+};
+
+/** One seal identity seen in the mesh and the coarse edges valid under it
+ *  (meshseal_report_provenance()); the recovered seal first. */
+struct Provenance {
+    uint64_t identity;
+    size_t edges;
 };
 
 /** What verify() returns. Only authentic (summary.verdict == MESHSEAL_VERDICT_AUTHENTIC)
@@ -229,6 +237,7 @@ struct Verdict {
     meshseal_report_summary summary{};  ///< counts of the live mesh
     std::vector<uint8_t> vertex_valid;  ///< per OpenMesh vertex index: 1 valid, 0 invalid or undecidable
     std::vector<Region> regions;
+    std::vector<Provenance> provenance; ///< the seals of this key seen (collages: more than one)
     std::string reason;                 ///< meshseal_report_reason(): "" when none
 };
 
@@ -351,7 +360,13 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
             r.bbox_max[k] = info.bbox_max[k];
         }
         r.damage = info.damage;
+        r.undecidable = info.undecidable;
         v.regions.push_back(std::move(r));
+    }
+    for (size_t i = 0; i < v.summary.provenance_count; ++i) {
+        Provenance p{};
+        check(meshseal_report_provenance(report, i, &p.identity, &p.edges));
+        v.provenance.push_back(p);
     }
     size_t n = 0;
     int32_t rc = meshseal_report_reason(report, nullptr, 0, &n);

@@ -183,6 +183,14 @@ struct Region {
     double bbox_min[3];
     double bbox_max[3];
     int32_t damage = MESHSEAL_DAMAGE_NONE;
+    bool undecidable = false;  ///< no vertex invalid, only undecidable
+};
+
+/** One seal identity seen in the mesh and the coarse edges valid under it
+ *  (meshseal_report_provenance()); the recovered seal first. */
+struct Provenance {
+    uint64_t identity;
+    size_t edges;
 };
 
 /** What verify() returns. Vertex indices are meshseal indices (see IndexMap). */
@@ -194,6 +202,7 @@ struct Verdict {
     std::vector<uint32_t> invalid_vertices;   ///< ascending meshseal indices
     std::vector<uint8_t> payload;             ///< the recovered payload (summary.payload_len bytes)
     std::vector<Region> regions;
+    std::vector<Provenance> provenance;
     std::string reason;                       ///< meshseal_report_reason(): "" when none
     IndexMap map;
     VertexState state(size_t meshseal_index) const {
@@ -336,7 +345,13 @@ Verdict verify(const Mesh& mesh, const meshseal_keys* keys, const meshseal_param
             r.bbox_max[k] = info.bbox_max[k];
         }
         r.damage = info.damage;
+        r.undecidable = info.undecidable;
         v.regions.push_back(std::move(r));
+    }
+    for (size_t i = 0; i < v.summary.provenance_count; ++i) {
+        Provenance p{};
+        check(meshseal_report_provenance(report, i, &p.identity, &p.edges));
+        v.provenance.push_back(p);
     }
     return v;
 }

@@ -16,6 +16,7 @@
 #include <fcntl.h>
 #include <string>
 #include <sys/stat.h>
+#include <utility>
 #include <unistd.h>
 
 namespace mv = meshseal::vcglib;
@@ -132,8 +133,32 @@ const char* damage_name(int32_t d) {
 // A JSON string, or null for "".
 std::string json_string_or_null(const std::string& t) { return t.empty() ? "null" : json_string(t); }
 
-// The report of `meshseal verify --json` (cli/src/commands.rs, report_json): the fields the
-// C API carries, in the CLI's order and layout. Vertex indices are meshseal indices: the
+// The CLI's names of the structure changes, in the order the verifier finds them
+// (src/verify/structure.rs): removed, duplicated, added, edges changed, replaced.
+std::string structure_json(uint32_t bits) {
+    const std::pair<uint32_t, const char*> names[] = {
+        {MESHSEAL_STRUCTURE_COMPONENTS_REMOVED, "components_removed"},
+        {MESHSEAL_STRUCTURE_COMPONENTS_DUPLICATED, "components_duplicated"},
+        {MESHSEAL_STRUCTURE_COMPONENTS_ADDED, "components_added"},
+        {MESHSEAL_STRUCTURE_EDGES_CHANGED, "edges_changed"},
+        {MESHSEAL_STRUCTURE_COMPONENTS_REPLACED, "components_replaced"},
+    };
+    std::string j = "[";
+    for (const auto& n : names) {
+        if (!(bits & n.first)) continue;
+        j += (j.size() > 1 ? ", \"" : "\"") + std::string(n.second) + "\"";
+    }
+    return j + "]";
+}
+
+std::string hex16(uint64_t x) {
+    char id[32];
+    std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(x));
+    return id;
+}
+
+// The report of `meshseal verify --json` (cli/src/commands.rs, report_json): every field,
+// in the CLI's order and layout. Vertex indices are meshseal indices: the
 // live vertices in order, which is the vertex order of the file MeshLab saves.
 std::string report_json(const mv::Verdict& v, const std::string& file) {
     const meshseal_report_summary& s = v.summary;
@@ -144,13 +169,11 @@ std::string report_json(const mv::Verdict& v, const std::string& file) {
     j += "  \"reason\": " + json_string_or_null(v.reason) + ",\n";
     j += std::string("  \"likely_wrong_key\": ") + (s.likely_wrong_key ? "true" : "false") + ",\n";
     j += "  \"settings_mismatch\": " + json_string_or_null(mismatch_name(s.settings_mismatch)) + ",\n";
-    if (s.has_identity) {
-        char id[32];
-        std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(s.identity));
-        j += std::string("  \"identity\": \"") + id + "\",\n";
-    } else {
-        j += "  \"identity\": null,\n";
-    }
+    j += "  \"identity\": " + (s.has_identity ? "\"" + hex16(s.identity) + "\"" : std::string("null")) + ",\n";
+    j += "  \"sealed_precision\": " +
+         (s.sealed_precision == MESHSEAL_PRECISION_UNKNOWN ? std::string("null")
+                                                            : "\"" + precision_name(s.sealed_precision) + "\"") +
+         ",\n";
     if (v.payload.empty()) {
         j += "  \"payload_hex\": null,\n";
     } else {
@@ -163,7 +186,16 @@ std::string report_json(const mv::Verdict& v, const std::string& file) {
         j += "  \"payload_hex\": \"" + hex + "\",\n";
     }
     j += std::string("  \"payload_damaged\": ") + (s.payload_damaged ? "true" : "false") + ",\n";
+    j += "  \"structure_changes\": " + structure_json(s.structure_changes) + ",\n";
+    j += "  \"provenance\": [";
+    for (size_t i = 0; i < v.provenance.size(); ++i) {
+        j += i ? ",\n    {\n" : "\n    {\n";
+        j += "      \"identity\": \"" + hex16(v.provenance[i].identity) + "\",\n";
+        j += "      \"edges\": " + std::to_string(v.provenance[i].edges) + "\n    }";
+    }
+    j += v.provenance.empty() ? "],\n" : "\n  ],\n";
     j += "  \"undecidable_edge_count\": " + std::to_string(s.undecidable_edge_count) + ",\n";
+    j += "  \"symmetric_edge_count\": " + std::to_string(s.symmetric_edge_count) + ",\n";
     j += "  \"undecidable_vertices\": [";
     bool first = true;
     for (size_t i = 0; i < v.vertex_state.size(); ++i) {
@@ -190,6 +222,7 @@ std::string report_json(const mv::Verdict& v, const std::string& file) {
              json_number(r.bbox_min[2]) + "],\n";
         j += "      \"bbox_max\": [" + json_number(r.bbox_max[0]) + ", " + json_number(r.bbox_max[1]) + ", " +
              json_number(r.bbox_max[2]) + "],\n";
+        j += std::string("      \"undecidable\": ") + (r.undecidable ? "true" : "false") + ",\n";
         j += "      \"reason\": " + json_string_or_null(damage_name(r.damage)) + "\n    }";
     }
     j += v.regions.empty() ? "]\n}\n" : "\n  ]\n}\n";

@@ -41,6 +41,8 @@ pub const MESHSEAL_PRECISION_F32: i32 = 0;
 pub const MESHSEAL_PRECISION_F64: i32 = 1;
 /// Text with N significant decimal digits: `MESHSEAL_PRECISION_DIGITS_BASE + N`, 6 <= N <= 17.
 pub const MESHSEAL_PRECISION_DIGITS_BASE: i32 = 100;
+/// Not known: a report whose seal header was not recovered (its sealed_precision).
+pub const MESHSEAL_PRECISION_UNKNOWN: i32 = -1;
 /// r = |c| / |e_i| (the paper).
 pub const MESHSEAL_NORMALIZATION_EDGE_LENGTH: i32 = 0;
 /// r = |c| / mean length of the coarse edges of e_i's incident coarse triangles (calibrated).

@@ -5,9 +5,10 @@ use super::error::{guard, guard_keep};
 use super::handle::{self, handle};
 use super::mesh::precision_code;
 use super::params::primitives_code;
+use super::MESHSEAL_PRECISION_UNKNOWN;
 use crate::error::{Error, Result};
 use crate::params::Primitives;
-use crate::report::{Region, Report, SettingsMismatch};
+use crate::report::{Region, Report, SettingsMismatch, StructureChange};
 use crate::subdivision::DamageReason;
 
 /// The result of meshseal_verify(), owned by the library (opaque). Immutable:
@@ -76,6 +77,22 @@ pub struct meshseal_report_summary {
     /// sentence is in meshseal_report_reason()). A mismatch never makes the
     /// check weaker: the report is the seal's own check, or not authentic.
     pub settings_mismatch: i32,
+    // --- 0.2 too: what the seal recorded about itself, read back ---
+    /// Coarse edges read in two frames (their two coarse triangles have equal
+    /// areas within the error bound): a symmetric configuration where a mirror
+    /// of c cannot be told from c (keyed scheme).
+    pub symmetric_edge_count: usize,
+    /// The precision the mesh was sealed for (MESHSEAL_PRECISION_*), from the
+    /// seal's recovered header; ::MESHSEAL_PRECISION_UNKNOWN when none was
+    /// recovered (an anonymous seal, the paper scheme, a wrong key).
+    pub sealed_precision: i32,
+    /// Structure changes against what the seal recorded (MESHSEAL_STRUCTURE_*
+    /// bits; 0 when none, or when no record was recovered). Any bit makes the
+    /// verdict ::MESHSEAL_VERDICT_TAMPERED.
+    pub structure_changes: u32,
+    /// Seal identities seen in the mesh, the recovered one first: see
+    /// meshseal_report_provenance() (0 when no identity was recovered).
+    pub provenance_count: usize,
 }
 
 /// One tampered region (a plain struct the caller owns). Set @p struct_size to
@@ -98,6 +115,11 @@ pub struct meshseal_region {
     /// an irregular patch, a local connectivity change, a zero-length coarse
     /// edge). Either way the region is tampered.
     pub damage: i32,
+    // --- 0.2 too ---
+    /// True when no vertex of the region is invalid, only undecidable (the
+    /// stored precision cannot carry the seal there): not authentic, no
+    /// tampering shown there.
+    pub undecidable: bool,
 }
 
 /// sizeof(meshseal_report_summary) and sizeof(meshseal_region) of version 0.1: the
@@ -171,6 +193,64 @@ fn region(r: &Report, index: usize) -> Result<&Region> {
     })
 }
 
+fn structure_bit(c: StructureChange) -> u32 {
+    match c {
+        StructureChange::ComponentsRemoved => MESHSEAL_STRUCTURE_COMPONENTS_REMOVED,
+        StructureChange::ComponentsAdded => MESHSEAL_STRUCTURE_COMPONENTS_ADDED,
+        StructureChange::ComponentsDuplicated => MESHSEAL_STRUCTURE_COMPONENTS_DUPLICATED,
+        StructureChange::EdgesChanged => MESHSEAL_STRUCTURE_EDGES_CHANGED,
+        StructureChange::ComponentsReplaced => MESHSEAL_STRUCTURE_COMPONENTS_REPLACED,
+    }
+}
+
+/// Fewer connected components than sealed (a part deleted).
+pub const MESHSEAL_STRUCTURE_COMPONENTS_REMOVED: u32 = 1;
+/// More components than sealed, some of which do not carry the seal (a part
+/// added: unsealed, or sealed under another identity).
+pub const MESHSEAL_STRUCTURE_COMPONENTS_ADDED: u32 = 2;
+/// More components carry the seal than it recorded (a part duplicated).
+pub const MESHSEAL_STRUCTURE_COMPONENTS_DUPLICATED: u32 = 4;
+/// As many components, but another number of coarse edges (faces deleted or
+/// added, or a part deleted and another of another size duplicated).
+pub const MESHSEAL_STRUCTURE_EDGES_CHANGED: u32 = 8;
+/// As many components and coarse edges, but other parts than sealed (coarse
+/// edges moved from one part to another, or a part deleted and another of the
+/// same size duplicated).
+pub const MESHSEAL_STRUCTURE_COMPONENTS_REPLACED: u32 = 16;
+
+/// One seal identity seen in the verified mesh (keyed scheme) and how many
+/// coarse edges are valid under it: the provenance of a collage's parts.
+/// Index 0 is the recovered seal (its valid edges); the others are other
+/// seals of the same key found among the invalid edges.
+///
+/// @param report   a live report handle. Not NULL.
+/// @param index    below provenance_count of the summary.
+/// @param identity receives the seal's identity. Not NULL.
+/// @param edges    receives the number of coarse edges valid under it. Not NULL.
+/// @return ::MESHSEAL_OK, or ::MESHSEAL_E_INVALID_ARGUMENT (index out of range; nothing written).
+#[no_mangle]
+pub unsafe extern "C" fn meshseal_report_provenance(
+    report: *const meshseal_report,
+    index: usize,
+    identity: *mut u64,
+    edges: *mut usize,
+) -> i32 {
+    guard(|| {
+        out_ptr(identity, "identity")?;
+        out_ptr(edges, "edges")?;
+        let r = with(report)?;
+        let p = r.provenance.get(index).ok_or_else(|| {
+            Error::InvalidArgument(format!(
+                "provenance index {index}, but the report has {} identities",
+                r.provenance.len()
+            ))
+        })?;
+        identity.write(p.identity);
+        edges.write(p.edges);
+        Ok(())
+    })
+}
+
 /// Free a report. NULL is a no-op.
 ///
 /// @param report a handle from meshseal_verify(), or NULL.
@@ -236,6 +316,15 @@ pub unsafe extern "C" fn meshseal_report_get_summary(
             identity: r.identity.unwrap_or(0),
             payload_len: r.payload.as_ref().map_or(0, |p| p.len()),
             settings_mismatch: settings_code(r.settings_mismatch),
+            symmetric_edge_count: r.symmetric_edges,
+            sealed_precision: r
+                .sealed
+                .map_or(MESHSEAL_PRECISION_UNKNOWN, |s| precision_code(s.precision)),
+            structure_changes: r
+                .structure_changes
+                .iter()
+                .fold(0, |bits, &c| bits | structure_bit(c)),
+            provenance_count: r.provenance.len(),
         };
         write_sized(out, SUMMARY_V1, "out", summary)
     })
@@ -484,6 +573,7 @@ pub unsafe extern "C" fn meshseal_report_region(
             bbox_min: g.bbox_min,
             bbox_max: g.bbox_max,
             damage: damage_code(g.damage),
+            undecidable: g.undecidable,
         };
         write_sized(out, REGION_V1, "out", region)
     })
