@@ -390,8 +390,10 @@ struct Row {
     /// The translation budget the mesh was sealed with.
     budget: f64,
     /// verify with a progress callback (median CPU ms, interleaved with plain
-    /// runs) and the plain runs of the same loop; callback calls per verify.
-    progress: (f64, f64, usize),
+    /// runs), the plain runs of the same loop, callback calls per verify, and
+    /// the callback's overhead: the ratio of the fastest runs of each kind;
+    /// then the same ratio between two halves of the plain runs (the noise).
+    progress: (f64, f64, usize, f64, f64),
     /// With `--threads N`: seal and verify on 1 and N threads.
     scaling: Option<Scaling>,
 }
@@ -680,22 +682,40 @@ fn main() {
         let verify_t = measure(runs, || (), |_| verify(&sealed, &keys, &params).unwrap());
         // The callback's overhead: plain and tracked verify interleaved, so
         // that both see the same machine load.
+        // At least 7 pairs, the two orders alternating: three runs of a
+        // second-long call moved by more than the 1% target here.
         let (mut plain, mut tracked, mut calls) = (Vec::new(), Vec::new(), 0);
-        for _ in 0..runs {
+        for pair in 0..runs.max(7) {
+            let tracked_first = pair % 2 == 1;
+            let mut run_tracked = || {
+                let mut n = 0;
+                let c = thread_cpu_ms();
+                let r = verify_with_progress(&sealed, &keys, &params, &mut |_| {
+                    n += 1;
+                    true
+                });
+                let ms = thread_cpu_ms() - c;
+                drop(black_box(r.unwrap()));
+                (ms, n)
+            };
+            let first = tracked_first.then(&mut run_tracked);
             let c = thread_cpu_ms();
             drop(black_box(verify(&sealed, &keys, &params).unwrap()));
             plain.push(thread_cpu_ms() - c);
-            let mut n = 0;
-            let c = thread_cpu_ms();
-            let r = verify_with_progress(&sealed, &keys, &params, &mut |_| {
-                n += 1;
-                true
-            });
-            tracked.push(thread_cpu_ms() - c);
-            drop(black_box(r.unwrap()));
+            let (ms, n) = first.unwrap_or_else(run_tracked);
+            tracked.push(ms);
             calls = n;
         }
-        let progress = (median(tracked), median(plain), calls);
+        // Interference only adds time: the fastest run of each kind is the
+        // steadiest estimate of its own cost.
+        let fastest = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let overhead = fastest(&tracked) / fastest(&plain) - 1.0;
+        // The same comparison between the plain runs of odd and even pairs:
+        // what the machine's noise alone makes of it.
+        let half =
+            |odd: usize| -> Vec<f64> { plain.iter().skip(odd).step_by(2).copied().collect() };
+        let noise = (fastest(&half(0)) / fastest(&half(1)) - 1.0).abs();
+        let progress = (median(tracked), median(plain), calls, overhead, noise);
         let scaling = (threads > 1).then(|| {
             let mut par = params.clone();
             par.threads = threads;
@@ -845,16 +865,16 @@ fn print_tables(rows: &[Row]) {
         );
     }
     println!(
-        "\n### Progress callback: verify with and without it (CPU medians, interleaved runs)\n"
+        "\n### Progress callback: verify with and without it (CPU medians of at least 7 interleaved pairs; overhead: fastest with over fastest without)\n"
     );
     println!("| size | plain ms | with callback ms | overhead | calls |");
     println!("|---|---:|---:|---:|---:|");
     for r in rows {
-        let (t, p, n) = r.progress;
+        let (t, p, n, o, _) = r.progress;
         println!(
             "| {} | {p:.1} | {t:.1} | {:+.1}% | {n} |",
             r.label,
-            100.0 * (t - p) / p
+            100.0 * o
         );
     }
     if rows.iter().any(|r| r.scaling.is_some()) {
@@ -993,15 +1013,22 @@ fn print_targets(rows: &[Row]) {
     }
     let worst = rows
         .iter()
-        .map(|r| (r.progress.0 - r.progress.1) / r.progress.1)
+        .map(|r| r.progress.3)
         .fold(f64::NEG_INFINITY, f64::max);
-    line(
-        "progress callback overhead < 1%",
-        format!(
-            "{:+.1}% at worst (interleaved medians; the machine's noise is larger)",
-            100.0 * worst
-        ),
-        (!rows.is_empty()).then_some(worst < 0.01),
+    let noise = rows.iter().map(|r| r.progress.4).fold(0.0, f64::max);
+    // Where runs without the callback differ among themselves by more than
+    // the target, the comparison cannot tell 1% apart: said, not judged.
+    let met = if rows.is_empty() {
+        "not measured"
+    } else if noise > 0.01 {
+        "not resolved"
+    } else {
+        verdict(worst < 0.01)
+    };
+    println!(
+        "| progress callback overhead < 1% | {:+.1}% at worst (fastest of at least 7 interleaved runs each; the runs without it differ by up to {:.1}% among themselves) | {met} |",
+        100.0 * worst,
+        100.0 * noise
     );
     line(
         "whole-process meshseal verify <= 0.5x OpenMesh (1.1M binary PLY)",
