@@ -606,7 +606,8 @@ typedef struct meshseal_report_summary {
     /**
      * Structure changes against what the seal recorded (MESHSEAL_STRUCTURE_*
      * bits; 0 when none, or when no record was recovered). Any bit makes the
-     * verdict ::MESHSEAL_VERDICT_TAMPERED.
+     * report not authentic: ::MESHSEAL_VERDICT_TAMPERED, or
+     * ::MESHSEAL_VERDICT_INDETERMINATE where some edge is also undecidable.
      */
     uint32_t structure_changes;
     /**

@@ -88,7 +88,8 @@ pub struct meshseal_report_summary {
     pub sealed_precision: i32,
     /// Structure changes against what the seal recorded (MESHSEAL_STRUCTURE_*
     /// bits; 0 when none, or when no record was recovered). Any bit makes the
-    /// verdict ::MESHSEAL_VERDICT_TAMPERED.
+    /// report not authentic: ::MESHSEAL_VERDICT_TAMPERED, or
+    /// ::MESHSEAL_VERDICT_INDETERMINATE where some edge is also undecidable.
     pub structure_changes: u32,
     /// Seal identities seen in the mesh, the recovered one first: see
     /// meshseal_report_provenance() (0 when no identity was recovered).
