@@ -550,9 +550,13 @@ fn main() {
                     .unwrap(),
                 )),
                 "verify" if trace => {
-                    let c = thread_cpu_ms();
+                    let (c, w) = (thread_cpu_ms(), Instant::now());
                     let mut cb = |f: f32| {
-                        eprintln!("  {f:.2} at {:.1} ms", thread_cpu_ms() - c);
+                        eprintln!(
+                            "  {f:.2} at {:.1} ms CPU, {:.1} ms wall",
+                            thread_cpu_ms() - c,
+                            w.elapsed().as_secs_f64() * 1e3
+                        );
                         true
                     };
                     drop(black_box(
@@ -561,10 +565,14 @@ fn main() {
                 }
                 "seal" => {
                     let mut m = mesh.clone();
-                    let c = thread_cpu_ms();
+                    let (c, w) = (thread_cpu_ms(), Instant::now());
                     let mut cb = |f: f32| {
                         if trace {
-                            eprintln!("  {f:.2} at {:.1} ms", thread_cpu_ms() - c);
+                            eprintln!(
+                                "  {f:.2} at {:.1} ms CPU, {:.1} ms wall",
+                                thread_cpu_ms() - c,
+                                w.elapsed().as_secs_f64() * 1e3
+                            );
                         }
                         true
                     };
