@@ -1004,9 +1004,11 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
 /// Every attack class on the 655K-vertex mesh, and the closest-descriptor
 /// copies in place and at the budget (about a minute more than the three
 /// classes above, so not in the default run). It asserts the bound
-/// on every class and fails today on the closest-descriptor copies, listing
-/// the classes over it (SECURITY.md: this near-regular mesh keeps about half
-/// its edges' twins).
+/// on every class and fails today on the closest-descriptor copies at the
+/// budget (5.9 / M^2), listing the classes over it (SECURITY.md: this
+/// near-regular mesh keeps 6% of its edges' twins within the seal's
+/// distortion budget; half of them before its extra twins' rounds, when the
+/// copies in place passed at 10.6 / M^2 and at the budget at 53).
 #[test]
 #[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture every_attack_class"]
 fn every_attack_class_on_a_655k_vertex_mesh_escapes_at_most_2_over_m2() {
@@ -1043,9 +1045,11 @@ fn every_attack_class_on_a_655k_vertex_mesh_escapes_at_most_2_over_m2() {
 /// vertices, bunny_remesh_70k once subdivided with displaced midpoints (the
 /// benchmarks' construction; its coarse triangles are the 1-to-4 children of
 /// the bunny's, so siblings have near-equal shapes). Reports and asserts the
-/// bound, in place and at the budget (SECURITY.md has the figures).
+/// bound, in place and at the budget (SECURITY.md has the figures; about
+/// 20 s, in the default run since the seal's extra twins' rounds brought it
+/// within the bound: 1.41 -> 1.21 / M^2 in place, 2.51 -> 1.47 at the
+/// budget, 314 -> 0 twins left).
 #[test]
-#[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture dense_subdivision"]
 fn closest_descriptor_copies_on_a_dense_subdivision_escape_at_most_2_over_m2() {
     let Some(base) = shared_mesh("bunny_remesh_70k.off") else {
         println!("bunny_remesh_70k.off not found: skipped");

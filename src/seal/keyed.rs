@@ -376,6 +376,12 @@ pub(super) fn seal(
     // phase (before the first twins' move, and after each): every twins'
     // move leaves a few new over-read edges of its own.
     let (mut twin_rounds, mut over_rounds) = (0, 0);
+    // The RMS displacement of the last complete seal a pass made (over the
+    // diagonal), and the squared moves of the positions it sealed: an extra
+    // twins' round is kept only where it leaves the projected distortion
+    // within its budget ([`twins::EXTRA_RMS`]).
+    let mut last_seal: Option<(f64, f64)> = None;
+    let diagonal = mesh.diagonal();
     let mut restarted = false;
     // The complete seal a pass made before it moved twins, at the finest
     // level seen: moving twins can make thin triangles thinner and coarsen
@@ -399,7 +405,9 @@ pub(super) fn seal(
         let separate = Separate {
             key: jitter_key,
             round,
-            twins: twin_rounds < twins::ROUNDS,
+            twins: twins::more_rounds(twin_rounds, last_seal.is_some()),
+            twin_round: twin_rounds,
+            reach: twins::reach_growth(twin_rounds),
             over_read: over_rounds < twins::OVER_READ_ROUNDS,
             // A complete seal is in hand: a coarser one would not be kept.
             coarsest: earlier.as_ref().map_or(LEVELS, |e| e.0.step_level + 1),
@@ -423,7 +431,7 @@ pub(super) fn seal(
             Err(Error::SealFailed(_)) if separated > 0 && !restarted => {
                 restarted = true;
                 separated = 0;
-                (twin_rounds, over_rounds) = (twins::ROUNDS, 0);
+                (twin_rounds, over_rounds) = (twins::NO_ROUNDS, 0);
                 cache.note_moves(&pos, &stored);
                 pos = stored.clone();
                 continue;
@@ -433,6 +441,32 @@ pub(super) fn seal(
         match pass? {
             Sealing::Done(mut stats, out) => {
                 stats.twin_edges_separated = separated;
+                // A complete seal that kept twins after the first rounds,
+                // none of whose passes left a complete seal to project an
+                // extra round from (each came with a repair): one more pass
+                // from it may move them, within the budget; it is kept
+                // should that pass not.
+                let bits = crate::codebook::value_bits(params.symbols);
+                if twin_rounds >= twins::ROUNDS
+                    && last_seal.is_none()
+                    && twins::more_rounds(twin_rounds, true)
+                    && twins::worth_moving(
+                        twin_rounds,
+                        stats.twin_edges_left,
+                        stats.edges_sealed,
+                        bits,
+                    )
+                    && stats.rms_displacement <= twins::EXTRA_RMS
+                {
+                    last_seal = Some((stats.rms_displacement, twins::squared_moves(&stored, &pos)));
+                    if earlier
+                        .as_ref()
+                        .map_or(true, |f| stats.step_level <= f.0.step_level)
+                    {
+                        earlier = Some(Box::new((stats, out)));
+                    }
+                    continue;
+                }
                 let (stats, out) = match earlier {
                     Some(e) if e.0.step_level < stats.step_level => (e.0, e.1),
                     _ => (stats, out),
@@ -441,6 +475,28 @@ pub(super) fn seal(
                 return Ok(stats);
             }
             Sealing::Moved(moved, edges, twin_moves, sealed) => {
+                if let Some(e) = &sealed {
+                    last_seal = Some((e.0.rms_displacement, twins::squared_moves(&stored, &pos)));
+                }
+                // An extra twins' round whose moves would take the seal's
+                // distortion beyond its budget is not made: the seal is
+                // the last complete one (or, where this pass made none, the
+                // next pass's, without twins' moves).
+                if twin_moves
+                    && !twins::within_budget(twin_rounds, last_seal, &stored, &moved, diagonal)
+                {
+                    twin_rounds = twins::NO_ROUNDS;
+                    if let Some(mut e) = sealed {
+                        e.0.twin_edges_separated = separated;
+                        let e = match earlier {
+                            Some(f) if f.0.step_level < e.0.step_level => f,
+                            _ => e,
+                        };
+                        mesh.set_positions(e.1, target)?;
+                        return Ok(e.0);
+                    }
+                    continue;
+                }
                 if let Some(mut e) = sealed {
                     // Its twins were moved apart `separated` times so far.
                     e.0.twin_edges_separated = separated;
@@ -521,6 +577,10 @@ struct Separate {
     round: u32,
     /// Twins of the placement may be moved apart.
     twins: bool,
+    /// How far they move, over the first rounds' reach, and which twins'
+    /// round this is.
+    reach: f64,
+    twin_round: u32,
     /// Edges over-read at the budget may be moved off their grid lines.
     over_read: bool,
     /// Levels from this one on are not tried.
@@ -938,18 +998,21 @@ fn seal_positions(
     // descriptor steps over the best feature's conditioning, times L, at
     // most MAX_CELLS of the edge's own cells (the distortion of the seal's
     // own move is a fraction of one). None where no move changes its key.
-    let reach = |i: usize, level: u32| -> Option<(usize, f64)> {
+    let reach = |i: usize, level: u32, growth: f64| -> Option<(usize, f64)> {
         let r = edges[i].at(level);
         let f = &r.frame;
         let cond = &f.feature_cond[..f.feature_count];
         let best = KeyedBook::best_conditioning(cond)?;
         let step = KeyedBook::finest_feature_step(cond, r.scale, level, params.descriptor_cells)?;
         let cell = cell_size(level + steps_at(r, level, f.u));
-        let reach = (twins::JITTER_STEPS * step / best).min(twins::MAX_CELLS * cell) * f.l;
+        let reach = (twins::JITTER_STEPS * step / best).min(twins::MAX_CELLS * cell) * growth * f.l;
         (reach > 0.0 && reach.is_finite()).then_some((i, reach))
     };
-    let moves_of = |edges: &[usize], level: u32| -> Vec<(usize, f64)> {
-        edges.iter().filter_map(|&i| reach(i, level)).collect()
+    let moves_of = |edges: &[usize], level: u32, growth: f64| -> Vec<(usize, f64)> {
+        edges
+            .iter()
+            .filter_map(|&i| reach(i, level, growth))
+            .collect()
     };
     let moved = |moves: &[(usize, f64)]| {
         let mut moved = pos.to_vec();
@@ -1074,7 +1137,7 @@ fn seal_positions(
             repair::swap_in(work, &undo);
             ok
         };
-        let moves = moves_of(failing, level);
+        let moves = moves_of(failing, level, 1.0);
         if moves.is_empty() {
             return None;
         }
@@ -1408,8 +1471,15 @@ fn seal_positions(
             // (each pass seals the whole mesh again: the bench's 1.1M-vertex
             // mesh took 13 passes of 4-6 s each, with over-read rounds of a
             // few edges between its three twins' moves).
-            let twins_now = match separate.twins && !over.is_empty() {
-                true => moves_of(&twin_edges.borrow(), k),
+            let twins_now = match separate.twins
+                && !over.is_empty()
+                && twins::worth_moving(
+                    separate.twin_round,
+                    twin_edges.borrow().len(),
+                    dec.edges.len(),
+                    book.bits,
+                ) {
+                true => moves_of(&twin_edges.borrow(), k, separate.reach),
                 false => Vec::new(),
             };
             // (A placement with over-read edges left none unplaced, so
@@ -1434,8 +1504,14 @@ fn seal_positions(
         }
     }
     let twin_edges = twin_edges.into_inner();
-    let twin_moves = match (separate.twins, &attempt) {
-        (true, Some(placed)) => moves_of(&twin_edges, placed.level),
+    let worth = twins::worth_moving(
+        separate.twin_round,
+        twin_edges.len(),
+        dec.edges.len(),
+        book.bits,
+    );
+    let twin_moves = match (separate.twins && worth, &attempt) {
+        (true, Some(placed)) => moves_of(&twin_edges, placed.level, separate.reach),
         _ => Vec::new(),
     };
     let Some(Placed {

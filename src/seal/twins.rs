@@ -45,6 +45,92 @@ pub(super) const MAX_CELLS: f64 = 6.0;
 /// one of these rounds.
 pub(super) const ROUNDS: u32 = 3;
 
+/// Further rounds, each moving the twins still left further (by
+/// [`REACH_GROWTH`] per round), made only while the seal's projected
+/// distortion stays within [`EXTRA_RMS`] ([`within_budget`]) and the twins
+/// are worth it ([`worth_moving`]). Where many edges share a few shapes (a
+/// dense near-regular mesh), a move of the first rounds' reach mostly lands
+/// in another edge's key: on a 655K-vertex icosphere each of the first
+/// three rounds separated only a fifth of its twins and 234K of its 491K
+/// edges kept one, so that a keyless forger's copies from the closest
+/// descriptor passed at 10.6 / M^2 in place and 53 / M^2 at the budget.
+/// With these rounds it keeps 31.7K (RMS 4.3e-5 -> 7.7e-5 of the diagonal),
+/// and the copies pass at 1.4 and 5.9 / M^2 (SECURITY.md).
+pub(super) const EXTRA_ROUNDS: u32 = 6;
+
+/// Growth of the reach per extra round (see [`reach_growth`]): a round
+/// whose moves would leave the budget ends the rounds, so small steps use
+/// more of it (growth 2 stopped that icosphere at 103K twins, RMS 5.7e-5;
+/// growth sqrt 2 at 31.7K, RMS 7.7e-5).
+pub(super) const REACH_GROWTH: f64 = std::f64::consts::SQRT_2;
+
+/// The RMS displacement, over the bounding-box diagonal, that an extra
+/// round may take the seal to (the acceptance bound at the origin is 1e-4;
+/// a seal already beyond it, far from the origin, makes no extra round).
+pub(super) const EXTRA_RMS: f64 = 8e-5;
+
+/// A round count beyond every round: no more twins' moves.
+pub(super) const NO_ROUNDS: u32 = u32::MAX;
+
+/// Whether twins' round `round` (0 first) may be made: the first
+/// [`ROUNDS`] always, the extra ones where a complete seal was made (whose
+/// distortion [`within_budget`] projects).
+pub(super) fn more_rounds(round: u32, sealed: bool) -> bool {
+    round < ROUNDS || (round < ROUNDS + EXTRA_ROUNDS && sealed)
+}
+
+/// Whether `twins` of `edges` are worth moving in twins' round `round`:
+/// always in the first rounds (where any are left); in an extra one, only
+/// where they are more than one edge in 2^`bits` (M^2), the share of edges
+/// that an edit passes by chance, so that fewer twins add less to what a
+/// keyless forger gets than blind edits do (on the bench's 1.1M-vertex
+/// mesh the extra rounds took 2675 twins to 12 in six rounds, 12 s more;
+/// the two that take them below 823 take most of the gain).
+pub(super) fn worth_moving(round: u32, twins: usize, edges: usize, bits: u32) -> bool {
+    twins > 0 && (round < ROUNDS || twins > edges >> bits)
+}
+
+/// The sum of the squared moves from `from` to `to`.
+pub(super) fn squared_moves(from: &[[f64; 3]], to: &[[f64; 3]]) -> f64 {
+    from.iter()
+        .zip(to)
+        .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]) * (a[k] - b[k])).sum::<f64>())
+        .sum()
+}
+
+/// Whether the moves of twins' round `round` to `moved` keep the seal
+/// within budget: always in the first rounds; in an extra one, where the
+/// last complete seal's RMS displacement (over `diagonal`) plus the squared
+/// moves added since the positions it sealed stays within [`EXTRA_RMS`].
+/// (`last`: that RMS and the squared moves of its positions from `stored`.)
+pub(super) fn within_budget(
+    round: u32,
+    last: Option<(f64, f64)>,
+    stored: &[[f64; 3]],
+    moved: &[[f64; 3]],
+    diagonal: f64,
+) -> bool {
+    if round < ROUNDS {
+        return true;
+    }
+    let Some((rms, then)) = last else {
+        return false;
+    };
+    let n = stored.len().max(1) as f64;
+    let added = (squared_moves(stored, moved) - then).max(0.0) / (n * diagonal * diagonal);
+    (rms * rms + added).sqrt() <= EXTRA_RMS
+}
+
+/// The reach of twins' round `round`, over the first rounds' (1 for
+/// those, then [`REACH_GROWTH`] times the last).
+pub(super) fn reach_growth(round: u32) -> f64 {
+    let k = round
+        .saturating_add(1)
+        .saturating_sub(ROUNDS)
+        .min(EXTRA_ROUNDS);
+    REACH_GROWTH.powi(k as i32)
+}
+
 /// Rounds per phase (before the first twins' move, and after each), counted
 /// apart from the twins' (an over-read edge is found while a level is tried,
 /// before the placement's twins are known, and before they were counted
@@ -326,6 +412,41 @@ mod tests {
             &|_, _| true,
         );
         assert_eq!(twins, (1..1000).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn extra_rounds_reach_further_and_only_within_the_distortion_budget() {
+        // The first rounds move every time, at the base reach; the extra
+        // ones reach further each, and only after a complete seal.
+        for r in 0..ROUNDS {
+            assert!(more_rounds(r, false));
+            assert_eq!(reach_growth(r), 1.0);
+        }
+        assert!(!more_rounds(ROUNDS, false));
+        assert!(more_rounds(ROUNDS, true));
+        assert!(!more_rounds(ROUNDS + EXTRA_ROUNDS, true));
+        assert!(!more_rounds(NO_ROUNDS, true));
+        for r in ROUNDS..ROUNDS + EXTRA_ROUNDS {
+            assert!(reach_growth(r) > reach_growth(r - 1));
+        }
+        assert!(reach_growth(NO_ROUNDS).is_finite());
+        // Ten vertices on a diagonal of 1: the last seal moved them by RMS
+        // 5e-5 over their first positions' moves of 3e-5 each.
+        let stored = vec![[0.0; 3]; 10];
+        let at = |d: f64| vec![[d, 0.0, 0.0]; 10];
+        let then = squared_moves(&stored, &at(3e-5));
+        assert!((then - 10.0 * 9e-10).abs() < 1e-18);
+        let last = Some((5e-5, then));
+        // Moves of 3e-5 -> 6e-5 add 27e-10 per vertex: sqrt(25 + 27) = 7.2e-5.
+        assert!(within_budget(ROUNDS, last, &stored, &at(6e-5), 1.0));
+        // -> 7e-5 adds 40e-10: sqrt(65) = 8.06e-5, over EXTRA_RMS.
+        assert!(!within_budget(ROUNDS, last, &stored, &at(7e-5), 1.0));
+        // The same moves on a larger mesh are a smaller share of it.
+        assert!(within_budget(ROUNDS, last, &stored, &at(7e-5), 2.0));
+        // The first rounds are always within; an extra one without a
+        // complete seal to project from never is.
+        assert!(within_budget(0, None, &stored, &at(1.0), 1.0));
+        assert!(!within_budget(ROUNDS, None, &stored, &at(0.0), 1.0));
     }
 
     #[test]
