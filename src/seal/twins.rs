@@ -20,8 +20,11 @@
 //! features of the moved edges then differ by several steps, and so do
 //! their keys and code books. A forger who moves the vertices back changes
 //! the descriptors of every edge around them, which then read other code
-//! books (the even-vertex moves of the adversary suite). The verifier is
-//! unchanged: it reads descriptors as before.
+//! books (the even-vertex moves of the adversary suite). Where the first
+//! [`ROUNDS`] leave many twins (shapes that crowd a few descriptor steps),
+//! up to [`EXTRA_ROUNDS`] more move them further each, within a distortion
+//! budget ([`within_budget`]). The verifier is unchanged: it reads
+//! descriptors as before.
 
 use crate::params::Precision;
 use crate::siphash::Sip;
