@@ -63,6 +63,42 @@ fn seal_then_verify_is_authentic_with_both_presets() {
     }
 }
 
+/// The anonymous seal of a regular icosahedron subdivided once: its 30 coarse
+/// edges are congruent, so at any level they all read one cell, and for
+/// about one key in a hundred a wrong level's weak cell carried their value
+/// by chance. The verifier's level search counted those as hits and took
+/// that level, where the judge (asking for strong cells) found every edge
+/// invalid: a fresh seal read tampered (keys 22 and 97 of these, found by
+/// the fuzzer's `shapes_seal_verify`). The search now counts what the judge
+/// accepts.
+#[test]
+fn every_key_seals_a_regular_icosahedron_authentic() {
+    let params = Params::calibrated();
+    for k in 0..200u32 {
+        let mut secret = [0u8; 32];
+        for (i, b) in secret.iter_mut().enumerate() {
+            *b = (k as u8).wrapping_mul(31).wrapping_add(i as u8 * 7) ^ (k >> 8) as u8;
+        }
+        let keys = KeySet::from_secret(secret);
+        let mut mesh = shapes::icosphere(1, 0.0, 1);
+        let stats = seal(&mut mesh, &keys, &params).unwrap();
+        assert!(
+            stats.anonymous,
+            "key {k}: the regular icosahedron seals anonymously"
+        );
+        let r = verify(&mesh, &keys, &params).unwrap();
+        assert!(
+            r.authentic,
+            "key {k}: {:?}, {} of {} edges invalid, verified at level {} (sealed at {})",
+            r.verdict,
+            r.invalid_edge_count(),
+            r.coarse_edge_count(),
+            r.step_level,
+            stats.step_level
+        );
+    }
+}
+
 #[test]
 fn only_odd_vertices_move() {
     let mesh = shapes::icosphere(3, 0.05, 3);

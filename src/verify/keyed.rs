@@ -583,7 +583,13 @@ impl Expect<'_> {
     }
 }
 
-/// Edges (of a sample) with a candidate in one cell carrying its anonymous value.
+/// Edges (of a sample) with a candidate in one cell carrying its anonymous
+/// value, and strong where the candidate reads two scale steps: what the
+/// judge accepts of an anonymous seal ([`Expect::strong_rule`]). (Without the
+/// strong check, a level where the 30 congruent edges of a regular
+/// icosahedron all read one weak cell carrying their value by chance, about
+/// one key in a hundred, outranked the sealed level, and the judge, which
+/// asks for a strong cell there, found every edge invalid.)
 fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32) -> usize {
     let mut hits = 0;
     for c in cands {
@@ -595,6 +601,7 @@ fn anonymous_hits(cands: &[&Candidates], book: &KeyedBook, level: u32) -> usize 
                 let eb = book.edge_book(k.desc_key, level + k.kappa_steps, k.flat);
                 let (u, err) = c.coefficient(k);
                 eb.value_of_box(u, err) == Some(eb.carried(book.anonymous_value(k.desc_key)))
+                    && (!k.strong || eb.strong(eb.cell(u)))
             }) as usize;
         }
     }
