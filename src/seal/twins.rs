@@ -87,8 +87,8 @@ pub(super) fn more_rounds(round: u32, sealed: bool) -> bool {
 /// where they are more than one edge in 2^`bits` (M^2), the share of edges
 /// that an edit passes by chance, so that fewer twins add less to what a
 /// keyless forger gets than blind edits do (on the bench's 1.1M-vertex
-/// mesh the extra rounds took 2675 twins to 12 in six rounds, 12 s more;
-/// the two that take them below 823 take most of the gain).
+/// mesh six extra rounds took 2675 twins to 12 for 12 s more of seal; with
+/// this rule two take them to 769, below its 823, and the rounds stop).
 pub(super) fn worth_moving(round: u32, twins: usize, edges: usize, bits: u32) -> bool {
     twins > 0 && (round < ROUNDS || twins > edges >> bits)
 }
