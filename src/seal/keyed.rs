@@ -387,7 +387,7 @@ pub(super) fn seal(
     // level seen: moving twins can make thin triangles thinner and coarsen
     // the level (a coarser seal: more distortion, a weaker sensitivity),
     // and then the earlier seal, with more twins, is kept instead.
-    let mut earlier: Option<Box<(SealStats, Vec<[f64; 3]>)>> = None;
+    let mut earlier = FinestSeal::default();
     // Progress: the first pass (the only one of most seals) reports up to
     // half way, each further pass a quarter of what is left, so that a seal
     // of many rounds keeps reporting and can be cancelled throughout.
@@ -410,7 +410,7 @@ pub(super) fn seal(
             reach: twins::reach_growth(twin_rounds),
             over_read: over_rounds < twins::OVER_READ_ROUNDS,
             // A complete seal is in hand: a coarser one would not be kept.
-            coarsest: earlier.as_ref().map_or(LEVELS, |e| e.0.step_level + 1),
+            coarsest: earlier.level().map_or(LEVELS, |level| level + 1),
         };
         let pass = seal_positions(
             mesh, &topo, &pos, keys, params, payload, &mut id, separate, &mut cache, tracker,
@@ -419,10 +419,10 @@ pub(super) fn seal(
         // (a thin triangle made thinner) that no level can seal: the
         // unmoved mesh is sealed then, as it would have been without them.
         let pass = match pass {
-            Err(Error::SealFailed(_)) if earlier.is_some() => {
-                let e = earlier.take().unwrap();
-                mesh.set_positions(e.1, target)?;
-                return Ok(e.0);
+            Err(Error::SealFailed(_)) if earlier.0.is_some() => {
+                let (stats, out) = *earlier.0.take().unwrap();
+                mesh.set_positions(out, target)?;
+                return Ok(stats);
             }
             // Moves that left no complete seal behind (a twins' move in
             // the pass of an over-read repair, or repairs alone): the rounds
@@ -459,18 +459,10 @@ pub(super) fn seal(
                     && stats.rms_displacement <= twins::EXTRA_RMS
                 {
                     last_seal = Some((stats.rms_displacement, twins::squared_moves(&stored, &pos)));
-                    if earlier
-                        .as_ref()
-                        .map_or(true, |f| stats.step_level <= f.0.step_level)
-                    {
-                        earlier = Some(Box::new((stats, out)));
-                    }
+                    earlier.offer(Box::new((stats, out)));
                     continue;
                 }
-                let (stats, out) = match earlier {
-                    Some(e) if e.0.step_level < stats.step_level => (e.0, e.1),
-                    _ => (stats, out),
-                };
+                let (stats, out) = *earlier.finest_with(Box::new((stats, out)));
                 mesh.set_positions(out, target)?;
                 return Ok(stats);
             }
@@ -488,24 +480,16 @@ pub(super) fn seal(
                     twin_rounds = twins::NO_ROUNDS;
                     if let Some(mut e) = sealed {
                         e.0.twin_edges_separated = separated;
-                        let e = match earlier {
-                            Some(f) if f.0.step_level < e.0.step_level => f,
-                            _ => e,
-                        };
-                        mesh.set_positions(e.1, target)?;
-                        return Ok(e.0);
+                        let (stats, out) = *earlier.finest_with(e);
+                        mesh.set_positions(out, target)?;
+                        return Ok(stats);
                     }
                     continue;
                 }
                 if let Some(mut e) = sealed {
                     // Its twins were moved apart `separated` times so far.
                     e.0.twin_edges_separated = separated;
-                    if earlier
-                        .as_ref()
-                        .map_or(true, |f| e.0.step_level <= f.0.step_level)
-                    {
-                        earlier = Some(e);
-                    }
+                    earlier.offer(e);
                 }
                 separated += edges;
                 if twin_moves {
@@ -520,6 +504,39 @@ pub(super) fn seal(
         }
     }
     unreachable!("the last round seals")
+}
+
+/// A complete seal and the positions it sealed.
+type CompleteSeal = Box<(SealStats, Vec<[f64; 3]>)>;
+
+/// The complete seal of the finest level a seal's passes have made so far
+/// (a finer level: less distortion, a better sensitivity). Of two at the
+/// same level the later is kept: it has fewer twins.
+#[derive(Default)]
+struct FinestSeal(Option<CompleteSeal>);
+
+impl FinestSeal {
+    fn level(&self) -> Option<u32> {
+        self.0.as_ref().map(|e| e.0.step_level)
+    }
+
+    /// Keeps `seal` unless the one in hand is finer.
+    fn offer(&mut self, seal: CompleteSeal) {
+        if self
+            .level()
+            .map_or(true, |level| seal.0.step_level <= level)
+        {
+            self.0 = Some(seal);
+        }
+    }
+
+    /// The seal to end with: `last`, unless the one in hand is finer.
+    fn finest_with(self, last: CompleteSeal) -> CompleteSeal {
+        match self.0 {
+            Some(e) if e.0.step_level < last.0.step_level => e,
+            _ => last,
+        }
+    }
 }
 
 /// The values a placement's edges carry: the header and payload chunks of
@@ -597,12 +614,7 @@ enum Sealing {
     /// comes along (the seal keeps it where the moved mesh seals coarser),
     /// or with the repair of a placement's over-read edges (no complete
     /// placement then).
-    Moved(
-        Vec<[f64; 3]>,
-        usize,
-        bool,
-        Option<Box<(SealStats, Vec<[f64; 3]>)>>,
-    ),
+    Moved(Vec<[f64; 3]>, usize, bool, Option<CompleteSeal>),
 }
 
 /// What one pass read of every edge and the last full placement it made,
