@@ -1004,11 +1004,12 @@ fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
 /// Every attack class on the 655K-vertex mesh, and the closest-descriptor
 /// copies in place and at the budget (about a minute more than the three
 /// classes above, so not in the default run). It asserts the bound
-/// on every class and fails today on the closest-descriptor copies at the
-/// budget (5.9 / M^2), listing the classes over it (SECURITY.md: this
-/// near-regular mesh keeps 6% of its edges' twins within the seal's
-/// distortion budget; half of them before its extra twins' rounds, when the
-/// copies in place passed at 10.6 / M^2 and at the budget at 53).
+/// on every class, listing the classes over it. It passes since stop 38
+/// (copies at the budget 1.48 / M^2, 1696 twins left): SECURITY.md has the
+/// history of this near-regular mesh (6% of its edges kept a twin within
+/// the seal's distortion budget while odd vertices followed the twins'
+/// moves, and copies at the budget passed at 5.9 / M^2; half of them before
+/// the extra twins' rounds, at 53 / M^2).
 #[test]
 #[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture every_attack_class"]
 fn every_attack_class_on_a_655k_vertex_mesh_escapes_at_most_2_over_m2() {

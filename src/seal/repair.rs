@@ -11,7 +11,7 @@
 //! and reads within the verifier's bound is kept. The trial uses the pass's
 //! scales and code word; the next pass checks everything again.
 
-use super::twins::{keyed_move, odd_follows, shifted};
+use super::twins::{keyed_move, shifted};
 use crate::params::Precision;
 use crate::subdivision::CoarseEdge;
 use crate::topology::NONE;
@@ -91,6 +91,19 @@ pub(super) fn edge_move(
         }
     }
     out
+}
+
+/// The move of edge `e`'s odd vertex when its coarse vertices move by
+/// `moved` (None: not moved): the mean of its ends' moves, so that its
+/// coefficient stays (the trial judges the moved edges with the placement
+/// it has). None where neither end moves.
+fn odd_follows(e: &CoarseEdge, moved: impl Fn(u32) -> Option<[f64; 3]>) -> Option<[f64; 3]> {
+    let (da, db) = (moved(e.a), moved(e.b));
+    if da.is_none() && db.is_none() {
+        return None;
+    }
+    let (da, db) = (da.unwrap_or([0.0; 3]), db.unwrap_or([0.0; 3]));
+    Some([0, 1, 2].map(|k| 0.5 * (da[k] + db[k])))
 }
 
 /// Put `moves` into `pos`; returns what they replaced, last first, so that

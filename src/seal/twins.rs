@@ -15,8 +15,8 @@
 //! coefficients, as on a regular grid) are placed in one cell, where a copy
 //! is no edit. It then moves the coarse (even) vertices of one edge of each
 //! pair by several of that edge's finest descriptor steps, in a keyed
-//! direction, every odd vertex following its edge's end points so that its
-//! coefficient stays ([`separate`]), and seals the moved mesh again. The
+//! direction, the odd vertices staying where they are ([`separate`]), and
+//! seals the moved mesh again, placing every coefficient anew. The
 //! features of the moved edges then differ by several steps, and so do
 //! their keys and code books. A forger who moves the vertices back changes
 //! the descriptors of every edge around them, which then read other code
@@ -57,14 +57,16 @@ pub(super) const ROUNDS: u32 = 3;
 /// three rounds separated only a fifth of its twins and 234K of its 491K
 /// edges kept one, so that a keyless forger's copies from the closest
 /// descriptor passed at 10.6 / M^2 in place and 53 / M^2 at the budget.
-/// With these rounds it keeps 31.7K (RMS 4.3e-5 -> 7.7e-5 of the diagonal),
-/// and the copies pass at 1.4 and 5.9 / M^2 (SECURITY.md).
+/// With these rounds it keeps 1.7K (RMS 4.3e-5 -> 8.0e-5 of the diagonal),
+/// and the copies pass at 1.1 and 1.5 / M^2 (SECURITY.md; 31.7K twins and
+/// 5.9 / M^2 at the budget while odd vertices followed [`separate`]'s moves).
 pub(super) const EXTRA_ROUNDS: u32 = 6;
 
 /// Growth of the reach per extra round (see [`reach_growth`]): a round
 /// whose moves would leave the budget ends the rounds, so small steps use
-/// more of it (growth 2 stopped that icosphere at 103K twins, RMS 5.7e-5;
-/// growth sqrt 2 at 31.7K, RMS 7.7e-5).
+/// more of it (while odd vertices followed the moves, growth 2 stopped
+/// that icosphere at 103K twins, RMS 5.7e-5; growth sqrt 2 at 31.7K, RMS
+/// 7.7e-5).
 pub(super) const REACH_GROWTH: f64 = std::f64::consts::SQRT_2;
 
 /// The RMS displacement, over the bounding-box diagonal, that an extra
@@ -273,9 +275,21 @@ impl Owners {
 
 /// Move the coarse vertices of each twin `(edge, reach)` by a keyed random
 /// vector of length between half and all of `reach` (the largest reach of
-/// the twins sharing a vertex), and every odd vertex by the mean move of its
-/// edge's end points, rounded to `target`. Returns how many coarse vertices
-/// moved.
+/// the twins sharing a vertex), rounded to `target`. Returns how many
+/// coarse vertices moved.
+///
+/// The odd vertices stay: the pass that follows places every coefficient
+/// anew, so an odd vertex's displacement from the stored mesh is its own
+/// placement's, not its edge's move as well. Where odd vertices followed
+/// the mean move of their edge's end points (so that coefficients stayed),
+/// each coarse vertex's move was paid again by its six odd neighbours at
+/// about half its length, some 2.5 times the squared move, and the extra
+/// rounds' distortion budget ran out early: on the 655K-vertex icosphere of
+/// the adversary suite, 31.7K twins were left at RMS 7.7e-5 of the
+/// diagonal; with the odd vertices staying, 1.7K at 8.0e-5 (and the
+/// closest-descriptor copies at the budget went 5.9 -> 1.5 / M^2).
+/// Twins whose equal coefficients shared a cell and still share a code
+/// book after the move now differ and are moved again in the next round.
 pub(super) fn separate(
     pos: &mut [[f64; 3]],
     edges: &[CoarseEdge],
@@ -295,39 +309,10 @@ pub(super) fn separate(
     }
     reach.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
     reach.dedup_by_key(|x| x.0);
-    let mut delta = std::collections::HashMap::with_capacity(reach.len());
     for &(v, r) in &reach {
-        delta.insert(v, keyed_move(key, v, round, r));
-    }
-    // Each odd vertex follows the mean move of its edge's end points, so its
-    // coefficient stays what it was: twins that still share a code book
-    // after the move keep the coefficients they had, and where those were
-    // equal the seal places them in one cell (a copy between them is no edit).
-    let mut moves: Vec<(u32, [f64; 3])> = delta.iter().map(|(&v, &d)| (v, d)).collect();
-    for e in edges {
-        if let Some(d) = odd_follows(e, |v| delta.get(&v).copied()) {
-            moves.push((e.odd, d));
-        }
-    }
-    for (v, d) in moves {
-        pos[v as usize] = shifted(pos[v as usize], d, target);
+        pos[v as usize] = shifted(pos[v as usize], keyed_move(key, v, round, r), target);
     }
     reach.len()
-}
-
-/// The move of edge `e`'s odd vertex when its coarse vertices move by
-/// `moved` (None: not moved): the mean of its ends' moves, so that its
-/// coefficient stays. None where neither end moves.
-pub(super) fn odd_follows(
-    e: &CoarseEdge,
-    moved: impl Fn(u32) -> Option<[f64; 3]>,
-) -> Option<[f64; 3]> {
-    let (da, db) = (moved(e.a), moved(e.b));
-    if da.is_none() && db.is_none() {
-        return None;
-    }
-    let (da, db) = (da.unwrap_or([0.0; 3]), db.unwrap_or([0.0; 3]));
-    Some([0, 1, 2].map(|k| 0.5 * (da[k] + db[k])))
 }
 
 /// The keyed move of coarse vertex `v` in draw `round`: a random direction,
@@ -453,7 +438,7 @@ mod tests {
     }
 
     #[test]
-    fn separation_moves_the_twins_coarse_vertices_and_keeps_coefficients() {
+    fn separation_moves_the_twins_coarse_vertices_alone() {
         let mut pos: Vec<[f64; 3]> = (0..8).map(|i| [i as f64, 0.5, -1.0]).collect();
         let before = pos.clone();
         let edges = [edge(0, 1, 4, [2, 3]), edge(1, 2, 5, [0, NONE])];
@@ -468,17 +453,10 @@ mod tests {
                     (0.25 - 1e-12..=0.5 + 1e-12).contains(&d),
                     "vertex {v} moved {d}"
                 ),
-                4 | 5 => assert!(d > 0.0, "odd vertex {v} follows its end points"),
+                // The odd vertices stay (the next pass places them), and
+                // so does every vertex of no twin.
                 _ => assert_eq!(d, 0.0, "vertex {v} is no coarse vertex of the twin"),
             }
-        }
-        // The coefficients (odd vertex minus its edge's midpoint) are unchanged.
-        for e in &edges {
-            let c = |p: &[[f64; 3]]| {
-                let (a, b, o) = (p[e.a as usize], p[e.b as usize], p[e.odd as usize]);
-                [0, 1, 2].map(|k| o[k] - 0.5 * (a[k] + b[k]))
-            };
-            assert!(len(sub(c(&pos), c(&before))) < 1e-12);
         }
         // Another round, or another key, moves them elsewhere.
         let mut again = vec![[0.0; 3]; 8];
