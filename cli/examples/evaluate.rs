@@ -1259,9 +1259,10 @@ fn report(t: &Tables, cfg: &Config, secs: f64, out_dir: &Path, root: &Path) -> S
          rerun moves the figures: between two runs the RMS changed by at most 1% on most \
          meshes, the largest displacement by up to a half, and on a mesh whose seal moves \
          many twins apart the RMS depends on how many rounds the identity takes: \
-         fandisk_remesh_51k 7.5e-5 to 7.7e-5 with this key in seven seals, level 13, since \
+         fandisk_remesh_51k 6.4e-5 to 6.6e-5 with this key in seven seals, level 13, since \
          the seal's extra twins' rounds spend distortion on its twins (4.6e-5 to 6.3e-5 \
-         before; SECURITY.md). \
+         before them, 7.5e-5 to 7.7e-5 while odd vertices followed the twins' moves; \
+         SECURITY.md). \
          Every mesh is sealed at float32 with `Params::calibrated()` (the keyed code book), \
          for the first two tables also with `Params::paper()` retargeted to float32, and \
          for the distortion and attack tables with `Params::calibrated()` sealed for float64 \
