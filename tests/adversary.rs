@@ -1052,8 +1052,27 @@ fn every_attack_class_on_a_655k_vertex_mesh_escapes_at_most_2_over_m2() {
 /// budget, 314 -> 0 twins left).
 #[test]
 fn closest_descriptor_copies_on_a_dense_subdivision_escape_at_most_2_over_m2() {
-    let Some(base) = shared_mesh("bunny_remesh_70k.off") else {
-        println!("bunny_remesh_70k.off not found: skipped");
+    copies_on_a_dense_subdivision("bunny_remesh_70k.off");
+}
+
+/// The same on a dense CAD mesh: fandisk_remesh_51k once subdivided with
+/// displaced midpoints (204K vertices). Its flat faces, remeshed regularly,
+/// hold the most twins of the shared meshes, and subdivision multiplies
+/// their near-equal shapes (about 30 s, so not in the default run). It
+/// fails today (SECURITY.md, "What is still open": 3006 twins left,
+/// copies 4.00 / M^2 in place and 7.80 at the budget in stop 38's run).
+#[test]
+#[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture dense_cad"]
+fn closest_descriptor_copies_on_a_dense_cad_subdivision_escape_at_most_2_over_m2() {
+    copies_on_a_dense_subdivision("fandisk_remesh_51k.off");
+}
+
+/// Seal the shared mesh `name` once subdivided with displaced midpoints
+/// and assert the closest-descriptor copies' bound in place and at the
+/// budget.
+fn copies_on_a_dense_subdivision(name: &str) {
+    let Some(base) = shared_mesh(name) else {
+        println!("{name} not found: skipped");
         return;
     };
     let (pos, tris) = shapes::subdivide(
@@ -1070,7 +1089,7 @@ fn closest_descriptor_copies_on_a_dense_subdivision_escape_at_most_2_over_m2() {
     let (a, e, _) = closest_descriptor_copies(&mesh, 5);
     let c = copies_at_the_budget(&mesh, 6);
     println!(
-        "{} vertices, {} twins left of {} edges: closest-descriptor copies {e} of {a} valid ({:.2} / M^2) in place, {} of {} ({:.2} / M^2) at 1.9 diagonals",
+        "{name} subdivided, {} vertices, {} twins left of {} edges: closest-descriptor copies {e} of {a} valid ({:.2} / M^2) in place, {} of {} ({:.2} / M^2) at 1.9 diagonals",
         mesh.vertex_count(),
         stats.twin_edges_left,
         stats.edges_sealed,

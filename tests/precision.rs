@@ -491,3 +491,35 @@ fn a_million_vertex_mesh_seals_at_the_budget_with_fresh_identities() {
         assert!(verify(&sealed, &key(), &params).unwrap().authentic);
     }
 }
+
+/// A dense CAD mesh: fandisk_remesh_51k once subdivided with displaced
+/// midpoints (204K vertices, stored f32 at the origin). A few of its 153216
+/// coarse edges are slivers with no descriptor feature on a grid, and none
+/// found a decidable cell at any level: until the seal moved such an edge
+/// by a few of its cells (as it moves an over-read one), the whole mesh was
+/// refused as "too coarse for any useful seal". It seals now, at the level
+/// of its bulk, and its copies verify authentic (about 15 s).
+#[test]
+fn a_dense_cad_subdivision_seals_and_its_copies_verify_authentic() {
+    let Some((_, base)) = shared_meshes()
+        .into_iter()
+        .find(|(n, _)| n == "fandisk_remesh_51k.off")
+    else {
+        eprintln!("skipped: fandisk_remesh_51k.off not found (../shared/meshes)");
+        return;
+    };
+    let (pos, tris) = shapes::subdivide(
+        base.positions(),
+        base.triangles(),
+        shapes::displaced_midpoint,
+    );
+    let mesh = Mesh::new(pos, tris, Precision::F32).unwrap();
+    let p = Params::default();
+    let sealed = sealed_with_identity(&mesh, &p, 0x5eed);
+    let report = verify(&sealed, &key(), &p).unwrap();
+    assert!(report.authentic, "in place: {:?}", report.verdict);
+    for t in 0..2 {
+        let r = verify(&f32_copy(&sealed, &p, t, 2000 + t), &key(), &p).unwrap();
+        assert!(r.authentic, "copy {t}: {:?}", r.verdict);
+    }
+}

@@ -388,6 +388,11 @@ pub(super) fn seal(
     // the level (a coarser seal: more distortion, a weaker sensitivity),
     // and then the earlier seal, with more twins, is kept instead.
     let mut earlier = FinestSeal::default();
+    // What the last twins' round changed (each moved vertex's position
+    // before it, and those of the repairs since), and the twins it moved:
+    // where the mesh it leaves seals at no level the guard allows (its moves
+    // thinned a sliver further), that round alone is undone.
+    let mut last_round = LastRound::default();
     // Progress: the first pass (the only one of most seals) reports up to
     // half way, each further pass a quarter of what is left, so that a seal
     // of many rounds keeps reporting and can be cancelled throughout.
@@ -419,6 +424,16 @@ pub(super) fn seal(
         // (a thin triangle made thinner) that no level can seal: the
         // unmoved mesh is sealed then, as it would have been without them.
         let pass = match pass {
+            // Before that, the last twins' round alone is undone, and the
+            // rounds end.
+            Err(Error::SealFailed(_)) if earlier.0.is_some() && last_round.edges > 0 => {
+                let undone = last_round.undo(&mut pos);
+                cache.note_moves(&undone, &pos);
+                separated -= last_round.edges;
+                last_round = LastRound::default();
+                (twin_rounds, over_rounds) = (twins::NO_ROUNDS, 0);
+                continue;
+            }
             Err(Error::SealFailed(_)) if earlier.0.is_some() => {
                 let (stats, out) = *earlier.0.take().unwrap();
                 mesh.set_positions(out, target)?;
@@ -431,6 +446,7 @@ pub(super) fn seal(
             Err(Error::SealFailed(_)) if separated > 0 && !restarted => {
                 restarted = true;
                 separated = 0;
+                last_round = LastRound::default();
                 (twin_rounds, over_rounds) = (twins::NO_ROUNDS, 0);
                 cache.note_moves(&pos, &stored);
                 pos = stored.clone();
@@ -495,9 +511,14 @@ pub(super) fn seal(
                 if twin_moves {
                     twin_rounds += 1;
                     over_rounds = 0;
+                    last_round = LastRound {
+                        edges,
+                        ..LastRound::default()
+                    };
                 } else {
                     over_rounds += 1;
                 }
+                last_round.record(&pos, &moved);
                 cache.note_moves(&pos, &moved);
                 pos = moved;
             }
@@ -508,6 +529,40 @@ pub(super) fn seal(
 
 /// A complete seal and the positions it sealed.
 type CompleteSeal = Box<(SealStats, Vec<[f64; 3]>)>;
+
+/// The vertices the passes since the last twins' round started moved, each
+/// with its position before (in the order moved), and the edges that round
+/// moved apart (0: no round to undo).
+#[derive(Default)]
+struct LastRound {
+    before: Vec<(u32, [f64; 3])>,
+    edges: usize,
+}
+
+impl LastRound {
+    /// Notes what the pass from `pos` to `moved` changed.
+    fn record(&mut self, pos: &[[f64; 3]], moved: &[[f64; 3]]) {
+        if self.edges == 0 {
+            return;
+        }
+        for (v, (p, m)) in pos.iter().zip(moved).enumerate() {
+            if (0..3).any(|k| p[k].to_bits() != m[k].to_bits()) {
+                self.before.push((v as u32, *p));
+            }
+        }
+    }
+
+    /// Puts back into `pos` every position the round and the passes since
+    /// changed; returns the positions it replaced.
+    fn undo(&self, pos: &mut [[f64; 3]]) -> Vec<[f64; 3]> {
+        let undone = pos.to_vec();
+        // Latest first, so that a vertex moved twice gets its first position.
+        for &(v, p) in self.before.iter().rev() {
+            pos[v as usize] = p;
+        }
+        undone
+    }
+}
 
 /// The complete seal of the finest level a seal's passes have made so far
 /// (a finer level: less distortion, a better sensitivity). Of two at the
@@ -1009,21 +1064,34 @@ fn seal_positions(
     // How far a twin's coarse vertices move at `level`: JITTER_STEPS finest
     // descriptor steps over the best feature's conditioning, times L, at
     // most MAX_CELLS of the edge's own cells (the distortion of the seal's
-    // own move is a fraction of one). None where no move changes its key.
-    let reach = |i: usize, level: u32, growth: f64| -> Option<(usize, f64)> {
+    // own move is a fraction of one). Where no feature has a grid step (a
+    // sliver's: every feature left out of its key), no move changes its key
+    // and a twin is not moved (None); an edge moved to be placed (`repair`)
+    // moves MAX_CELLS cells, since the move changes its frame, its scale
+    // and its cells all the same (a 204K-vertex subdivided fandisk was
+    // refused for 2-4 such edges of 153216 at every level before).
+    let reach = |i: usize, level: u32, growth: f64, repair: bool| -> Option<(usize, f64)> {
         let r = edges[i].at(level);
         let f = &r.frame;
         let cond = &f.feature_cond[..f.feature_count];
-        let best = KeyedBook::best_conditioning(cond)?;
-        let step = KeyedBook::finest_feature_step(cond, r.scale, level, params.descriptor_cells)?;
-        let cell = cell_size(level + steps_at(r, level, f.u));
-        let reach = (twins::JITTER_STEPS * step / best).min(twins::MAX_CELLS * cell) * growth * f.l;
+        let cell = twins::MAX_CELLS * cell_size(level + steps_at(r, level, f.u));
+        let steps = KeyedBook::best_conditioning(cond).and_then(|best| {
+            let step =
+                KeyedBook::finest_feature_step(cond, r.scale, level, params.descriptor_cells)?;
+            Some(twins::JITTER_STEPS * step / best)
+        });
+        let reach = match steps {
+            Some(steps) => steps.min(cell),
+            None if repair => cell,
+            None => return None,
+        } * growth
+            * f.l;
         (reach > 0.0 && reach.is_finite()).then_some((i, reach))
     };
-    let moves_of = |edges: &[usize], level: u32, growth: f64| -> Vec<(usize, f64)> {
+    let moves_of = |edges: &[usize], level: u32, growth: f64, repair: bool| -> Vec<(usize, f64)> {
         edges
             .iter()
-            .filter_map(|&i| reach(i, level, growth))
+            .filter_map(|&i| reach(i, level, growth, repair))
             .collect()
     };
     let moved = |moves: &[(usize, f64)]| {
@@ -1149,7 +1217,7 @@ fn seal_positions(
             repair::swap_in(work, &undo);
             ok
         };
-        let moves = moves_of(failing, level, 1.0);
+        let moves = moves_of(failing, level, 1.0, true);
         if moves.is_empty() {
             return None;
         }
@@ -1491,7 +1559,7 @@ fn seal_positions(
                     dec.edges.len(),
                     book.bits,
                 ) {
-                true => moves_of(&twin_edges.borrow(), k, separate.reach),
+                true => moves_of(&twin_edges.borrow(), k, separate.reach, false),
                 false => Vec::new(),
             };
             // (A placement with over-read edges left none unplaced, so
@@ -1523,7 +1591,7 @@ fn seal_positions(
         book.bits,
     );
     let twin_moves = match (separate.twins && worth, &attempt) {
-        (true, Some(placed)) => moves_of(&twin_edges, placed.level, separate.reach),
+        (true, Some(placed)) => moves_of(&twin_edges, placed.level, separate.reach, false),
         _ => Vec::new(),
     };
     let Some(Placed {
@@ -1698,4 +1766,43 @@ fn place_edge(
         skip.push(cell);
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LastRound;
+
+    #[test]
+    fn undoing_the_last_twins_round_restores_every_position_it_and_later_repairs_moved() {
+        let p0 = vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        // No round to undo: nothing is recorded.
+        let mut none = LastRound::default();
+        none.record(&p0, &[[9.0; 3]; 3]);
+        assert!(none.before.is_empty());
+        // The twins' round moves vertices 0 and 1, a repair then moves 1
+        // again and 2.
+        let mut round = LastRound {
+            edges: 1,
+            ..LastRound::default()
+        };
+        let mut p1 = p0.clone();
+        p1[0] = [0.5, 0.0, 0.0];
+        p1[1] = [1.5, 0.0, 0.0];
+        round.record(&p0, &p1);
+        let mut p2 = p1.clone();
+        p2[1] = [1.7, 0.0, 0.0];
+        p2[2] = [2.5, 0.0, 0.0];
+        round.record(&p1, &p2);
+        let mut pos = p2.clone();
+        let replaced = round.undo(&mut pos);
+        assert_eq!(pos, p0);
+        assert_eq!(replaced, p2);
+        // A sign of zero is a change too (positions compare bit for bit).
+        let mut signed = LastRound {
+            edges: 1,
+            ..LastRound::default()
+        };
+        signed.record(&[[0.0; 3]], &[[-0.0, 0.0, 0.0]]);
+        assert_eq!(signed.before.len(), 1);
+    }
 }
