@@ -1071,16 +1071,9 @@ fn closest_descriptor_copies_on_a_dense_cad_subdivision_escape_at_most_2_over_m2
 /// and assert the closest-descriptor copies' bound in place and at the
 /// budget.
 fn copies_on_a_dense_subdivision(name: &str) {
-    let Some(base) = shared_mesh(name) else {
-        println!("{name} not found: skipped");
+    let Some(mut mesh) = subdivided_shared_mesh(name) else {
         return;
     };
-    let (pos, tris) = shapes::subdivide(
-        base.positions(),
-        base.triangles(),
-        shapes::displaced_midpoint,
-    );
-    let mut mesh = Mesh::new(pos, tris, Precision::F32).unwrap();
     let opts = SealOptions {
         payload: vec![],
         identity: Some(0xadc0_ffee),

@@ -501,19 +501,9 @@ fn a_million_vertex_mesh_seals_at_the_budget_with_fresh_identities() {
 /// of its bulk, and its copies verify authentic (about 15 s).
 #[test]
 fn a_dense_cad_subdivision_seals_and_its_copies_verify_authentic() {
-    let Some((_, base)) = shared_meshes()
-        .into_iter()
-        .find(|(n, _)| n == "fandisk_remesh_51k.off")
-    else {
-        eprintln!("skipped: fandisk_remesh_51k.off not found (../shared/meshes)");
+    let Some(mesh) = subdivided_shared_mesh("fandisk_remesh_51k.off") else {
         return;
     };
-    let (pos, tris) = shapes::subdivide(
-        base.positions(),
-        base.triangles(),
-        shapes::displaced_midpoint,
-    );
-    let mesh = Mesh::new(pos, tris, Precision::F32).unwrap();
     let p = Params::default();
     let sealed = sealed_with_identity(&mesh, &p, 0x5eed);
     let report = verify(&sealed, &key(), &p).unwrap();

@@ -59,6 +59,22 @@ pub fn shared_mesh(name: &str) -> Option<Mesh> {
     meshes_dir().map(|d| read_off(&d.join(name)))
 }
 
+/// The shared mesh `name` once subdivided with displaced midpoints (the
+/// benchmarks' construction: a dense mesh whose siblings have near-equal
+/// shapes), stored f32; None, with a printed reason, when it is absent.
+pub fn subdivided_shared_mesh(name: &str) -> Option<Mesh> {
+    let Some(base) = shared_mesh(name) else {
+        println!("{name} not found (../shared/meshes): skipped");
+        return None;
+    };
+    let (pos, tris) = meshseal::shapes::subdivide(
+        base.positions(),
+        base.triangles(),
+        meshseal::shapes::displaced_midpoint,
+    );
+    Some(Mesh::new(pos, tris, Precision::F32).unwrap())
+}
+
 /// Minimal OFF reader: positions parsed as f64, precision F32 when every
 /// coordinate is f32-exact.
 pub fn read_off(path: &std::path::Path) -> Mesh {
