@@ -989,29 +989,18 @@ fn mirror_images_and_laundering_far_away_are_never_authentic() {
     }
 }
 
-/// The dense-mesh figures at 655K vertices (a bumpy icosphere of 8
-/// subdivisions): random moves, negation and a public shift, on 8% of the
-/// coarse edges each.
+/// Every attack class on the 655K-vertex mesh (a bumpy icosphere of 8
+/// subdivisions, 8% of its coarse edges per class), and the
+/// closest-descriptor copies in place and at the budget. It asserts the
+/// issue's bound on every class, listing the classes over it. In the
+/// default run since stop 38, when it first passed (copies at the budget
+/// 1.48 / M^2, 1696 twins left; about 70 s): SECURITY.md has the history of
+/// this near-regular mesh (6% of its edges kept a twin within the seal's
+/// distortion budget while odd vertices followed the twins' moves, and
+/// copies at the budget passed at 5.9 / M^2; half of them before the extra
+/// twins' rounds, at 53 / M^2). Until then only negation, a public shift and
+/// random moves ran by default, in a test of their own.
 #[test]
-fn attacks_on_a_655k_vertex_mesh_escape_at_most_2_over_m2() {
-    attacks_on_a_655k_vertex_mesh(&[
-        "negate c",
-        "shift one coordinate by 1..4 public cells",
-        "random move of 1e-2..1e-1 L",
-    ]);
-}
-
-/// Every attack class on the 655K-vertex mesh, and the closest-descriptor
-/// copies in place and at the budget (about a minute more than the three
-/// classes above, so not in the default run). It asserts the bound
-/// on every class, listing the classes over it. It passes since stop 38
-/// (copies at the budget 1.48 / M^2, 1696 twins left): SECURITY.md has the
-/// history of this near-regular mesh (6% of its edges kept a twin within
-/// the seal's distortion budget while odd vertices followed the twins'
-/// moves, and copies at the budget passed at 5.9 / M^2; half of them before
-/// the extra twins' rounds, at 53 / M^2).
-#[test]
-#[ignore = "long: cargo test --release --test adversary -- --ignored --nocapture every_attack_class"]
 fn every_attack_class_on_a_655k_vertex_mesh_escapes_at_most_2_over_m2() {
     let names: Vec<&str> = attack_classes().into_iter().map(|(n, _)| n).collect();
     let mesh = attacks_on_a_655k_vertex_mesh(&names);
