@@ -426,16 +426,16 @@ pub(super) fn seal(
         let pass = match pass {
             // Before that, the last twins' round alone is undone, and the
             // rounds end.
-            Err(Error::SealFailed(_)) if earlier.0.is_some() && last_round.edges > 0 => {
+            Err(Error::SealFailed(_)) if earlier.level().is_some() && last_round.edges > 0 => {
                 let undone = last_round.undo(&mut pos);
-                cache.note_moves(&undone, &pos);
+                cache.note_vertices(pos.len(), &undone);
                 separated -= last_round.edges;
                 last_round = LastRound::default();
                 (twin_rounds, over_rounds) = (twins::NO_ROUNDS, 0);
                 continue;
             }
-            Err(Error::SealFailed(_)) if earlier.0.is_some() => {
-                let (stats, out) = *earlier.0.take().unwrap();
+            Err(Error::SealFailed(_)) if earlier.level().is_some() => {
+                let (stats, out) = *earlier.0.expect("a complete seal in hand");
                 mesh.set_positions(out, target)?;
                 return Ok(stats);
             }
@@ -448,7 +448,7 @@ pub(super) fn seal(
                 separated = 0;
                 last_round = LastRound::default();
                 (twin_rounds, over_rounds) = (twins::NO_ROUNDS, 0);
-                cache.note_moves(&pos, &stored);
+                let _ = cache.note_moves(&pos, &stored);
                 pos = stored.clone();
                 continue;
             }
@@ -518,8 +518,8 @@ pub(super) fn seal(
                 } else {
                     over_rounds += 1;
                 }
-                last_round.record(&pos, &moved);
-                cache.note_moves(&pos, &moved);
+                let changed = cache.note_moves(&pos, &moved);
+                last_round.record(&pos, &changed);
                 pos = moved;
             }
         }
@@ -540,27 +540,23 @@ struct LastRound {
 }
 
 impl LastRound {
-    /// Notes what the pass from `pos` to `moved` changed.
-    fn record(&mut self, pos: &[[f64; 3]], moved: &[[f64; 3]]) {
-        if self.edges == 0 {
-            return;
-        }
-        for (v, (p, m)) in pos.iter().zip(moved).enumerate() {
-            if (0..3).any(|k| p[k].to_bits() != m[k].to_bits()) {
-                self.before.push((v as u32, *p));
-            }
+    /// Notes the positions in `pos` of the vertices `changed` that a pass
+    /// then moved.
+    fn record(&mut self, pos: &[[f64; 3]], changed: &[u32]) {
+        if self.edges > 0 {
+            self.before
+                .extend(changed.iter().map(|&v| (v, pos[v as usize])));
         }
     }
 
     /// Puts back into `pos` every position the round and the passes since
-    /// changed; returns the positions it replaced.
-    fn undo(&self, pos: &mut [[f64; 3]]) -> Vec<[f64; 3]> {
-        let undone = pos.to_vec();
+    /// changed; returns the vertices it put back.
+    fn undo(&self, pos: &mut [[f64; 3]]) -> Vec<u32> {
         // Latest first, so that a vertex moved twice gets its first position.
         for &(v, p) in self.before.iter().rev() {
             pos[v as usize] = p;
         }
-        undone
+        self.before.iter().map(|&(v, _)| v).collect()
     }
 }
 
@@ -710,14 +706,29 @@ struct CachedPlacement {
 type Placement = ([f64; 3], bool, u32);
 
 impl PassCache {
-    /// The next pass seals `next` instead of `pos`.
-    fn note_moves(&mut self, pos: &[[f64; 3]], next: &[[f64; 3]]) {
-        if self.moved.len() != pos.len() || pos.len() != next.len() {
+    /// The next pass seals `next` instead of `pos`; returns the vertices
+    /// that differ (bit for bit).
+    fn note_moves(&mut self, pos: &[[f64; 3]], next: &[[f64; 3]]) -> Vec<u32> {
+        let changed: Vec<u32> = (0..pos.len().min(next.len()))
+            .filter(|&v| (0..3).any(|k| pos[v][k].to_bits() != next[v][k].to_bits()))
+            .map(|v| v as u32)
+            .collect();
+        if pos.len() != next.len() {
+            self.layout = None;
+        } else {
+            self.note_vertices(pos.len(), &changed);
+        }
+        changed
+    }
+
+    /// The next pass seals a mesh of `n` vertices in which `moved` moved.
+    fn note_vertices(&mut self, n: usize, moved: &[u32]) {
+        if self.moved.len() != n {
             self.layout = None;
             return;
         }
-        for ((m, p), q) in self.moved.iter_mut().zip(pos).zip(next) {
-            *m |= (0..3).any(|k| p[k].to_bits() != q[k].to_bits());
+        for &v in moved {
+            self.moved[v as usize] = true;
         }
     }
 }
@@ -1074,15 +1085,15 @@ fn seal_positions(
         let r = edges[i].at(level);
         let f = &r.frame;
         let cond = &f.feature_cond[..f.feature_count];
-        let cell = twins::MAX_CELLS * cell_size(level + steps_at(r, level, f.u));
+        let most = twins::MAX_CELLS * cell_size(level + steps_at(r, level, f.u));
         let steps = KeyedBook::best_conditioning(cond).and_then(|best| {
             let step =
                 KeyedBook::finest_feature_step(cond, r.scale, level, params.descriptor_cells)?;
             Some(twins::JITTER_STEPS * step / best)
         });
         let reach = match steps {
-            Some(steps) => steps.min(cell),
-            None if repair => cell,
+            Some(steps) => steps.min(most),
+            None if repair => most,
             None => return None,
         } * growth
             * f.l;
@@ -1770,14 +1781,14 @@ fn place_edge(
 
 #[cfg(test)]
 mod tests {
-    use super::LastRound;
+    use super::{LastRound, PassCache};
 
     #[test]
     fn undoing_the_last_twins_round_restores_every_position_it_and_later_repairs_moved() {
         let p0 = vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
         // No round to undo: nothing is recorded.
         let mut none = LastRound::default();
-        none.record(&p0, &[[9.0; 3]; 3]);
+        none.record(&p0, &[0, 1, 2]);
         assert!(none.before.is_empty());
         // The twins' round moves vertices 0 and 1, a repair then moves 1
         // again and 2.
@@ -1788,21 +1799,21 @@ mod tests {
         let mut p1 = p0.clone();
         p1[0] = [0.5, 0.0, 0.0];
         p1[1] = [1.5, 0.0, 0.0];
-        round.record(&p0, &p1);
+        let mut cache = PassCache::default();
+        round.record(&p0, &cache.note_moves(&p0, &p1));
         let mut p2 = p1.clone();
         p2[1] = [1.7, 0.0, 0.0];
         p2[2] = [2.5, 0.0, 0.0];
-        round.record(&p1, &p2);
+        round.record(&p1, &cache.note_moves(&p1, &p2));
         let mut pos = p2.clone();
-        let replaced = round.undo(&mut pos);
+        let mut put_back = round.undo(&mut pos);
         assert_eq!(pos, p0);
-        assert_eq!(replaced, p2);
-        // A sign of zero is a change too (positions compare bit for bit).
-        let mut signed = LastRound {
-            edges: 1,
-            ..LastRound::default()
-        };
-        signed.record(&[[0.0; 3]], &[[-0.0, 0.0, 0.0]]);
-        assert_eq!(signed.before.len(), 1);
+        put_back.sort_unstable();
+        put_back.dedup();
+        assert_eq!(put_back, vec![0, 1, 2]);
+        // A sign of zero is a move too (positions compare bit for bit).
+        let zero = [[0.0; 3]];
+        assert_eq!(cache.note_moves(&zero, &[[-0.0, 0.0, 0.0]]), vec![0]);
+        assert!(cache.note_moves(&zero, &zero).is_empty());
     }
 }
